@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.22)
+project(glamr_bench VERSION 0.1.0 LANGUAGES CXX C)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(cmake/GlamrDeps.cmake)
+
+# Warnings for our own code only; dependencies come in as SYSTEM includes.
+function(glamr_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra)
+endfunction()
+
+# glamr_module(NAME SOURCES... DEPS ...): one static library per module, includes from the root.
+function(glamr_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${name} STATIC ${M_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${M_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  glamr_warnings(${name})
+endfunction()
+
+set(GLAMR_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Shared material (mocap, body, notes)")
+add_compile_definitions(GLAMR_VERSION="${PROJECT_VERSION}")
+
+add_subdirectory(src/core)
+add_subdirectory(src/body)
+add_subdirectory(src/cli)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

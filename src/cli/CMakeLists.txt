@@ -1,0 +1,5 @@
+add_executable(glamr main.cc cmd_body.cc)
+target_link_libraries(glamr PRIVATE glamr_body CLI11::CLI11)
+target_include_directories(glamr PRIVATE ${PROJECT_SOURCE_DIR})
+glamr_warnings(glamr)
+set_target_properties(glamr PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

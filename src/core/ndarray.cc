@@ -1,0 +1,160 @@
+#include "src/core/ndarray.h"
+
+#include <cstring>
+#include <sstream>
+
+#include "src/core/error.h"
+
+namespace glamr {
+
+size_t DTypeSize(DType t) {
+  switch (t) {
+    case DType::kFloat32: return 4;
+    case DType::kFloat64: return 8;
+    case DType::kInt8: return 1;
+    case DType::kInt16: return 2;
+    case DType::kInt32: return 4;
+    case DType::kInt64: return 8;
+    case DType::kUInt8: return 1;
+    case DType::kUInt16: return 2;
+    case DType::kUInt32: return 4;
+    case DType::kUInt64: return 8;
+    case DType::kBool: return 1;
+  }
+  return 0;
+}
+
+std::string DTypeDescr(DType t) {
+  switch (t) {
+    case DType::kFloat32: return "<f4";
+    case DType::kFloat64: return "<f8";
+    case DType::kInt8: return "|i1";
+    case DType::kInt16: return "<i2";
+    case DType::kInt32: return "<i4";
+    case DType::kInt64: return "<i8";
+    case DType::kUInt8: return "|u1";
+    case DType::kUInt16: return "<u2";
+    case DType::kUInt32: return "<u4";
+    case DType::kUInt64: return "<u8";
+    case DType::kBool: return "|b1";
+  }
+  return "?";
+}
+
+std::string DTypeName(DType t) {
+  switch (t) {
+    case DType::kFloat32: return "float32";
+    case DType::kFloat64: return "float64";
+    case DType::kInt8: return "int8";
+    case DType::kInt16: return "int16";
+    case DType::kInt32: return "int32";
+    case DType::kInt64: return "int64";
+    case DType::kUInt8: return "uint8";
+    case DType::kUInt16: return "uint16";
+    case DType::kUInt32: return "uint32";
+    case DType::kUInt64: return "uint64";
+    case DType::kBool: return "bool";
+  }
+  return "?";
+}
+
+int64_t NdArray::size() const {
+  int64_t n = 1;
+  for (int64_t d : shape) n *= d;
+  return n;
+}
+
+std::string NdArray::ShapeString() const {
+  std::ostringstream os;
+  os << "(";
+  for (size_t i = 0; i < shape.size(); ++i) os << (i ? ", " : "") << shape[i];
+  if (shape.size() == 1) os << ",";
+  os << ")";
+  return os.str();
+}
+
+template <class T> NdArray NdArray::From(std::vector<int64_t> shape, const std::vector<T>& values) {
+  NdArray a;
+  a.dtype = DTypeOf<T>();
+  a.shape = std::move(shape);
+  if (a.size() != static_cast<int64_t>(values.size()))
+    throw MakeError("NdArray: shape ", a.ShapeString(), " needs ", a.size(), " values, got ", values.size());
+  a.bytes.resize(values.size() * sizeof(T));
+  if constexpr (std::is_same_v<T, bool>) {
+    for (size_t i = 0; i < values.size(); ++i) a.bytes[i] = values[i] ? 1 : 0;
+  } else if (!values.empty()) {
+    std::memcpy(a.bytes.data(), values.data(), a.bytes.size());
+  }
+  return a;
+}
+
+namespace {
+template <class S, class T> void ConvertInto(const uint8_t* src, size_t n, std::vector<T>& out) {
+  for (size_t i = 0; i < n; ++i) {
+    S v;
+    std::memcpy(&v, src + i * sizeof(S), sizeof(S));
+    out[i] = static_cast<T>(v);
+  }
+}
+}  // namespace
+
+template <class T> std::vector<T> NdArray::As() const {
+  const size_t n = static_cast<size_t>(size());
+  if (bytes.size() != n * DTypeSize(dtype)) throw MakeError("NdArray: byte count does not match shape ", ShapeString());
+  std::vector<T> out(n);
+  const uint8_t* p = bytes.data();
+  switch (dtype) {
+    case DType::kFloat32: ConvertInto<float>(p, n, out); break;
+    case DType::kFloat64: ConvertInto<double>(p, n, out); break;
+    case DType::kInt8: ConvertInto<int8_t>(p, n, out); break;
+    case DType::kInt16: ConvertInto<int16_t>(p, n, out); break;
+    case DType::kInt32: ConvertInto<int32_t>(p, n, out); break;
+    case DType::kInt64: ConvertInto<int64_t>(p, n, out); break;
+    case DType::kUInt8: ConvertInto<uint8_t>(p, n, out); break;
+    case DType::kUInt16: ConvertInto<uint16_t>(p, n, out); break;
+    case DType::kUInt32: ConvertInto<uint32_t>(p, n, out); break;
+    case DType::kUInt64: ConvertInto<uint64_t>(p, n, out); break;
+    case DType::kBool:
+      for (size_t i = 0; i < n; ++i) out[i] = static_cast<T>(p[i] != 0);
+      break;
+  }
+  return out;
+}
+
+template <class T> NdArray NdArray::FromMatrix(const Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>& m) {
+  std::vector<T> v(static_cast<size_t>(m.size()));
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) v[static_cast<size_t>(r * m.cols() + c)] = m(r, c);
+  return From<T>({m.rows(), m.cols()}, v);
+}
+
+Eigen::MatrixXd NdArray::ToMatrixXd() const {
+  const std::vector<double> v = As<double>();
+  int64_t rows = shape.empty() ? 1 : shape[0];
+  int64_t cols = rows == 0 ? 0 : static_cast<int64_t>(v.size()) / std::max<int64_t>(rows, 1);
+  if (shape.size() == 1) cols = 1;
+  Eigen::MatrixXd m(rows, cols);
+  for (int64_t r = 0; r < rows; ++r)
+    for (int64_t c = 0; c < cols; ++c) m(r, c) = v[static_cast<size_t>(r * cols + c)];
+  return m;
+}
+
+#define GLAMR_NDARRAY_T(T)                                                               \
+  template NdArray NdArray::From<T>(std::vector<int64_t>, const std::vector<T>&);        \
+  template std::vector<T> NdArray::As<T>() const;
+GLAMR_NDARRAY_T(float)
+GLAMR_NDARRAY_T(double)
+GLAMR_NDARRAY_T(int8_t)
+GLAMR_NDARRAY_T(int16_t)
+GLAMR_NDARRAY_T(int32_t)
+GLAMR_NDARRAY_T(int64_t)
+GLAMR_NDARRAY_T(uint8_t)
+GLAMR_NDARRAY_T(uint16_t)
+GLAMR_NDARRAY_T(uint32_t)
+GLAMR_NDARRAY_T(uint64_t)
+template NdArray NdArray::From<bool>(std::vector<int64_t>, const std::vector<bool>&);
+template std::vector<bool> NdArray::As<bool>() const;
+template NdArray NdArray::FromMatrix<float>(const Eigen::MatrixXf&);
+template NdArray NdArray::FromMatrix<double>(const Eigen::MatrixXd&);
+
+}  // namespace glamr
