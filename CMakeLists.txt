@@ -16,10 +16,12 @@ function(glamr_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra)
 endfunction()
 
-# glamr_module(NAME SOURCES... DEPS ...): one static library per module, includes from the root.
+# glamr_module(NAME DEPS ... PRIVATE_DEPS ...): one static library per module from every .cc in
+# the calling folder; includes are written from the project root.
 function(glamr_module name)
-  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
-  add_library(${name} STATIC ${M_SOURCES})
+  cmake_parse_arguments(M "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+  add_library(${name} STATIC ${sources})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PUBLIC ${M_DEPS} PRIVATE ${M_PRIVATE_DEPS})
   glamr_warnings(${name})
@@ -28,9 +30,14 @@ endfunction()
 set(GLAMR_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Shared material (mocap, body, notes)")
 add_compile_definitions(GLAMR_VERSION="${PROJECT_VERSION}")
 
-add_subdirectory(src/core)
-add_subdirectory(src/body)
-add_subdirectory(src/cli)
+# Modules, in dependency order: core <- body <- motion <- nn, glamr <- synth, eval, render <- cli.
+# A module's library is glamr_<name> (src/glamr's is glamr_pipeline); its sources are every
+# .cc in its folder.
+foreach(dir src/core src/body src/motion src/nn src/glamr synth render eval src/cli)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
 
 include(CTest)
 if(BUILD_TESTING)

@@ -1,19 +1,45 @@
 include(GoogleTest)
 
-# glamr_test(NAME SOURCES... DEPS ...): one GoogleTest binary, discovered by ctest.
-function(glamr_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
-  add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE GLAMR_SHARED_DIR="${GLAMR_SHARED_DIR}"
-                                              GLAMR_BINARY_DIR="${PROJECT_BINARY_DIR}"
-                                              GLAMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  glamr_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
+# One GoogleTest binary per folder of tests/: tests/<module>/*_test.cc -> <module>_test, linked
+# against that module's library. tests/bench/*_bench.cc are benchmark programs (not run by ctest).
+set(module_libs core glamr_core body glamr_body motion glamr_motion nn glamr_nn glamr glamr_pipeline
+    synth glamr_synth render glamr_render eval glamr_eval cli glamr_core)
+
+function(glamr_test_flags target)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE GLAMR_SHARED_DIR="${GLAMR_SHARED_DIR}"
+                                                GLAMR_BINARY_DIR="${PROJECT_BINARY_DIR}"
+                                                GLAMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  glamr_warnings(${target})
 endfunction()
 
-glamr_test(core_test SOURCES core/rotation_test.cc core/npy_test.cc core/config_test.cc DEPS glamr_core)
-glamr_test(body_test SOURCES body/body_model_test.cc body/default_body_test.cc DEPS glamr_body)
-glamr_test(cli_test SOURCES cli/cli_test.cc DEPS glamr_core)
-add_dependencies(cli_test glamr)
+list(LENGTH module_libs n)
+math(EXPR last "${n} - 1")
+foreach(i RANGE 0 ${last} 2)
+  math(EXPR j "${i} + 1")
+  list(GET module_libs ${i} folder)
+  list(GET module_libs ${j} lib)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cc)
+  if(srcs AND TARGET ${lib})
+    add_executable(${folder}_test ${srcs} ${CMAKE_CURRENT_SOURCE_DIR}/test_util.cc)
+    target_link_libraries(${folder}_test PRIVATE ${lib} GTest::gtest GTest::gtest_main)
+    glamr_test_flags(${folder}_test)
+    gtest_discover_tests(${folder}_test DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${folder})
+    if(TARGET glamr)
+      add_dependencies(${folder}_test glamr)
+    endif()
+  endif()
+endforeach()
+
+file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
+foreach(src ${bench_srcs})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  foreach(lib glamr_core glamr_body glamr_motion glamr_nn glamr_pipeline glamr_synth glamr_render glamr_eval)
+    if(TARGET ${lib})
+      target_link_libraries(${name} PRIVATE ${lib})
+    endif()
+  endforeach()
+  glamr_test_flags(${name})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endforeach()

@@ -7,7 +7,7 @@
 #include "src/body/body_io.h"
 #include "src/body/body_model.h"
 #include "src/body/default_body.h"
-#include "src/cli/commands.h"
+#include "src/cli/registry.h"
 #include "src/core/error.h"
 #include "src/core/npy.h"
 
@@ -118,6 +118,9 @@ int RunInfo(const std::string& path) {
 }
 
 }  // namespace
+
+void RegisterBodyCommands(CLI::App& app);
+const CommandRegistrar kRegisterBody(20, RegisterBodyCommands);
 
 void RegisterBodyCommands(CLI::App& app) {
   CLI::App* body = app.add_subcommand("body", "The body model: export the default body, pose it, inspect a model file");

@@ -3,14 +3,14 @@
 #include <cstdio>
 #include <exception>
 
-#include "src/cli/commands.h"
+#include "src/cli/registry.h"
 #include "src/core/error.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"GLAMR-Bench: occlusion benchmarks for global human mesh recovery, the GLAMR pipeline, metrics and renders"};
   app.set_version_flag("--version", std::string("glamr ") + GLAMR_VERSION);
   app.require_subcommand(1);
-  glamr::cli::RegisterBodyCommands(app);
+  glamr::cli::RegisterAll(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -20,8 +20,13 @@ size_t DTypeSize(DType t) {
     case DType::kUInt32: return 4;
     case DType::kUInt64: return 8;
     case DType::kBool: return 1;
+    case DType::kUnicode: return 4;
   }
   return 0;
+}
+
+size_t NdArray::ItemSize() const {
+  return dtype == DType::kUnicode ? 4 * static_cast<size_t>(str_chars) : DTypeSize(dtype);
 }
 
 std::string DTypeDescr(DType t) {
@@ -37,6 +42,7 @@ std::string DTypeDescr(DType t) {
     case DType::kUInt32: return "<u4";
     case DType::kUInt64: return "<u8";
     case DType::kBool: return "|b1";
+    case DType::kUnicode: return "<U";
   }
   return "?";
 }
@@ -54,6 +60,7 @@ std::string DTypeName(DType t) {
     case DType::kUInt32: return "uint32";
     case DType::kUInt64: return "uint64";
     case DType::kBool: return "bool";
+    case DType::kUnicode: return "str";
   }
   return "?";
 }
@@ -100,6 +107,7 @@ template <class S, class T> void ConvertInto(const uint8_t* src, size_t n, std::
 
 template <class T> std::vector<T> NdArray::As() const {
   const size_t n = static_cast<size_t>(size());
+  if (dtype == DType::kUnicode) throw MakeError("NdArray: a string array cannot be read as numbers");
   if (bytes.size() != n * DTypeSize(dtype)) throw MakeError("NdArray: byte count does not match shape ", ShapeString());
   std::vector<T> out(n);
   const uint8_t* p = bytes.data();
@@ -117,6 +125,7 @@ template <class T> std::vector<T> NdArray::As() const {
     case DType::kBool:
       for (size_t i = 0; i < n; ++i) out[i] = static_cast<T>(p[i] != 0);
       break;
+    case DType::kUnicode: break;
   }
   return out;
 }
@@ -137,6 +146,42 @@ Eigen::MatrixXd NdArray::ToMatrixXd() const {
   for (int64_t r = 0; r < rows; ++r)
     for (int64_t c = 0; c < cols; ++c) m(r, c) = v[static_cast<size_t>(r * cols + c)];
   return m;
+}
+
+NdArray NdArray::FromString(const std::string& text) {
+  std::vector<uint32_t> cps;
+  for (size_t i = 0; i < text.size();) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    uint32_t cp = c;
+    int extra = 0;
+    if (c >= 0xF0) { cp = c & 0x07; extra = 3; }
+    else if (c >= 0xE0) { cp = c & 0x0F; extra = 2; }
+    else if (c >= 0xC0) { cp = c & 0x1F; extra = 1; }
+    ++i;
+    for (int k = 0; k < extra && i < text.size(); ++k, ++i) cp = (cp << 6) | (static_cast<unsigned char>(text[i]) & 0x3F);
+    cps.push_back(cp);
+  }
+  NdArray a;
+  a.dtype = DType::kUnicode;
+  a.str_chars = std::max<int64_t>(1, static_cast<int64_t>(cps.size()));
+  a.bytes.assign(static_cast<size_t>(4 * a.str_chars), 0);
+  for (size_t i = 0; i < cps.size(); ++i)
+    for (int b = 0; b < 4; ++b) a.bytes[4 * i + b] = static_cast<uint8_t>((cps[i] >> (8 * b)) & 0xFF);
+  return a;
+}
+
+std::string NdArray::AsString() const {
+  if (dtype != DType::kUnicode) throw MakeError("NdArray: array of ", DTypeName(dtype), " is not a string");
+  std::string out;
+  for (size_t i = 0; i + 3 < bytes.size(); i += 4) {
+    const uint32_t cp = bytes[i] | (bytes[i + 1] << 8) | (bytes[i + 2] << 16) | (static_cast<uint32_t>(bytes[i + 3]) << 24);
+    if (cp == 0) break;
+    if (cp < 0x80) out += static_cast<char>(cp);
+    else if (cp < 0x800) { out += static_cast<char>(0xC0 | (cp >> 6)); out += static_cast<char>(0x80 | (cp & 0x3F)); }
+    else if (cp < 0x10000) { out += static_cast<char>(0xE0 | (cp >> 12)); out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F)); out += static_cast<char>(0x80 | (cp & 0x3F)); }
+    else { out += static_cast<char>(0xF0 | (cp >> 18)); out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F)); out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F)); out += static_cast<char>(0x80 | (cp & 0x3F)); }
+  }
+  return out;
 }
 
 #define GLAMR_NDARRAY_T(T)                                                               \

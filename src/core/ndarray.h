@@ -8,9 +8,11 @@
 
 namespace glamr {
 
-enum class DType { kFloat32, kFloat64, kInt8, kInt16, kInt32, kInt64, kUInt8, kUInt16, kUInt32, kUInt64, kBool };
+// kUnicode is numpy's fixed-width UTF-32 string ('<U<n>'), used for metadata such as a clip's
+// source and licence.
+enum class DType { kFloat32, kFloat64, kInt8, kInt16, kInt32, kInt64, kUInt8, kUInt16, kUInt32, kUInt64, kBool, kUnicode };
 
-// Bytes per element and the numpy descriptor ("<f4", "|b1", ...).
+// Bytes per element (per character for kUnicode) and the numpy descriptor ("<f4", "|b1", ...).
 size_t DTypeSize(DType t);
 std::string DTypeDescr(DType t);
 std::string DTypeName(DType t);
@@ -32,6 +34,9 @@ struct NdArray {
   DType dtype = DType::kFloat64;
   std::vector<int64_t> shape;
   std::vector<uint8_t> bytes;  // little-endian, C order
+  int64_t str_chars = 0;       // characters per element, kUnicode only
+
+  size_t ItemSize() const;  // bytes per element
 
   int64_t size() const;  // number of elements
   int ndim() const { return static_cast<int>(shape.size()); }
@@ -46,6 +51,10 @@ struct NdArray {
   // a column; higher-dimensional arrays read with their leading dimension as rows.
   template <class T = double> static NdArray FromMatrix(const Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>& m);
   Eigen::MatrixXd ToMatrixXd() const;
+
+  // A 0-d unicode array holding `text` (UTF-8 in, UTF-32 stored), and back.
+  static NdArray FromString(const std::string& text);
+  std::string AsString() const;  // throws unless dtype is kUnicode
 };
 
 }  // namespace glamr

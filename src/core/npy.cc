@@ -19,6 +19,10 @@ bool ParseDescr(const std::string& d, DType* out) {
   const std::string code = d.substr(1);
   if (order == '>') return false;  // big-endian
   if (order != '<' && order != '|' && order != '=') return false;
+  if (code.size() >= 2 && code[0] == 'U') {  // fixed-width unicode, characters after 'U'
+    *out = DType::kUnicode;
+    return true;
+  }
   static const std::pair<const char*, DType> kCodes[] = {
       {"f4", DType::kFloat32}, {"f8", DType::kFloat64}, {"i1", DType::kInt8},   {"i2", DType::kInt16},
       {"i4", DType::kInt32},   {"i8", DType::kInt64},   {"u1", DType::kUInt8},  {"u2", DType::kUInt16},
@@ -95,14 +99,18 @@ NdArray ParseNpy(const std::vector<uint8_t>& data, const std::string& where) {
   const std::string descr = HeaderValue(header, "descr", where);
   if (!ParseDescr(descr, &a.dtype))
     throw MakeError(where, ": unsupported dtype '", descr,
-                    "' (supported: float32/64, int8/16/32/64, uint8/16/32/64, bool, little-endian)");
+                    "' (supported: float32/64, int8/16/32/64, uint8/16/32/64, bool, unicode, little-endian)");
+  if (a.dtype == DType::kUnicode) {
+    a.str_chars = std::strtoll(descr.c_str() + 2, nullptr, 10);
+    if (a.str_chars <= 0) throw MakeError(where, ": bad unicode dtype '", descr, "'");
+  }
   const std::string fortran = HeaderValue(header, "fortran_order", where);
   if (fortran == "True") throw MakeError(where, ": Fortran-order arrays are not supported (save with np.ascontiguousarray)");
   if (fortran != "False") throw MakeError(where, ": bad fortran_order value '", fortran, "'");
   const std::string shape = HeaderValue(header, "shape", where);
   if (shape.empty() || shape.front() != '(') throw MakeError(where, ": bad npy shape '", shape, "'");
   a.shape = ParseShape(shape, where);
-  const size_t need = static_cast<size_t>(a.size()) * DTypeSize(a.dtype);
+  const size_t need = static_cast<size_t>(a.size()) * a.ItemSize();
   const size_t have = data.size() - offset - header_len;
   if (have < need)
     throw MakeError(where, ": truncated .npy data: shape ", a.ShapeString(), " of ", DTypeName(a.dtype), " needs ", need,
@@ -113,9 +121,11 @@ NdArray ParseNpy(const std::vector<uint8_t>& data, const std::string& where) {
 }
 
 std::vector<uint8_t> SerializeNpy(const NdArray& a) {
-  if (a.bytes.size() != static_cast<size_t>(a.size()) * DTypeSize(a.dtype))
+  if (a.bytes.size() != static_cast<size_t>(a.size()) * a.ItemSize())
     throw MakeError("SerializeNpy: byte count does not match shape ", a.ShapeString());
-  std::string header = "{'descr': '" + DTypeDescr(a.dtype) + "', 'fortran_order': False, 'shape': " + a.ShapeString() + ", }";
+  std::string descr = DTypeDescr(a.dtype);
+  if (a.dtype == DType::kUnicode) descr += std::to_string(a.str_chars);
+  std::string header = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + a.ShapeString() + ", }";
   const size_t total = 10 + header.size() + 1;
   header.append((64 - total % 64) % 64, ' ');
   header.push_back('\n');

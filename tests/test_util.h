@@ -1,0 +1,30 @@
+// Helpers shared by the test binaries: where the shared material and the glamr binary are.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace glamr::test {
+
+// ../shared beside the checkout (or $GLAMR_SHARED_DIR); empty when absent.
+std::string SharedDir();
+// Skips the current test with a visible reason when ../shared/<sub> is absent; returns its path.
+#define GLAMR_REQUIRE_SHARED(sub, out_path)                                                        \
+  do {                                                                                              \
+    out_path = ::glamr::test::SharedPath(sub);                                                      \
+    if (out_path.empty()) GTEST_SKIP() << "shared material '" << sub << "' is absent (../shared not checked out beside the repo)"; \
+  } while (0)
+std::string SharedPath(const std::string& sub);
+
+// The built glamr binary and a fresh temporary directory per call.
+std::string GlamrBinary();
+std::string TempDir(const std::string& tag);
+
+// Runs a shell command; returns its exit status and captures stdout+stderr into *output.
+int RunCommand(const std::string& cmd, std::string* output);
+
+// Debian's python3 with numpy (the setup installs python3-numpy), or empty when absent.
+std::string PythonWithNumpy();
+
+}  // namespace glamr::test
