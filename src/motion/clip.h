@@ -16,6 +16,8 @@ struct MotionClip {
   // Per frame t (rows): root translation tau (world position of the pelvis joint), root
   // orientation gamma (axis-angle, world, SMPL canonical frame to world so it includes the
   // base orientation), body pose theta (axis-angle of joints 1..23, 69 numbers).
+  // trans follows SMPL: vertices are R_gamma (x - J0) + J0 + trans, so for the default body
+  // (rest pelvis at the origin) it is the world position of the pelvis joint.
   Eigen::MatrixXd trans;        // T x 3
   Eigen::MatrixXd root_orient;  // T x 3
   Eigen::MatrixXd pose_body;    // T x 69
