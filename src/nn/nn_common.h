@@ -1,0 +1,22 @@
+// Helpers shared by the networks of src/nn that need no LibTorch: rotation features of SMPL body
+// poses and the sinusoidal frame-index code. Torch-side versions live in nn_common_torch.h,
+// which only src/nn/*.cc may include.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace glamr::nn {
+
+// T x 3J axis-angle rows (J joints) to T x 6J rows of 6D features (first two rotation-matrix
+// columns of each joint, c0 then c1). Throws when the column count is not a multiple of 3.
+Eigen::MatrixXd AxisAngleRowsTo6D(const Eigen::MatrixXd& aa);
+// Inverse of AxisAngleRowsTo6D: Gram-Schmidt of each joint's two columns, then axis-angle with
+// angle in [0, pi]. Throws when the column count is not a multiple of 6.
+Eigen::MatrixXd SixDRowsToAxisAngle(const Eigen::MatrixXd& d6);
+
+// Sinusoidal code of frame indices (not positions): row i holds
+// [sin(t_i w_0), cos(t_i w_0), sin(t_i w_1), ...] with w_k = 10000^(-2k/dim). dim must be even.
+Eigen::MatrixXd FrameIndexEncoding(const std::vector<double>& frame_index, int dim);
+
+}  // namespace glamr::nn
