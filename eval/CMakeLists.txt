@@ -1,0 +1,1 @@
+glamr_module(glamr_eval DEPS glamr_motion)
