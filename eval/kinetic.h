@@ -31,7 +31,7 @@ Eigen::VectorXd KineticFeatures(const std::vector<Eigen::MatrixX3d>& joints, con
 // and standard deviation (population std; a column with zero std is only centred). Then
 // FID = ||mu_p - mu_g||^2 + Tr(S_p + S_g - 2 sqrt(S_p S_g)) with sample covariances (n - 1);
 // when the matrix square root is not finite, 1e-5 is added to both diagonals and it is
-// retried; the imaginary part of the trace is dropped. Throws glamr::Error when the column
+// retried (NaN when still not finite); the imaginary part of the trace is dropped. Throws glamr::Error when the column
 // counts differ or either set has fewer than 2 rows.
 double Fid(const Eigen::MatrixXd& pred_features, const Eigen::MatrixXd& gt_features);
 
