@@ -24,6 +24,11 @@ std::string SharedPath(const std::string& sub) {
   return fs::exists(p) ? p.string() : std::string();
 }
 
+bool SharedRequired() {
+  const char* env = std::getenv("GLAMR_REQUIRE_SHARED");
+  return env && std::string(env) == "1";
+}
+
 std::string GlamrBinary() { return std::string(GLAMR_BINARY_DIR) + "/glamr"; }
 
 std::string TempDir(const std::string& tag) {

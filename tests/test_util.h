@@ -9,12 +9,17 @@ namespace glamr::test {
 
 // ../shared beside the checkout (or $GLAMR_SHARED_DIR); empty when absent.
 std::string SharedDir();
-// Skips the current test with a visible reason when ../shared/<sub> is absent; returns its path.
-#define GLAMR_REQUIRE_SHARED(sub, out_path)                                                        \
-  do {                                                                                              \
-    out_path = ::glamr::test::SharedPath(sub);                                                      \
-    if (out_path.empty()) GTEST_SKIP() << "shared material '" << sub << "' is absent (../shared not checked out beside the repo)"; \
+// Skips the current test with a visible reason when ../shared/<sub> is absent (fails instead
+// when GLAMR_REQUIRE_SHARED=1, as in CI); sets out_path to its path.
+#define GLAMR_REQUIRE_SHARED(sub, out_path)                                                              \
+  do {                                                                                                    \
+    out_path = ::glamr::test::SharedPath(sub);                                                            \
+    if (out_path.empty()) {                                                                               \
+      if (::glamr::test::SharedRequired()) FAIL() << "shared material '" << sub << "' is absent but GLAMR_REQUIRE_SHARED=1"; \
+      GTEST_SKIP() << "shared material '" << sub << "' is absent (../shared not checked out beside the repo)"; \
+    }                                                                                                     \
   } while (0)
+bool SharedRequired();
 std::string SharedPath(const std::string& sub);
 
 // The built glamr binary and a fresh temporary directory per call.

@@ -2,6 +2,7 @@
 // with a deterministic train/val/test split by source file.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,5 +22,22 @@ struct LibraryEntry {
 std::vector<LibraryEntry> ReadLibraryIndex(const std::string& dir);
 // Every clip of one split ("train", "val", "test" or "all"), in index order.
 std::vector<MotionClip> LoadLibrarySplit(const std::string& dir, const std::string& split);
+
+// The writer side (used by `glamr motion import`).
+struct LibrarySplitOptions {
+  uint64_t seed = 0;
+  double val_fraction = 0.1;
+  double test_fraction = 0.1;
+};
+// The split of a source file: a hash of (seed, source path) picks train/val/test, so that every
+// clip of one file lands in the same split and the same seed always gives the same answer.
+std::string SplitForSource(const std::string& source, const LibrarySplitOptions& options);
+// The clip file name used in a library for a clip name ("cmu/bvh/07/07_01" ->
+// "cmu/bvh/07/07_01.npz"); characters outside [A-Za-z0-9._/-] become '_'.
+std::string LibraryClipFile(const std::string& clip_name);
+// Writes DIR/index.json (atomically) listing `entries` in the given order, with the seed.
+void WriteLibraryIndex(const std::string& dir, const std::vector<LibraryEntry>& entries, uint64_t seed);
+// Writes one clip into DIR (at LibraryClipFile(clip.name)) and returns its index entry.
+LibraryEntry WriteLibraryClip(const std::string& dir, const MotionClip& clip, const LibrarySplitOptions& options);
 
 }  // namespace glamr

@@ -44,3 +44,36 @@ Eigen::MatrixXd FrameIndexEncoding(const std::vector<double>& frame_index, int d
 }
 
 }  // namespace glamr::nn
+
+namespace glamr::nn {
+
+uint64_t NormalStream::NextBits() {
+  uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+double NormalStream::Uniform() { return static_cast<double>(NextBits() >> 11) * (1.0 / 9007199254740992.0); }
+
+int NormalStream::UniformInt(int lo, int hi) {
+  const uint64_t span = static_cast<uint64_t>(hi - lo) + 1;
+  return lo + static_cast<int>(NextBits() % span);
+}
+
+double NormalStream::Next() {
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  double u1 = Uniform();
+  while (u1 <= 0.0) u1 = Uniform();
+  const double u2 = Uniform();
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  const double a = 2.0 * M_PI * u2;
+  spare_ = r * std::sin(a);
+  has_spare_ = true;
+  return r * std::cos(a);
+}
+
+}  // namespace glamr::nn

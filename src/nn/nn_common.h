@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 namespace glamr::nn {
@@ -18,5 +19,27 @@ Eigen::MatrixXd SixDRowsToAxisAngle(const Eigen::MatrixXd& d6);
 // Sinusoidal code of frame indices (not positions): row i holds
 // [sin(t_i w_0), cos(t_i w_0), sin(t_i w_1), ...] with w_k = 10000^(-2k/dim). dim must be even.
 Eigen::MatrixXd FrameIndexEncoding(const std::vector<double>& frame_index, int dim);
+
+}  // namespace glamr::nn
+
+namespace glamr::nn {
+
+// Standard normal numbers from a seed, identical on every platform (SplitMix64 and
+// Box-Muller; std::normal_distribution differs between standard libraries).
+class NormalStream {
+ public:
+  explicit NormalStream(uint64_t seed) : state_(seed) {}
+  double Next();
+  // Uniform in [0, 1).
+  double Uniform();
+  // Uniform integer in [lo, hi] (hi >= lo).
+  int UniformInt(int lo, int hi);
+
+ private:
+  uint64_t NextBits();
+  uint64_t state_;
+  bool has_spare_ = false;
+  double spare_ = 0.0;
+};
 
 }  // namespace glamr::nn

@@ -1,0 +1,93 @@
+#include "src/motion/resample.h"
+
+#include <cmath>
+
+#include "src/core/error.h"
+#include "src/core/rotation.h"
+
+namespace glamr {
+namespace {
+
+void CheckRates(double fps_in, double fps_out) {
+  if (!(fps_in > 0) || !(fps_out > 0) || !std::isfinite(fps_in) || !std::isfinite(fps_out))
+    throw MakeError("resample: frame rates must be positive (got ", fps_in, " -> ", fps_out, ")");
+}
+
+// Input position of output frame k: index i and fraction u in [0, 1).
+void Locate(int k, int frames_in, double fps_in, double fps_out, int* i, double* u) {
+  const double x = k * fps_in / fps_out;
+  int i0 = static_cast<int>(std::floor(x + 1e-9));
+  if (i0 >= frames_in - 1) {
+    *i = frames_in - 1;
+    *u = 0;
+    return;
+  }
+  *i = i0;
+  *u = std::max(0.0, x - i0);
+}
+
+}  // namespace
+
+int ResampledFrameCount(int frames_in, double fps_in, double fps_out) {
+  CheckRates(fps_in, fps_out);
+  if (frames_in <= 0) return 0;
+  const double span = (frames_in - 1) / fps_in;
+  return static_cast<int>(std::floor(span * fps_out + 1e-9)) + 1;
+}
+
+Eigen::MatrixXd ResampleLinear(const Eigen::MatrixXd& rows, double fps_in, double fps_out) {
+  const int T_in = static_cast<int>(rows.rows());
+  const int T = ResampledFrameCount(T_in, fps_in, fps_out);
+  Eigen::MatrixXd out(T, rows.cols());
+  for (int k = 0; k < T; ++k) {
+    int i;
+    double u;
+    Locate(k, T_in, fps_in, fps_out, &i, &u);
+    out.row(k) = u == 0 ? rows.row(i) : ((1 - u) * rows.row(i) + u * rows.row(i + 1)).eval();
+  }
+  return out;
+}
+
+Eigen::MatrixXd ResampleQuaternions(const Eigen::MatrixXd& q, double fps_in, double fps_out) {
+  if (q.cols() % 4 != 0) throw MakeError("resample: quaternion rows need a multiple of 4 columns, got ", q.cols());
+  const int T_in = static_cast<int>(q.rows());
+  const int T = ResampledFrameCount(T_in, fps_in, fps_out);
+  Eigen::MatrixXd out(T, q.cols());
+  for (int k = 0; k < T; ++k) {
+    int i;
+    double u;
+    Locate(k, T_in, fps_in, fps_out, &i, &u);
+    for (Eigen::Index c = 0; c < q.cols(); c += 4) {
+      const Quat a = q.block<1, 4>(i, c).transpose();
+      const Quat r = u == 0 ? rot::QuatNormalize(a) : rot::Slerp<double>(a, q.block<1, 4>(i + 1, c).transpose(), u);
+      out.block<1, 4>(k, c) = r.transpose();
+    }
+  }
+  return out;
+}
+
+Eigen::MatrixXd ResampleAxisAngle(const Eigen::MatrixXd& aa, double fps_in, double fps_out) {
+  if (aa.cols() % 3 != 0) throw MakeError("resample: axis-angle rows need a multiple of 3 columns, got ", aa.cols());
+  const Eigen::Index n = aa.cols() / 3;
+  Eigen::MatrixXd q(aa.rows(), 4 * n);
+  for (Eigen::Index t = 0; t < aa.rows(); ++t)
+    for (Eigen::Index j = 0; j < n; ++j) q.block<1, 4>(t, 4 * j) = rot::AxisAngleToQuat<double>(aa.block<1, 3>(t, 3 * j).transpose()).transpose();
+  const Eigen::MatrixXd qr = ResampleQuaternions(q, fps_in, fps_out);
+  Eigen::MatrixXd out(qr.rows(), aa.cols());
+  for (Eigen::Index t = 0; t < qr.rows(); ++t)
+    for (Eigen::Index j = 0; j < n; ++j) out.block<1, 3>(t, 3 * j) = rot::QuatToAxisAngle<double>(qr.block<1, 4>(t, 4 * j).transpose()).transpose();
+  return out;
+}
+
+MotionClip ResampleClip(const MotionClip& clip, double fps_out) {
+  CheckRates(clip.fps, fps_out);
+  if (std::abs(clip.fps - fps_out) < 1e-9) return clip;
+  MotionClip out = clip;
+  out.fps = fps_out;
+  out.trans = ResampleLinear(clip.trans, clip.fps, fps_out);
+  out.root_orient = ResampleAxisAngle(clip.root_orient, clip.fps, fps_out);
+  out.pose_body = ResampleAxisAngle(clip.pose_body, clip.fps, fps_out);
+  return out;
+}
+
+}  // namespace glamr

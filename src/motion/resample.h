@@ -1,0 +1,27 @@
+// Resampling motion to another frame rate (the pipeline runs at 30 fps): slerp for rotations,
+// linear interpolation for translations. Output frame k sits at time k / fps_out; frames run
+// while that time stays within the input's span ((T - 1) / fps_in), so the last input frame
+// is never extrapolated past.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "src/motion/clip.h"
+
+namespace glamr {
+
+// Number of output frames for `frames_in` input frames (0 in gives 0, 1 in gives 1).
+int ResampledFrameCount(int frames_in, double fps_in, double fps_out);
+
+// Rows are frames; every column is interpolated linearly in time.
+Eigen::MatrixXd ResampleLinear(const Eigen::MatrixXd& rows, double fps_in, double fps_out);
+// Rows are frames of axis-angle triplets (cols a multiple of 3); each triplet is slerped.
+Eigen::MatrixXd ResampleAxisAngle(const Eigen::MatrixXd& aa_rows, double fps_in, double fps_out);
+// Rows are frames of quaternions (w, x, y, z) (cols a multiple of 4); each is slerped along the
+// shorter arc and comes out normalised.
+Eigen::MatrixXd ResampleQuaternions(const Eigen::MatrixXd& quat_rows, double fps_in, double fps_out);
+
+// The whole clip at fps_out (the same clip when the rates agree to 1e-9).
+MotionClip ResampleClip(const MotionClip& clip, double fps_out = 30.0);
+
+}  // namespace glamr

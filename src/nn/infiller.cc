@@ -1,0 +1,143 @@
+#include "src/nn/infiller.h"
+
+#include <algorithm>
+
+#include "src/core/error.h"
+#include "src/nn/infiller_net.h"
+#include "src/nn/nn_common.h"
+#include "src/nn/nn_common_torch.h"
+
+namespace glamr::nn {
+namespace {
+
+constexpr const char* kFormat = "glamr-infiller-v1";
+
+}  // namespace
+
+Infiller::Infiller(const InfillerConfig& config, uint64_t seed) {
+  CheckInfillerConfig(config);
+  torch::manual_seed(seed);
+  impl_ = std::make_unique<Impl>(config);
+  impl_->net->eval();
+}
+
+Infiller::~Infiller() = default;
+Infiller::Infiller(Infiller&&) noexcept = default;
+Infiller& Infiller::operator=(Infiller&&) noexcept = default;
+
+const InfillerConfig& Infiller::config() const { return impl_->config; }
+const std::string& Infiller::metadata() const { return impl_->metadata; }
+
+int64_t Infiller::num_parameters() const {
+  int64_t n = 0;
+  for (const auto& p : impl_->net->parameters()) n += p.numel();
+  return n;
+}
+
+void Infiller::Save(const std::string& path, const std::string& metadata) const {
+  torch::serialize::OutputArchive archive;
+  archive.write("format", c10::IValue(std::string(kFormat)));
+  archive.write("config", c10::IValue(InfillerConfigToJson(impl_->config)));
+  archive.write("metadata", c10::IValue(metadata));
+  WriteModule(*impl_->net, "net.", &archive);
+  SaveArchive(archive, path);
+  impl_->metadata = metadata;
+}
+
+Infiller Infiller::Load(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  LoadArchive(path, &archive);
+  c10::IValue fmt;
+  if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
+    throw MakeError(path, ": not an infiller checkpoint (field 'format' is not '", kFormat, "')");
+  const InfillerConfig config = InfillerConfigFromJson(ReadArchiveString(archive, "config", path), path);
+  Infiller inf(config, 0);
+  ReadModule(archive, "net.", path, inf.impl_->net.get());
+  inf.impl_->metadata = ReadArchiveString(archive, "metadata", path);
+  inf.impl_->net->eval();
+  return inf;
+}
+
+InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
+                    const InfillOptions& options) {
+  const InfillerConfig& c = infiller.config();
+  const int T = static_cast<int>(pose_body.rows());
+  if (pose_body.cols() != 3 * kBodyJoints)
+    throw MakeError("Infill: pose_body has ", pose_body.cols(), " columns, expected ", 3 * kBodyJoints);
+  if (static_cast<int>(visible.size()) != T)
+    throw MakeError("Infill: visible has ", visible.size(), " entries for ", T, " frames");
+  if (options.num_samples < 1 && !options.prior_mean)
+    throw MakeError("Infill: num_samples ", options.num_samples, " must be at least 1");
+  const int N = options.prior_mean ? 1 : options.num_samples;
+  InfillResult result;
+  if (T == 0) {
+    result.samples.assign(N, Eigen::MatrixXd(0, pose_body.cols()));
+    return result;
+  }
+
+  // Occluded rows are replaced by zeros before anything reads them.
+  Eigen::MatrixXd clean = pose_body;
+  for (int t = 0; t < T; ++t)
+    if (!visible[t]) clean.row(t).setZero();
+  const torch::Tensor raw6d = ToTensor(AxisAngleRowsTo6D(clean));  // (T, 138)
+
+  const int W = c.window(), stride = c.infill;
+  // filled: (T + W, N, 138) so that the last window can run past the end; known: (N, T + W).
+  torch::Tensor filled = torch::zeros({T + W, N, kPose6D});
+  filled.narrow(0, 0, T).copy_(raw6d.unsqueeze(1).expand({T, N, kPose6D}));
+  torch::Tensor known = torch::zeros({N, T + W}, torch::kBool);
+  for (int t = 0; t < T; ++t)
+    if (visible[t]) known.narrow(1, t, 1).fill_(true);
+  std::vector<bool> done(visible.begin(), visible.end());
+
+  std::vector<NormalStream> noise;
+  for (int i = 0; i < N; ++i) noise.emplace_back(options.seed + static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ULL);
+
+  torch::NoGradGuard no_grad;
+  InfillerNetImpl& net = *infiller.impl().net;
+  net.eval();
+  for (int w0 = 0;; w0 += stride) {
+    // Frames this window writes: its infill span, plus its context for the first window
+    // and everything to the end for the last.
+    const int lo = w0 == 0 ? 0 : w0 + c.context;
+    int hi = std::min(T, w0 + c.context + c.infill);
+    const bool last = w0 + c.context + c.infill >= T;
+    if (last) hi = T;
+    if (lo >= T) break;
+    bool any_missing = false;
+    for (int t = lo; t < hi; ++t) any_missing |= !done[t];
+    if (any_missing) {
+      const torch::Tensor x = filled.narrow(0, w0, W);
+      const torch::Tensor vis = known.narrow(1, w0, W);
+      auto [memory, mask] = net.EncodeContext(x, vis);
+      GaussianParams prior = net.Prior(memory, mask);
+      torch::Tensor z = prior.mu;
+      if (!options.prior_mean) {
+        torch::Tensor eps = torch::empty({N, c.latent});
+        float* e = eps.data_ptr<float>();
+        for (int i = 0; i < N; ++i)
+          for (int k = 0; k < c.latent; ++k) e[i * c.latent + k] = static_cast<float>(noise[i].Next());
+        z = prior.mu + torch::exp(0.5 * prior.logvar) * eps;
+      }
+      const torch::Tensor out = net.Decode(z, memory, mask);  // (W, N, 138)
+      for (int t = lo; t < hi; ++t) {
+        if (options.keep_visible && visible[t]) continue;
+        filled[t].copy_(out[t - w0]);
+      }
+      ++result.windows_run;
+    }
+    for (int t = lo; t < hi; ++t) done[t] = true;
+    known.narrow(1, lo, hi - lo).fill_(true);
+    if (last) break;
+  }
+
+  for (int i = 0; i < N; ++i) {
+    Eigen::MatrixXd pose = SixDRowsToAxisAngle(ToEigen(filled.narrow(0, 0, T).select(1, i)));
+    for (int t = 0; t < T; ++t)
+      if (visible[t] && options.keep_visible) pose.row(t) = pose_body.row(t);
+    result.samples.push_back(std::move(pose));
+  }
+  return result;
+}
+
+}  // namespace glamr::nn

@@ -1,0 +1,82 @@
+// Stage II of GLAMR: the generative motion infiller (a Transformer CVAE, section 3.1 of the
+// paper). Given a body-pose sequence with occluded frames it produces complete sequences:
+// N samples from the learned prior, or the prior mean. Only the 69-d body pose theta is
+// infilled; root orientation and translation belong to the trajectory predictor.
+//
+// LibTorch stays behind the pimpl: this header needs only Eigen and the standard library.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace glamr::nn {
+
+// Network sizes and window layout. The defaults are sized to train on 2 CPU cores in about
+// an hour (see models/infiller.md); the authors' sizes are d_model 256, ff 512, latent 128.
+struct InfillerConfig {
+  int d_model = 128;
+  int heads = 4;
+  int feedforward = 256;
+  int latent = 64;
+  int encoder_layers = 2;    // context encoder
+  int posterior_layers = 2;  // q(z | X, C)
+  int prior_layers = 1;      // p(z | C)
+  int decoder_layers = 2;
+  int mlp_hidden1 = 256, mlp_hidden2 = 128;  // output MLP before the linear map to the pose
+  double dropout = 0.1;
+  // Window: `context` frames already infilled, `infill` frames to fill, `lookahead` raw frames.
+  int context = 10, infill = 30, lookahead = 10;
+
+  int window() const { return context + infill + lookahead; }
+};
+
+// A trained (or freshly initialised) infiller. Movable, not copyable.
+class Infiller {
+ public:
+  // Randomly initialised weights, deterministic in `seed`.
+  explicit Infiller(const InfillerConfig& config = {}, uint64_t seed = 0);
+  ~Infiller();
+  Infiller(Infiller&&) noexcept;
+  Infiller& operator=(Infiller&&) noexcept;
+
+  // Reads weights and configuration written by Save; throws naming the file when it is not
+  // an infiller checkpoint.
+  static Infiller Load(const std::string& path);
+  // Writes weights, configuration and `metadata` (free text, e.g. JSON) atomically.
+  void Save(const std::string& path, const std::string& metadata = "") const;
+
+  const InfillerConfig& config() const;
+  // Metadata stored with the weights ("" for a fresh network).
+  const std::string& metadata() const;
+  int64_t num_parameters() const;
+
+  struct Impl;
+  Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+struct InfillOptions {
+  int num_samples = 1;      // samples drawn from the prior, sample i with seed + i
+  bool prior_mean = false;  // use z = prior mean instead (one result, no randomness)
+  uint64_t seed = 0;
+  bool keep_visible = true;  // visible frames are copied from the input (the paper's choice)
+};
+
+struct InfillResult {
+  std::vector<Eigen::MatrixXd> samples;  // each T x 69 axis-angle body pose
+  int windows_run = 0;                   // network windows evaluated (those with occluded frames)
+};
+
+// Fills the frames where visible[t] is false. pose_body is T x 69 (axis-angle of joints
+// 1..23); occluded rows are ignored whatever they hold. Windows slide by config().infill
+// frames; each window's context is the previous window's output. Occlusions at the start or
+// the end are extrapolated. Deterministic in options.seed. Throws on mismatched sizes.
+InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
+                    const InfillOptions& options = {});
+
+}  // namespace glamr::nn

@@ -1,0 +1,62 @@
+// Training of the motion infiller (paper section 3.1): random 50-frame windows of real mocap,
+// a random contiguous occlusion after the context frames, loss = squared 6D pose error +
+// kl_weight * KL(q(z | X, C) || p(z | C)), Adam, gradient-norm clipping. Resumable from a
+// checkpoint; writes a CSV log and a PNG loss plot as it goes.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "src/motion/clip.h"
+#include "src/nn/infiller.h"
+
+namespace glamr::nn {
+
+struct InfillerTrainOptions {
+  InfillerConfig model;
+  int batch_size = 64;
+  int max_steps = 20000;
+  double time_limit_s = 0.0;  // stop after this much training time in total (0: no limit)
+  double lr = 1e-3;
+  int warmup_steps = 200;  // linear learning-rate warm-up (post-norm Transformers need it)
+  double kl_weight = 1e-3;
+  double grad_clip = 5.0;
+  int min_occlusion = 10, max_occlusion = 40;  // occlusion length, frames
+  // Probability that the occlusion may also cover the context frames, so the first window of
+  // a sequence that starts occluded is in the training distribution.
+  double start_occlusion_prob = 0.1;
+  bool mirror = true;  // left-right mirroring augmentation
+  uint64_t seed = 1;
+  int threads = 1;
+  int log_every = 25;         // train-loss rows in the CSV
+  int val_every = 250;        // validation (and checkpoint) interval, steps
+  int val_windows = 256;      // fixed, seeded validation windows
+  std::string out;            // final weights (the best validation checkpoint)
+  std::string work_dir;       // checkpoint.pt, log.csv, loss.png; default: out + ".train"
+  bool resume = true;         // continue from work_dir/checkpoint.pt when it exists
+  std::string sources_note;   // free text stored in the weights' metadata (data sources, licences)
+};
+
+struct InfillerTrainReport {
+  int steps = 0;
+  double train_seconds = 0.0;
+  double last_train_loss = 0.0;
+  double best_val_loss = 0.0;
+  int best_step = 0;
+  int train_windows_available = 0;  // distinct window starts in the training clips
+  std::string log_csv, plot_png, checkpoint;
+};
+
+// Trains on `train`, selects by the validation loss on `val` (a fixed seeded set of windows),
+// writes options.out. Clips shorter than one window are skipped; throws when none is left.
+// `log` receives one line per validation.
+InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const std::vector<MotionClip>& val,
+                                  const InfillerTrainOptions& options,
+                                  const std::function<void(const std::string&)>& log = {});
+
+// Left-right mirror of a T x 69 body pose (swap left/right joints, reflect across the
+// body's sagittal plane x = 0: (ax, ay, az) -> (ax, -ay, -az)).
+Eigen::MatrixXd MirrorPoseBody(const Eigen::MatrixXd& pose_body);
+
+}  // namespace glamr::nn

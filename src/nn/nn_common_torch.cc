@@ -1,0 +1,96 @@
+#include "src/nn/nn_common_torch.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "src/core/error.h"
+#include "src/core/fs.h"
+
+namespace glamr::nn {
+
+torch::Tensor FrameIndexCode(const torch::Tensor& frame_index, int64_t dim) {
+  if (dim <= 0 || dim % 2 != 0) throw MakeError("FrameIndexCode: dim ", dim, " must be positive and even");
+  const torch::Tensor k = torch::arange(dim / 2, torch::kFloat32);
+  const torch::Tensor w = torch::exp(k * (-2.0 * std::log(10000.0) / static_cast<double>(dim)));
+  const torch::Tensor a = frame_index.to(torch::kFloat32).unsqueeze(-1) * w;  // (..., dim/2)
+  return torch::stack({torch::sin(a), torch::cos(a)}, -1).flatten(-2);         // interleaved
+}
+
+torch::Tensor SixDToMatrix(const torch::Tensor& d6) {
+  const torch::Tensor a1 = d6.narrow(-1, 0, 3), a2 = d6.narrow(-1, 3, 3);
+  const torch::Tensor b1 = torch::nn::functional::normalize(a1, torch::nn::functional::NormalizeFuncOptions().dim(-1));
+  torch::Tensor b2 = a2 - (b1 * a2).sum(-1, true) * b1;
+  b2 = torch::nn::functional::normalize(b2, torch::nn::functional::NormalizeFuncOptions().dim(-1));
+  const torch::Tensor b3 = torch::cross(b1, b2, -1);
+  return torch::stack({b1, b2, b3}, -1);  // columns
+}
+
+torch::Tensor MatrixTo6D(const torch::Tensor& R) {
+  return torch::cat({R.select(-1, 0), R.select(-1, 1)}, -1);
+}
+
+torch::Tensor GaussianKl(const torch::Tensor& mu_q, const torch::Tensor& logvar_q, const torch::Tensor& mu_p,
+                         const torch::Tensor& logvar_p) {
+  const torch::Tensor d = mu_q - mu_p;
+  return (0.5 * (logvar_p - logvar_q + (torch::exp(logvar_q) + d * d) * torch::exp(-logvar_p) - 1.0)).sum(-1);
+}
+
+torch::Tensor ToTensor(const Eigen::MatrixXd& m) {
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> f = m.cast<float>();
+  return torch::from_blob(const_cast<float*>(f.data()), {f.rows(), f.cols()}, torch::kFloat32).clone();
+}
+
+Eigen::MatrixXd ToEigen(const torch::Tensor& t) {
+  if (t.dim() != 2) throw MakeError("ToEigen: expected a 2-D tensor, got ", t.dim(), " dimensions");
+  const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
+  Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> m(c.data_ptr<float>(), c.size(0),
+                                                                                           c.size(1));
+  return m.cast<double>();
+}
+
+void SaveArchive(torch::serialize::OutputArchive& archive, const std::string& path) {
+  std::ostringstream os;
+  archive.save_to(os);
+  AtomicWriteFile(path, os.str());
+}
+
+void LoadArchive(const std::string& path, torch::serialize::InputArchive* archive) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  try {
+    archive->load_from(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  } catch (const c10::Error& e) {
+    throw MakeError(path, ": not a readable torch archive (", e.what_without_backtrace(), ")");
+  }
+}
+
+std::string ReadArchiveString(torch::serialize::InputArchive& archive, const std::string& key, const std::string& path) {
+  c10::IValue v;
+  if (!archive.try_read(key, v) || !v.isString()) throw MakeError(path, ": field '", key, "' is missing or not a string");
+  return v.toStringRef();
+}
+
+void WriteModule(const torch::nn::Module& module, const std::string& prefix, torch::serialize::OutputArchive* archive) {
+  for (const auto& p : module.named_parameters()) archive->write(prefix + p.key(), p.value().detach());
+  for (const auto& b : module.named_buffers()) archive->write(prefix + b.key(), b.value().detach(), /*is_buffer=*/true);
+}
+
+void ReadModule(torch::serialize::InputArchive& archive, const std::string& prefix, const std::string& path,
+                torch::nn::Module* module) {
+  torch::NoGradGuard no_grad;
+  auto load = [&](const std::string& key, torch::Tensor& dst, bool is_buffer) {
+    torch::Tensor src;
+    if (!archive.try_read(prefix + key, src, is_buffer))
+      throw MakeError(path, ": tensor '", prefix + key, "' is missing (checkpoint of another network or size?)");
+    if (src.sizes() != dst.sizes()) {
+      std::ostringstream a, b;
+      a << src.sizes();
+      b << dst.sizes();
+      throw MakeError(path, ": tensor '", prefix + key, "' has shape ", a.str(), ", the network expects ", b.str());
+    }
+    dst.copy_(src);
+  };
+  for (auto& p : module->named_parameters()) load(p.key(), p.value(), false);
+  for (auto& b : module->named_buffers()) load(b.key(), b.value(), true);
+}
+
+}  // namespace glamr::nn

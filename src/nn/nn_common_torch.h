@@ -1,0 +1,41 @@
+// LibTorch helpers shared by the networks of src/nn. Internal: include it only from
+// src/nn/*.cc, never from a public header (other modules do not see LibTorch).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+
+namespace glamr::nn {
+
+// Sinusoidal code (base 10000) of frame indices: (...) -> (..., dim), interleaved sin/cos as
+// FrameIndexEncoding in nn_common.h. dim must be even.
+torch::Tensor FrameIndexCode(const torch::Tensor& frame_index, int64_t dim);
+
+// 6D rotation features (c0, c1) <-> rotation matrices: (..., 6) <-> (..., 3, 3).
+torch::Tensor SixDToMatrix(const torch::Tensor& d6);
+torch::Tensor MatrixTo6D(const torch::Tensor& R);
+
+// KL(q || p) of diagonal Gaussians given by mean and log-variance, summed over the last dim.
+torch::Tensor GaussianKl(const torch::Tensor& mu_q, const torch::Tensor& logvar_q, const torch::Tensor& mu_p,
+                         const torch::Tensor& logvar_p);
+
+// Row-major float32 copy of an Eigen matrix (rows x cols), and back (a 2-D tensor).
+torch::Tensor ToTensor(const Eigen::MatrixXd& m);
+Eigen::MatrixXd ToEigen(const torch::Tensor& t);
+
+// Archives on disk: written atomically; reading throws glamr::Error naming the path.
+void SaveArchive(torch::serialize::OutputArchive& archive, const std::string& path);
+void LoadArchive(const std::string& path, torch::serialize::InputArchive* archive);
+// A string field of an archive; throws naming path and key when absent or not a string.
+std::string ReadArchiveString(torch::serialize::InputArchive& archive, const std::string& key,
+                              const std::string& path);
+// Copies every parameter and buffer of `module` into / out of `archive` under `prefix`.
+void WriteModule(const torch::nn::Module& module, const std::string& prefix, torch::serialize::OutputArchive* archive);
+// Throws naming the path and the tensor when one is missing or has another shape.
+void ReadModule(torch::serialize::InputArchive& archive, const std::string& prefix, const std::string& path,
+                torch::nn::Module* module);
+
+}  // namespace glamr::nn
