@@ -1,6 +1,6 @@
 #include "eval/procrustes.h"
 
-#include <Eigen/SVD>
+#include <Eigen/Dense>
 
 #include "src/core/error.h"
 
