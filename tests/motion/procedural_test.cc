@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "src/body/default_body.h"
+#include "src/core/error.h"
 #include "src/core/rotation.h"
 #include "src/motion/clip_io.h"
 #include "src/motion/foot_ground.h"
@@ -75,8 +76,9 @@ TEST(Procedural, JogIsFasterWithFlight) {
   o.duration_s = 6;
   o.gait = "jog";
   const MotionClip c = ProceduralMotion(o);
-  const double speed = (c.trans.row(c.num_frames() - 1).head(2) - c.trans.row(0).head(2)).norm() / c.duration_s();
-  EXPECT_GT(speed, 1.8);
+  double dist = 0;
+  for (int t = 1; t < c.num_frames(); ++t) dist += (c.trans.row(t).head(2) - c.trans.row(t - 1).head(2)).norm();
+  EXPECT_GT(dist / c.duration_s(), 1.8);
   const FootGround feet(DefaultBodyModel());
   const Eigen::VectorXd z = feet.LowestZ(c);
   EXPECT_GT(z.maxCoeff(), 0.02);   // both feet leave the ground
