@@ -1,0 +1,249 @@
+#include "src/motion/import.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "src/core/error.h"
+#include "src/core/fs.h"
+#include "src/core/npy.h"
+#include "src/core/progress.h"
+#include "src/motion/amass.h"
+#include "src/motion/asf_amc.h"
+#include "src/motion/bvh.h"
+#include "src/body/default_body.h"
+#include "src/motion/foot_ground.h"
+
+namespace glamr {
+namespace fs = std::filesystem;
+
+namespace {
+
+bool EndsWith(const std::string& s, const std::string& e) { return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0; }
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string KindOf(const std::string& name) {
+  const std::string n = Lower(name);
+  if (EndsWith(n, ".bvh") || EndsWith(n, ".bvh.gz")) return "bvh";
+  if (EndsWith(n, ".amc") || EndsWith(n, ".amc.gz")) return "amc";
+  if (EndsWith(n, ".npz")) return "amass";
+  return "";
+}
+
+std::string StripExt(const std::string& rel) {
+  std::string s = rel;
+  for (const char* e : {".gz", ".bvh", ".amc", ".npz", ".BVH", ".AMC"})
+    if (EndsWith(s, e)) s.resize(s.size() - std::string(e).size());
+  return s;
+}
+
+std::string PairAsf(const fs::path& amc) {
+  std::vector<fs::path> asfs;
+  for (const auto& e : fs::directory_iterator(amc.parent_path())) {
+    const std::string n = Lower(e.path().filename().string());
+    if (e.is_regular_file() && (EndsWith(n, ".asf") || EndsWith(n, ".asf.gz"))) asfs.push_back(e.path());
+  }
+  std::sort(asfs.begin(), asfs.end());
+  if (asfs.size() == 1) return asfs[0].string();
+  const std::string stem = amc.filename().string();
+  std::string best;
+  size_t best_len = 0;
+  for (const fs::path& a : asfs) {
+    std::string s = a.filename().string();
+    for (const char* e : {".gz", ".asf", ".ASF"})
+      if (EndsWith(s, e)) s.resize(s.size() - std::string(e).size());
+    if (s.size() > best_len && stem.compare(0, s.size(), s) == 0) {
+      best = a.string();
+      best_len = s.size();
+    }
+  }
+  // No match: point at the skeleton the AMC would need, so the reader reports it missing.
+  return best.empty() ? (amc.parent_path() / (StripExt(stem) + ".asf")).string() : best;
+}
+
+}  // namespace
+
+std::vector<MotionSourceFile> FindMotionFiles(const std::vector<std::string>& sources) {
+  std::vector<MotionSourceFile> out;
+  for (const std::string& src : sources) {
+    const fs::path root(src);
+    if (!fs::exists(root)) throw MakeError(src, ": no such file or folder");
+    if (fs::is_regular_file(root)) {
+      MotionSourceFile f{root.string(), root.filename().string(), KindOf(root.filename().string()), ""};
+      if (f.kind.empty()) throw MakeError(src, ": not a motion file (.bvh, .bvh.gz, .amc, .amc.gz or AMASS .npz)");
+      if (f.kind == "amc") f.asf = PairAsf(root);
+      out.push_back(f);
+      continue;
+    }
+    std::string prefix = fs::weakly_canonical(root).filename().string();
+    std::vector<MotionSourceFile> found;
+    for (const auto& e : fs::recursive_directory_iterator(root)) {
+      if (!e.is_regular_file()) continue;
+      const std::string kind = KindOf(e.path().filename().string());
+      if (kind.empty()) continue;
+      MotionSourceFile f{e.path().string(), prefix + "/" + fs::relative(e.path(), root).generic_string(), kind, ""};
+      if (kind == "amc") f.asf = PairAsf(e.path());
+      found.push_back(f);
+    }
+    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.rel < b.rel; });
+    out.insert(out.end(), found.begin(), found.end());
+  }
+  return out;
+}
+
+std::string SourceGroup(const std::string& rel) {
+  std::vector<std::string> parts;
+  std::stringstream ss(rel);
+  for (std::string p; std::getline(ss, p, '/');) parts.push_back(p);
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    const std::string l = Lower(parts[i]);
+    if (l == "cmu" && i + 2 < parts.size()) return "cmu/" + parts[i + 1];
+    if (l == "hdm05" || l == "bandai") return l;
+  }
+  return parts.size() > 2 ? parts[1] : (parts.empty() ? "" : parts[0]);
+}
+
+std::string SourceLicence(const std::string& rel) {
+  const std::string g = SourceGroup(rel);
+  if (g.rfind("cmu/", 0) == 0) return "CMU";
+  if (g == "hdm05") return "CC-BY-SA-3.0";
+  if (g == "bandai") return "CC-BY-NC-4.0";
+  return "unknown";
+}
+
+RetargetResult ImportMotionFile(const MotionSourceFile& f, const SkeletonMapping* user, double fps) {
+  const std::string name = StripExt(f.rel);
+  RetargetResult r;
+  if (f.kind == "amass") {
+    r.clip = ReadAmassNpz(f.path, fps);
+    r.quality.frames = r.clip.num_frames();
+    const FootGround feet(DefaultBodyModel());
+    r.quality.foot_median_abs_m = MedianAbs(feet.LowestZ(r.clip));
+  } else {
+    const SourceMotion m = f.kind == "bvh" ? ReadBvh(f.path) : ReadAsfAmc(f.asf, f.path);
+    const SkeletonMapping& map = user ? *user : DetectMapping(m);
+    RetargetOptions o;
+    o.fps = fps;
+    r = Retarget(m, map, o);
+    if (SourceGroup(f.rel) == "hdm05" && !user) r.clip.skeleton = "hdm05";
+  }
+  r.clip.name = name;
+  r.clip.source = f.rel;
+  r.clip.licence = SourceLicence(f.rel);
+  return r;
+}
+
+int ImportSummary::failures() const {
+  int n = 0;
+  for (const ImportedClip& c : clips) n += !c.error.empty();
+  return n;
+}
+
+ImportSummary ImportMotionLibrary(const ImportOptions& o) {
+  if (o.out_dir.empty()) throw Error("motion import: give --out DIR");
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<MotionSourceFile> files = FindMotionFiles(o.sources);
+  if (files.empty()) throw MakeError("motion import: no motion files (.bvh, .amc, AMASS .npz) under the given sources");
+  SkeletonMapping user;
+  const bool have_user = !o.mapping_yaml.empty();
+  if (have_user) user = LoadMappingYaml(o.mapping_yaml);
+  fs::create_directories(o.out_dir);
+  ImportSummary s;
+  std::vector<LibraryEntry> entries;
+  Progress progress("motion import", static_cast<int64_t>(files.size()), o.verbose);
+  for (const MotionSourceFile& f : files) {
+    ImportedClip ic;
+    ic.name = StripExt(f.rel);
+    ic.group = SourceGroup(f.rel);
+    ic.source = f.rel;
+    try {
+      RetargetResult r = ImportMotionFile(f, have_user ? &user : nullptr, o.fps);
+      if (r.clip.licence == "unknown" && !o.licence.empty()) r.clip.licence = o.licence;
+      const LibraryEntry e = WriteLibraryClip(o.out_dir, r.clip, o.split);
+      entries.push_back(e);
+      ic.licence = r.clip.licence;
+      ic.skeleton = r.clip.skeleton;
+      ic.split = e.split;
+      ic.frames = r.clip.num_frames();
+      ic.quality = r.quality;
+    } catch (const std::exception& ex) {
+      ic.error = ex.what();
+      std::fprintf(stderr, "glamr: motion import: FAILED %s: %s\n", f.rel.c_str(), ex.what());
+    }
+    if (o.verbose) {
+      int worst = 0;
+      for (int j = 1; j < kNumJoints; ++j)
+        if (ic.quality.bone_mean_by_joint_deg[j] > ic.quality.bone_mean_by_joint_deg[worst]) worst = j;
+      if (ic.error.empty())
+        std::printf("%-50s %-10s %6d frames  bones %2d mean %5.2f p95 %5.2f max %6.2f deg (worst %s %.1f)  foot |z| %5.1f mm  leg x%.4f  %s\n",
+                    ic.name.c_str(), ic.skeleton.c_str(), ic.frames, ic.quality.bones, ic.quality.bone_mean_deg,
+                    ic.quality.bone_p95_deg, ic.quality.bone_max_deg, kSmplJointNames[worst], ic.quality.bone_mean_by_joint_deg[worst],
+                    1000 * ic.quality.foot_median_abs_m, ic.quality.leg_scale, ic.split.c_str());
+      else
+        std::printf("%-60s FAILED: %s\n", ic.name.c_str(), ic.error.c_str());
+    }
+    s.clips.push_back(ic);
+    progress.Advance();
+  }
+  progress.Finish();
+  WriteLibraryIndex(o.out_dir, entries, o.split.seed);
+  std::ostringstream tsv;
+  tsv << "name\tgroup\tskeleton\tlicence\tsplit\tframes\tbones\tbone_mean_deg\tbone_p95_deg\tbone_max_deg\tfoot_median_abs_m\tleg_scale\terror\n";
+  for (const ImportedClip& c : s.clips)
+    tsv << c.name << '\t' << c.group << '\t' << c.skeleton << '\t' << c.licence << '\t' << c.split << '\t' << c.frames << '\t'
+        << c.quality.bones << '\t' << c.quality.bone_mean_deg << '\t' << c.quality.bone_p95_deg << '\t' << c.quality.bone_max_deg
+        << '\t' << c.quality.foot_median_abs_m << '\t' << c.quality.leg_scale << '\t' << c.error << '\n';
+  AtomicWriteFile((fs::path(o.out_dir) / "quality.tsv").string(), tsv.str());
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return s;
+}
+
+void PrintImportSummary(const ImportSummary& s) {
+  struct Acc {
+    int clips = 0, failed = 0, over = 0;
+    int64_t frames = 0;
+    double bone_sum = 0, bone_w = 0, p95_max = 0;
+    std::vector<double> p95, foot;
+  };
+  std::map<std::string, Acc> by;
+  int64_t frames = 0;
+  for (const ImportedClip& c : s.clips) {
+    Acc& a = by[c.group];
+    if (!c.error.empty()) {
+      ++a.failed;
+      continue;
+    }
+    ++a.clips;
+    a.frames += c.frames;
+    frames += c.frames;
+    a.bone_sum += c.quality.bone_mean_deg * c.frames;
+    a.bone_w += c.frames;
+    a.p95.push_back(c.quality.bone_p95_deg);
+    a.foot.push_back(c.quality.foot_median_abs_m);
+    a.over += c.quality.bone_mean_deg >= 5 || c.quality.bone_p95_deg >= 12 || c.quality.foot_median_abs_m >= 0.03;
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  auto maxv = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+  std::printf("%-12s %6s %8s %9s %6s %10s %10s %10s %11s %11s %7s\n", "source", "clips", "minutes", "frames", "failed",
+              "bone mean", "p95 median", "p95 max", "foot |z| med", "foot |z| max", "over");
+  for (const auto& [g, a] : by)
+    std::printf("%-12s %6d %8.1f %9lld %6d %9.2f° %9.2f° %9.2f° %9.1f mm %9.1f mm %7d\n", g.c_str(), a.clips, a.frames / 30.0 / 60.0,
+                static_cast<long long>(a.frames), a.failed, a.bone_w > 0 ? a.bone_sum / a.bone_w : 0.0, median(a.p95), maxv(a.p95),
+                1000 * median(a.foot), 1000 * maxv(a.foot), a.over);
+  std::printf("total: %zu clips (%d failed), %.1f minutes, %lld frames at 30 fps, %.1f s, %.0f output frames/s\n", s.clips.size(),
+              s.failures(), frames / 30.0 / 60.0, static_cast<long long>(frames), s.seconds, s.seconds > 0 ? frames / s.seconds : 0.0);
+  std::printf("('over': clips with bone mean >= 5 deg, p95 >= 12 deg or foot median |z| >= 3 cm)\n");
+}
+
+}  // namespace glamr

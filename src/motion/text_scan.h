@@ -1,0 +1,86 @@
+// A small line-aware scanner for the text mocap formats: tokens with their line numbers and
+// numbers parsed strictly (a token that is not entirely a number is an error).
+#pragma once
+
+#include <cstdlib>
+#include <string>
+#include <string_view>
+
+#include "src/core/error.h"
+
+namespace glamr {
+
+class TextScan {
+ public:
+  TextScan(const std::string& text, std::string where) : s_(text), where_(std::move(where)) {}
+  // Next whitespace-separated token on any line ("" at the end of the text).
+  std::string_view Token() {
+    SkipSpace(true);
+    return Word();
+  }
+  // Next token on the current line only ("" at the end of the line).
+  std::string_view TokenOnLine() {
+    SkipSpace(false);
+    return Word();
+  }
+  // Moves past the end of the current line.
+  void NextLine() {
+    while (i_ < s_.size() && s_[i_] != '\n') ++i_;
+    if (i_ < s_.size()) {
+      ++i_;
+      ++line_;
+    }
+  }
+  bool AtEnd() {
+    SkipSpace(true);
+    return i_ >= s_.size();
+  }
+  // Whether only blanks remain on the current line.
+  bool LineDone() {
+    SkipSpace(false);
+    return i_ >= s_.size() || s_[i_] == '\n';
+  }
+  int line() const { return line_; }
+  const std::string& where() const { return where_; }
+  std::string At() const { return where_ + ":" + std::to_string(line_); }
+  double Number(std::string_view tok, const char* what) const {
+    if (tok.empty()) throw MakeError(At(), ": expected ", what, ", found the end of the ", i_ >= s_.size() ? "file" : "line");
+    char buf[64];
+    if (tok.size() >= sizeof(buf)) throw MakeError(At(), ": '", tok, "' is not a number (", what, ")");
+    tok.copy(buf, tok.size());
+    buf[tok.size()] = 0;
+    char* end = nullptr;
+    const double v = std::strtod(buf, &end);
+    if (end != buf + tok.size() || !(v == v)) throw MakeError(At(), ": '", tok, "' is not a number (", what, ")");
+    return v;
+  }
+
+ private:
+  void SkipSpace(bool cross_lines) {
+    while (i_ < s_.size()) {
+      const char c = s_[i_];
+      if (c == '\n') {
+        if (!cross_lines) return;
+        ++line_;
+      } else if (c != ' ' && c != '\t' && c != '\r' && c != '\f' && c != '\v') {
+        return;
+      }
+      ++i_;
+    }
+  }
+  std::string_view Word() {
+    const size_t b = i_;
+    while (i_ < s_.size()) {
+      const char c = s_[i_];
+      if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v') break;
+      ++i_;
+    }
+    return std::string_view(s_).substr(b, i_ - b);
+  }
+  const std::string& s_;
+  std::string where_;
+  size_t i_ = 0;
+  int line_ = 1;
+};
+
+}  // namespace glamr
