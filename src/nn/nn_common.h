@@ -24,6 +24,9 @@ Eigen::MatrixXd FrameIndexEncoding(const std::vector<double>& frame_index, int d
 
 namespace glamr::nn {
 
+// Threads LibTorch may use for the networks of this process (intra-op).
+void SetNumThreads(int threads);
+
 // Standard normal numbers from a seed, identical on every platform (SplitMix64 and
 // Box-Muller; std::normal_distribution differs between standard libraries).
 class NormalStream {

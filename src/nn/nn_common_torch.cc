@@ -5,6 +5,7 @@
 
 #include "src/core/error.h"
 #include "src/core/fs.h"
+#include "src/nn/nn_common.h"
 
 namespace glamr::nn {
 
@@ -91,6 +92,15 @@ void ReadModule(torch::serialize::InputArchive& archive, const std::string& pref
   };
   for (auto& p : module->named_parameters()) load(p.key(), p.value(), false);
   for (auto& b : module->named_buffers()) load(b.key(), b.value(), true);
+}
+
+}  // namespace glamr::nn
+
+namespace glamr::nn {
+
+void SetNumThreads(int threads) {
+  if (threads < 1) throw MakeError("SetNumThreads: ", threads, " threads");
+  torch::set_num_threads(threads);
 }
 
 }  // namespace glamr::nn

@@ -1,0 +1,229 @@
+#include "src/nn/infiller.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "src/core/error.h"
+#include "src/nn/infiller_train.h"
+#include "src/nn/nn_common.h"
+#include "tests/test_util.h"
+
+namespace glamr::nn {
+namespace {
+
+InfillerConfig TinyConfig() {
+  InfillerConfig c;
+  c.d_model = 32;
+  c.heads = 2;
+  c.feedforward = 64;
+  c.latent = 8;
+  c.mlp_hidden1 = 64;
+  c.mlp_hidden2 = 32;
+  return c;
+}
+
+// A smooth synthetic "motion": every pose number is a slow sinusoid, phase set by `seed`.
+MotionClip SyntheticClip(int frames, int seed) {
+  MotionClip c;
+  c.name = "synthetic_" + std::to_string(seed);
+  c.trans = Eigen::MatrixXd::Zero(frames, 3);
+  c.root_orient = Eigen::MatrixXd::Zero(frames, 3);
+  c.pose_body.resize(frames, 69);
+  for (int t = 0; t < frames; ++t)
+    for (int k = 0; k < 69; ++k)
+      c.pose_body(t, k) = 0.4 * std::sin(0.05 * (1 + k % 5) * t + 0.7 * k + seed) + 0.1 * std::cos(0.013 * k * t);
+  return c;
+}
+
+std::vector<bool> GapMask(int frames, int start, int len) {
+  std::vector<bool> v(frames, true);
+  for (int t = start; t < std::min(frames, start + len); ++t) v[t] = false;
+  return v;
+}
+
+TEST(NnCommon, SixDRoundTripAndTimeCode) {
+  const MotionClip clip = SyntheticClip(7, 3);
+  const Eigen::MatrixXd d6 = AxisAngleRowsTo6D(clip.pose_body);
+  ASSERT_EQ(d6.cols(), 138);
+  EXPECT_LT((SixDRowsToAxisAngle(d6) - clip.pose_body).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_THROW(AxisAngleRowsTo6D(Eigen::MatrixXd::Zero(2, 4)), Error);
+  const Eigen::MatrixXd code = FrameIndexEncoding({0.0, 3.0}, 8);
+  EXPECT_DOUBLE_EQ(code(0, 0), 0.0);
+  EXPECT_DOUBLE_EQ(code(0, 1), 1.0);
+  EXPECT_NEAR(code(1, 0), std::sin(3.0), 1e-12);
+  EXPECT_NEAR(code(1, 2), std::sin(3.0 * std::pow(10000.0, -2.0 / 8)), 1e-12);
+  EXPECT_THROW(FrameIndexEncoding({0.0}, 3), Error);
+}
+
+TEST(NnCommon, NormalStreamIsSeededAndStandard) {
+  NormalStream a(5), b(5), c(6);
+  double sum = 0, sq = 0;
+  bool differs = false;
+  for (int i = 0; i < 20000; ++i) {
+    const double x = a.Next();
+    EXPECT_EQ(x, b.Next());
+    differs |= x != c.Next();
+    sum += x;
+    sq += x * x;
+  }
+  EXPECT_TRUE(differs);
+  EXPECT_NEAR(sum / 20000, 0.0, 0.03);
+  EXPECT_NEAR(sq / 20000, 1.0, 0.05);
+}
+
+TEST(Infiller, ShapesVisibleFramesAndDeterminism) {
+  const Infiller inf(TinyConfig(), 1);
+  const MotionClip clip = SyntheticClip(137, 0);
+  const std::vector<bool> vis = GapMask(137, 20, 60);
+  InfillOptions opt;
+  opt.num_samples = 3;
+  opt.seed = 11;
+  const InfillResult r = Infill(inf, clip.pose_body, vis, opt);
+  ASSERT_EQ(r.samples.size(), 3u);
+  EXPECT_GT(r.windows_run, 0);
+  for (const Eigen::MatrixXd& s : r.samples) {
+    ASSERT_EQ(s.rows(), 137);
+    ASSERT_EQ(s.cols(), 69);
+    EXPECT_TRUE(s.allFinite());
+    for (int t = 0; t < 137; ++t) {
+      if (vis[t]) EXPECT_EQ(s.row(t), clip.pose_body.row(t)) << "visible frame " << t << " changed";
+    }
+  }
+  // Samples differ from each other in the gap; the same seed reproduces them exactly.
+  EXPECT_GT((r.samples[0].row(50) - r.samples[1].row(50)).norm(), 1e-6);
+  const InfillResult again = Infill(inf, clip.pose_body, vis, opt);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(again.samples[i], r.samples[i]);
+  opt.seed = 12;
+  EXPECT_NE(Infill(inf, clip.pose_body, vis, opt).samples[0], r.samples[0]);
+  opt.prior_mean = true;
+  const InfillResult mean = Infill(inf, clip.pose_body, vis, opt);
+  EXPECT_EQ(mean.samples.size(), 1u);
+  opt.seed = 99;
+  EXPECT_EQ(Infill(inf, clip.pose_body, vis, opt).samples[0], mean.samples[0]);
+}
+
+TEST(Infiller, OccludedInputFramesChangeNothing) {
+  const Infiller inf(TinyConfig(), 2);
+  const MotionClip clip = SyntheticClip(120, 1);
+  const std::vector<bool> vis = GapMask(120, 35, 40);
+  Eigen::MatrixXd garbage = clip.pose_body;
+  for (int t = 35; t < 75; ++t) garbage.row(t).setConstant(1.5 + 0.01 * t);
+  InfillOptions opt;
+  opt.num_samples = 2;
+  const InfillResult a = Infill(inf, clip.pose_body, vis, opt);
+  const InfillResult b = Infill(inf, garbage, vis, opt);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(a.samples[i], b.samples[i]);
+}
+
+TEST(Infiller, StartEndAndFullOcclusionExtrapolate) {
+  const Infiller inf(TinyConfig(), 3);
+  const MotionClip clip = SyntheticClip(95, 2);
+  std::vector<bool> vis(95, true);
+  for (int t = 0; t < 25; ++t) vis[t] = false;
+  for (int t = 80; t < 95; ++t) vis[t] = false;
+  const InfillResult r = Infill(inf, clip.pose_body, vis, {});
+  ASSERT_EQ(r.samples.size(), 1u);
+  EXPECT_TRUE(r.samples[0].allFinite());
+  const InfillResult none = Infill(inf, clip.pose_body, std::vector<bool>(95, false), {});
+  EXPECT_TRUE(none.samples[0].allFinite());
+  // Nothing occluded: no window needs the network and the input comes back unchanged.
+  const InfillResult all = Infill(inf, clip.pose_body, std::vector<bool>(95, true), {});
+  EXPECT_EQ(all.windows_run, 0);
+  EXPECT_EQ(all.samples[0], clip.pose_body);
+  EXPECT_THROW(Infill(inf, clip.pose_body, std::vector<bool>(94, true), {}), Error);
+  EXPECT_THROW(Infill(inf, Eigen::MatrixXd::Zero(5, 68), std::vector<bool>(5, true), {}), Error);
+}
+
+TEST(Infiller, SaveLoadRoundTrip) {
+  const std::string dir = test::TempDir("infiller_io");
+  const Infiller inf(TinyConfig(), 4);
+  const std::string path = dir + "/m.pt";
+  inf.Save(path, "{\"note\":\"x\"}");
+  const Infiller back = Infiller::Load(path);
+  EXPECT_EQ(back.config().d_model, 32);
+  EXPECT_EQ(back.metadata(), "{\"note\":\"x\"}");
+  EXPECT_EQ(back.num_parameters(), inf.num_parameters());
+  const MotionClip clip = SyntheticClip(70, 5);
+  const std::vector<bool> vis = GapMask(70, 12, 30);
+  InfillOptions opt;
+  opt.num_samples = 2;
+  const InfillResult a = Infill(inf, clip.pose_body, vis, opt), b = Infill(back, clip.pose_body, vis, opt);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(a.samples[i], b.samples[i]);
+  std::ofstream(dir + "/bad.pt") << "not a checkpoint";
+  EXPECT_THROW(Infiller::Load(dir + "/bad.pt"), Error);
+  EXPECT_THROW(Infiller::Load(dir + "/missing.pt"), Error);
+}
+
+TEST(Infiller, MirrorIsAnInvolution) {
+  const MotionClip clip = SyntheticClip(9, 6);
+  const Eigen::MatrixXd m = MirrorPoseBody(clip.pose_body);
+  EXPECT_GT((m - clip.pose_body).norm(), 1e-3);
+  EXPECT_LT((MirrorPoseBody(m) - clip.pose_body).norm(), 1e-15);
+  // L_hip (body joint 1, columns 0..2) takes R_hip's rotation reflected.
+  EXPECT_DOUBLE_EQ(m(3, 0), clip.pose_body(3, 3));
+  EXPECT_DOUBLE_EQ(m(3, 1), -clip.pose_body(3, 4));
+}
+
+// Mean squared axis-angle error on the selected frames.
+double FrameError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const std::vector<bool>& vis, bool on_visible) {
+  double e = 0;
+  int n = 0;
+  for (int t = 0; t < a.rows(); ++t)
+    if (vis[t] == on_visible) {
+      e += (a.row(t) - b.row(t)).squaredNorm();
+      ++n;
+    }
+  return e / n;
+}
+
+TEST(InfillerTrain, LossFallsResumesAndReproducesVisibleFrames) {
+  const std::string dir = test::TempDir("infiller_train");
+  std::vector<MotionClip> train, val;
+  for (int i = 0; i < 6; ++i) train.push_back(SyntheticClip(120, i));
+  val.push_back(SyntheticClip(120, 10));
+  InfillerTrainOptions o;
+  o.model = TinyConfig();
+  o.model.dropout = 0.0;
+  o.batch_size = 16;
+  o.max_steps = 60;
+  o.val_every = 30;
+  o.log_every = 10;
+  o.val_windows = 32;
+  o.warmup_steps = 10;
+  o.lr = 2e-3;
+  o.out = dir + "/inf.pt";
+  o.seed = 3;
+  std::vector<std::string> lines;
+  const InfillerTrainReport r1 = TrainInfiller(train, val, o, [&](const std::string& s) { lines.push_back(s); });
+  EXPECT_EQ(r1.steps, 60);
+  EXPECT_TRUE(std::filesystem::exists(r1.log_csv));
+  EXPECT_TRUE(std::filesystem::exists(r1.plot_png));
+  EXPECT_TRUE(std::filesystem::exists(o.out));
+  // Resume from the checkpoint and continue to 240 steps.
+  o.max_steps = 240;
+  lines.clear();
+  const InfillerTrainReport r2 = TrainInfiller(train, val, o, [&](const std::string& s) { lines.push_back(s); });
+  ASSERT_FALSE(lines.empty());
+  EXPECT_NE(lines.front().find("resumed"), std::string::npos) << lines.front();
+  EXPECT_EQ(r2.steps, 240);
+  EXPECT_LT(r2.best_val_loss, 0.5 * r1.best_val_loss) << "validation loss did not fall";
+  EXPECT_LT(r2.last_train_loss, r1.last_train_loss);
+
+  // The trained network reproduces visible frames even when asked to rewrite them, far
+  // better than an untrained one.
+  const Infiller trained = Infiller::Load(o.out), fresh(o.model, 3);
+  const MotionClip clip = SyntheticClip(110, 20);
+  const std::vector<bool> vis = GapMask(110, 40, 20);
+  InfillOptions io;
+  io.prior_mean = true;
+  io.keep_visible = false;
+  const double err_trained = FrameError(Infill(trained, clip.pose_body, vis, io).samples[0], clip.pose_body, vis, true);
+  const double err_fresh = FrameError(Infill(fresh, clip.pose_body, vis, io).samples[0], clip.pose_body, vis, true);
+  EXPECT_LT(err_trained, 0.25 * err_fresh) << err_trained << " vs " << err_fresh;
+}
+
+}  // namespace
+}  // namespace glamr::nn
