@@ -234,6 +234,7 @@ RetargetResult Retarget(const SourceMotion& src_in, const SkeletonMapping& map, 
   const BodyModel& body = o.body ? *o.body : DefaultBodyModel();
   SourceMotion src = src_in;
   if (map.drop_first_frame) DropFirstFrames(&src, 1);
+  TrimBlankFrames(&src);
   src = ResampleSource(src, o.fps);
   const int T = src.num_frames(), NJ = src.num_joints();
   if (T == 0) throw MakeError(src.file, ": no frames to retarget");

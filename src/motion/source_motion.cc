@@ -52,6 +52,26 @@ void DropFirstFrames(SourceMotion* m, int n) {
   m->local_trans = m->local_trans.bottomRows(T).eval();
 }
 
+int TrimBlankFrames(SourceMotion* m) {
+  const int T = m->num_frames(), J = m->num_joints();
+  auto blank = [&](int t) {
+    for (int j = 0; j < J; ++j) {
+      const auto q = m->local_quat.block<1, 4>(t, 4 * j);
+      if (q(0) != 1 || q(1) != 0 || q(2) != 0 || q(3) != 0) return false;
+    }
+    return J > 0 && m->local_trans.block<1, 3>(t, 0).isZero(0);
+  };
+  int first = 0, last = T - 1;
+  while (first < T && blank(first)) ++first;
+  if (first == T) throw MakeError(m->file, ": every frame is blank (all channels zero)");
+  while (last > first && blank(last)) --last;
+  const int n = last - first + 1;
+  if (n == T) return 0;
+  m->local_quat = m->local_quat.middleRows(first, n).eval();
+  m->local_trans = m->local_trans.middleRows(first, n).eval();
+  return T - n;
+}
+
 SourceMotion ResampleSource(const SourceMotion& m, double fps_out) {
   if (std::abs(m.fps - fps_out) < 1e-9) return m;
   SourceMotion out = m;

@@ -40,6 +40,11 @@ Eigen::MatrixXd SourceWorldPositions(const SourceMotion& m, Eigen::MatrixXd* wor
 // Drops frames [0, n) (CMU's added T-pose frame 0).
 void DropFirstFrames(SourceMotion* m, int n);
 
+// Removes leading and trailing blank frames (every channel exactly zero: all rotations identity
+// and the root at the origin), which some files hold where capture data is missing; returns how
+// many were removed. Throws when every frame is blank.
+int TrimBlankFrames(SourceMotion* m);
+
 // The motion at another frame rate: slerp of every local rotation, linear local translations.
 SourceMotion ResampleSource(const SourceMotion& m, double fps_out);
 
