@@ -1,0 +1,114 @@
+// Stage IV of GLAMR (paper section 3.3): joint optimisation of every person's global root
+// trajectory and every frame's camera against the video evidence, with Ceres.
+//
+// Variables: per person and frame the world pelvis position p (3) and root orientation q (unit
+// quaternion w x y z, base orientation included); per frame the camera cam_from_world
+// (quaternion + translation). The body pose and shape are fixed (they come from Stage II).
+//
+// Energy (each term a mean over its elements, as in equations 9-14 of the paper):
+//   E_2D   Geman-McClure-robust reprojection of the 24 joints against the 2D keypoints;
+//          keypoints with confidence below min_conf are dropped.
+//   E_traj camera-frame root orientation (geodesic angle) and pelvis position against the
+//          estimator's camera-frame estimates.
+//   E_reg  the egocentric trajectory psi (src/motion/ego_trajectory.h) of the variables against
+//          the predictor's, with per-element weights; frame 0's xy and heading are free. Each
+//          psi_t depends only on the global states at t-1 and t, so the residuals are written
+//          between consecutive states: the energy is the ego one, the Jacobian stays banded.
+//   E_cam  camera rotation and centre smoothness plus the up-vector term <C_t^y, Y>.
+//   E_pen  inter-person penetration of sphere proxies on the joints (off by default).
+// Per-frame differences (ego dxy and dphi, camera and root smoothness) are multiplied by the
+// frame rate, so that the weights are per second and do not depend on fps.
+//
+// Gauge: the energy is invariant to moving the whole scene in world xy and turning it about
+// world z. Person 0's frame-0 x, y (a subset manifold) and world yaw (an orientation manifold
+// without the world-z direction) are held at their initial values.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "src/body/body_model.h"
+
+namespace glamr {
+
+// Weights of the energy terms. Defaults are the paper's (../shared/notes/glamr-reference.md,
+// Stage IV, dynamic-camera config) unless marked otherwise.
+struct GlobalOptWeights {
+  double kp2d = 1.0;
+  double kp2d_sigma_px = 100.0;  // Geman-McClure scale
+  double kp2d_min_conf = 0.3;    // keypoints below this confidence are dropped
+  double traj_orient = 1e5;      // camera-frame root orientation, per rad^2
+  double traj_trans = 1e2;       // camera-frame pelvis position, per m^2 (ours: the paper's w_t has no value)
+  double reg_dxy = 3e2;          // ego step (per (m/s)^2 after fps scaling)
+  double reg_z = 1e2;            // ego root height
+  double reg_eta = 5e3;          // ego tilt (6D)
+  double reg_dphi = 3e3;         // ego heading change (cos, sin; per (rad/s)^2 after fps scaling)
+  double root_smooth = 0.0;      // world root-orientation smoothness (the implementation's 1e3; not in the paper)
+  double cam_rot_smooth = 1e1;   // camera rotation smoothness
+  double cam_centre_smooth = 1e3;  // camera centre smoothness
+  double cam_up = 1e6;           // camera up-vector term
+  double pen = 0.0;              // inter-person penetration (off by default, as in the implementation)
+  double pen_radius_m = 0.12;    // sphere proxy radius around each joint
+  bool scale_by_fps = true;      // multiply per-frame differences by fps
+};
+
+struct GlobalOptOptions {
+  GlobalOptWeights weights;
+  int max_iterations = 30;
+  int num_threads = 1;
+  // "sparse_normal_cholesky", "sparse_schur", "iterative_schur" or "dense_qr" (tiny problems).
+  std::string linear_solver = "sparse_normal_cholesky";
+  bool optimize_cameras = true;  // false: cameras held at their initial values
+  bool verbose = false;          // print Ceres' per-iteration log
+};
+
+// One person's data for Stage IV, all with the same T rows (frames).
+struct GlobalOptPerson {
+  Eigen::MatrixXd pose_body;          // T x 69 body pose (infilled), fixed
+  Eigen::MatrixXd betas;              // T x B shape per frame (interpolated), fixed
+  Eigen::MatrixXd init_root_world;    // T x 3 initial world pelvis position
+  Eigen::MatrixXd init_orient_world;  // T x 3 initial world root orientation (axis-angle)
+  Eigen::MatrixXd ego_pred;           // T x 11 predicted egocentric trajectory
+  std::vector<bool> visible;          // T: camera-frame estimates and keypoints exist
+  Eigen::MatrixXd est_root_cam;       // T x 3 estimated camera-frame pelvis position
+  Eigen::MatrixXd est_orient_cam;     // T x 3 estimated camera-frame root orientation (axis-angle)
+  Eigen::MatrixXd keypoints_px;       // T x 72: x, y, confidence of the 24 joints (rows may be empty: T x 0 = none)
+};
+
+struct GlobalOptInput {
+  double fps = 30.0;
+  std::vector<GlobalOptPerson> people;
+  std::vector<Eigen::Matrix4d> init_cam_from_world;  // T
+  std::vector<Eigen::Matrix3d> K;                    // T intrinsics (or 1, used for every frame)
+};
+
+struct GlobalOptResult {
+  std::vector<Eigen::MatrixXd> root_world;    // per person T x 3 world pelvis position
+  std::vector<Eigen::MatrixXd> orient_world;  // per person T x 3 world root orientation (axis-angle)
+  std::vector<Eigen::Matrix4d> cam_from_world;
+  double initial_cost = 0, final_cost = 0;
+  int iterations = 0;
+  double solve_seconds = 0;
+  std::string report;  // Ceres' brief report
+};
+
+// Runs Stage IV. Throws glamr::Error naming the field when sizes disagree (people with
+// different T, T x 72 keypoints, K count, ...) or when there is nobody.
+GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& input, const GlobalOptOptions& options = {});
+
+// Camera-frame-free pieces shared with the pipeline and the tests.
+
+// Joint positions of a posed body relative to its pelvis, with root orientation identity:
+// 24 x 3 for frame t of pose_body (69) and betas (B). world joint j = R_root * offset_j + p.
+JointMat PelvisRelativeJoints(const BodyModel& body, const Eigen::VectorXd& betas, const Eigen::VectorXd& pose_body69);
+
+// Rest pelvis position of a shape (J_0): SMPL's trans = pelvis - J_0.
+Eigen::Vector3d RestPelvis(const BodyModel& body, const Eigen::VectorXd& betas);
+
+// cam_from_world of frame t from one person's world root pose and its camera-frame estimate:
+// the inverse of T_world_person * T_cam_person^-1.
+Eigen::Matrix4d CameraFromPersonPose(const Eigen::Vector3d& root_world, const Eigen::Vector3d& orient_world_aa,
+                                     const Eigen::Vector3d& root_cam, const Eigen::Vector3d& orient_cam_aa);
+
+}  // namespace glamr

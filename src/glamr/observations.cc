@@ -1,0 +1,162 @@
+#include "src/glamr/observations.h"
+
+#include <cmath>
+
+#include "src/core/error.h"
+#include "src/core/npy.h"
+#include "src/core/rotation.h"
+
+namespace glamr {
+namespace {
+
+std::string ShapeOf(const std::vector<int64_t>& s) {
+  std::string out = "(";
+  for (size_t i = 0; i < s.size(); ++i) out += (i ? ", " : "") + std::to_string(s[i]);
+  return out + (s.size() == 1 ? ",)" : ")");
+}
+
+NdArray Require(const NpzReader& r, const std::string& name, const std::vector<int64_t>& shape) {
+  if (!r.Has(name)) throw MakeError(r.path(), ": field '", name, "' is missing (see docs/estimates-format.md)");
+  NdArray a = r.Get(name);
+  if (a.dtype == DType::kUnicode) throw MakeError(r.path(), ": field '", name, "' holds strings, expected numbers");
+  if (a.shape != shape)
+    throw MakeError(r.path(), ": field '", name, "' has shape ", ShapeOf(a.shape), ", expected ", ShapeOf(shape));
+  return a;
+}
+
+// Per person T x C matrices from a (P, T, C...) array.
+std::vector<Eigen::MatrixXd> PerPerson(const NdArray& a, int P, int T) {
+  const std::vector<double> v = a.As<double>();
+  const int C = static_cast<int>(v.size() / (static_cast<size_t>(P) * T));
+  std::vector<Eigen::MatrixXd> out(P, Eigen::MatrixXd(T, C));
+  for (int i = 0; i < P; ++i)
+    for (int t = 0; t < T; ++t)
+      for (int c = 0; c < C; ++c) out[i](t, c) = v[(static_cast<size_t>(i) * T + t) * C + c];
+  return out;
+}
+
+void CheckFinite(const std::string& path, const std::string& field, const std::vector<Eigen::MatrixXd>& m,
+                 const std::vector<std::vector<bool>>& visible) {
+  for (size_t i = 0; i < m.size(); ++i)
+    for (int t = 0; t < m[i].rows(); ++t)
+      if (visible[i][t] && !m[i].row(t).allFinite())
+        throw MakeError(path, ": field '", field, "' has a non-finite value at person ", i, ", frame ", t,
+                        " (a visible frame)");
+}
+
+}  // namespace
+
+Observations LoadObservations(const std::string& path) {
+  NpzReader r(path);
+  Observations o;
+  o.path = path;
+  if (!r.Has("visible")) throw MakeError(path, ": field 'visible' is missing (see docs/estimates-format.md)");
+  const NdArray vis = r.Get("visible");
+  if (vis.ndim() != 2) throw MakeError(path, ": field 'visible' has shape ", ShapeOf(vis.shape), ", expected (P, T)");
+  const int P = static_cast<int>(vis.shape[0]), T = static_cast<int>(vis.shape[1]);
+  if (P < 1 || T < 1) throw MakeError(path, ": field 'visible' has shape ", ShapeOf(vis.shape), ": no people or no frames");
+  o.num_people = P;
+  o.num_frames = T;
+  const std::vector<double> vv = vis.As<double>();
+  o.visible.assign(P, std::vector<bool>(T));
+  for (int i = 0; i < P; ++i)
+    for (int t = 0; t < T; ++t) o.visible[i][t] = vv[static_cast<size_t>(i) * T + t] != 0;
+
+  const NdArray fps = Require(r, "fps", {});
+  o.fps = fps.As<double>().at(0);
+  if (!(o.fps > 0) || !std::isfinite(o.fps)) throw MakeError(path, ": field 'fps' is ", o.fps, ", expected > 0");
+
+  if (!r.Has("K")) throw MakeError(path, ": field 'K' is missing (see docs/estimates-format.md)");
+  const NdArray K = r.Get("K");
+  const std::vector<double> kv = K.As<double>();
+  if (K.shape == std::vector<int64_t>{3, 3}) {
+    Eigen::Matrix3d k;
+    for (int a = 0; a < 9; ++a) k(a / 3, a % 3) = kv[a];
+    o.K.assign(T, k);
+  } else if (K.shape == std::vector<int64_t>{T, 3, 3}) {
+    o.K.resize(T);
+    for (int t = 0; t < T; ++t)
+      for (int a = 0; a < 9; ++a) o.K[t](a / 3, a % 3) = kv[9 * t + a];
+  } else {
+    throw MakeError(path, ": field 'K' has shape ", ShapeOf(K.shape), ", expected (", T, ", 3, 3) or (3, 3)");
+  }
+  for (int t = 0; t < T; ++t)
+    if (!o.K[t].allFinite() || !(o.K[t](0, 0) > 0) || !(o.K[t](1, 1) > 0) || o.K[t](2, 2) != 1.0)
+      throw MakeError(path, ": field 'K' frame ", t, " is not an intrinsic matrix (fx, fy > 0, K[2][2] = 1)");
+
+  o.keypoints_px = PerPerson(Require(r, "keypoints_2d", {P, T, 24, 3}), P, T);
+  o.est_root_cam = PerPerson(Require(r, "est_root_cam", {P, T, 3}), P, T);
+  o.est_orient_cam = PerPerson(Require(r, "est_root_orient_cam", {P, T, 3}), P, T);
+  o.est_pose_body = PerPerson(Require(r, "est_pose_body", {P, T, 69}), P, T);
+  if (!r.Has("est_betas")) throw MakeError(path, ": field 'est_betas' is missing (see docs/estimates-format.md)");
+  const NdArray betas = r.Get("est_betas");
+  if (betas.ndim() != 3 || betas.shape[0] != P || betas.shape[1] != T || betas.shape[2] < 1)
+    throw MakeError(path, ": field 'est_betas' has shape ", ShapeOf(betas.shape), ", expected (", P, ", ", T, ", B)");
+  o.est_betas = PerPerson(betas, P, T);
+
+  CheckFinite(path, "keypoints_2d", o.keypoints_px, o.visible);
+  CheckFinite(path, "est_root_cam", o.est_root_cam, o.visible);
+  CheckFinite(path, "est_root_orient_cam", o.est_orient_cam, o.visible);
+  CheckFinite(path, "est_pose_body", o.est_pose_body, o.visible);
+  CheckFinite(path, "est_betas", o.est_betas, o.visible);
+  for (int i = 0; i < P; ++i)
+    for (int t = 0; t < T; ++t)
+      if (o.visible[i][t] && !(o.est_root_cam[i](t, 2) > 0))
+        throw MakeError(path, ": field 'est_root_cam' person ", i, ", frame ", t, ": depth ", o.est_root_cam[i](t, 2),
+                        " is not in front of the camera");
+  return o;
+}
+
+std::vector<bool> DropOrientationFlips(const Eigen::MatrixXd& orient_cam_aa, const std::vector<bool>& visible,
+                                       double max_jump_rad, std::vector<bool>* dropped, int reanchor_after) {
+  const int T = static_cast<int>(visible.size());
+  if (orient_cam_aa.rows() != T || orient_cam_aa.cols() != 3)
+    throw MakeError("DropOrientationFlips: orientations are ", orient_cam_aa.rows(), " x ", orient_cam_aa.cols(),
+                    ", expected ", T, " x 3");
+  std::vector<bool> kept = visible, drop(T, false);
+  int last = -1, run = 0;
+  for (int t = 0; t < T; ++t) {
+    if (!visible[t]) continue;
+    if (last >= 0 && run < reanchor_after) {
+      const double a = rot::GeodesicAngle<double>(rot::AxisAngleToMatrix<double>(orient_cam_aa.row(last).transpose()),
+                                                  rot::AxisAngleToMatrix<double>(orient_cam_aa.row(t).transpose()));
+      if (a > max_jump_rad) {
+        kept[t] = false;
+        drop[t] = true;
+        ++run;
+        continue;
+      }
+    }
+    last = t;
+    run = 0;
+  }
+  if (dropped) *dropped = drop;
+  return kept;
+}
+
+Eigen::MatrixXd InterpolateRows(const Eigen::MatrixXd& rows, const std::vector<bool>& valid) {
+  const int T = static_cast<int>(valid.size());
+  if (rows.rows() != T) throw MakeError("InterpolateRows: ", rows.rows(), " rows but ", T, " validity flags");
+  std::vector<int> idx;
+  for (int t = 0; t < T; ++t)
+    if (valid[t]) idx.push_back(t);
+  if (idx.empty()) throw Error("InterpolateRows: no valid row to interpolate from");
+  Eigen::MatrixXd out = rows;
+  size_t k = 0;
+  for (int t = 0; t < T; ++t) {
+    if (valid[t]) continue;
+    while (k < idx.size() && idx[k] < t) ++k;
+    if (k == 0) {
+      out.row(t) = rows.row(idx.front());
+    } else if (k == idx.size()) {
+      out.row(t) = rows.row(idx.back());
+    } else {
+      const int a = idx[k - 1], b = idx[k];
+      const double u = double(t - a) / (b - a);
+      out.row(t) = (1 - u) * rows.row(a) + u * rows.row(b);
+    }
+  }
+  return out;
+}
+
+}  // namespace glamr

@@ -1,0 +1,371 @@
+#include "src/glamr/pipeline.h"
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+
+#include "src/core/config.h"
+#include "src/core/error.h"
+#include "src/core/npy.h"
+#include "src/core/rotation.h"
+#include "src/motion/ego_trajectory.h"
+#include "src/nn/infiller.h"
+#include "src/nn/trajpred.h"
+
+namespace glamr {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+NdArray BoolArray(const std::vector<std::vector<bool>>& v) {
+  std::vector<bool> flat;
+  for (const auto& row : v) flat.insert(flat.end(), row.begin(), row.end());
+  return NdArray::From<bool>({static_cast<int64_t>(v.size()), static_cast<int64_t>(v.empty() ? 0 : v[0].size())}, flat);
+}
+
+// Stacks per-person T x C matrices into (P, T, C) (or (P, T, C / 3, 3) when split3).
+NdArray Stack(const std::vector<const Eigen::MatrixXd*>& m, bool split3 = false) {
+  const int64_t P = static_cast<int64_t>(m.size()), T = m.empty() ? 0 : m[0]->rows(), C = m.empty() ? 0 : m[0]->cols();
+  std::vector<double> v;
+  v.reserve(P * T * C);
+  for (const Eigen::MatrixXd* x : m)
+    for (int64_t t = 0; t < T; ++t)
+      for (int64_t c = 0; c < C; ++c) v.push_back((*x)(t, c));
+  if (split3) return NdArray::From<double>({P, T, C / 3, 3}, v);
+  return NdArray::From<double>({P, T, C}, v);
+}
+
+NdArray Cameras(const std::vector<Eigen::Matrix4d>& cams) {
+  std::vector<double> v;
+  for (const Eigen::Matrix4d& C : cams)
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) v.push_back(C(r, c));
+  return NdArray::From<double>({static_cast<int64_t>(cams.size()), 4, 4}, v);
+}
+
+NdArray Scalar(double x) { return NdArray::From<double>({}, {x}); }
+
+}  // namespace
+
+PipelineConfig LoadPipelineConfig(const std::string& path) {
+  const YAML::Node root = LoadYamlFile(path);
+  PipelineConfig c;
+  if (!root || root.IsNull()) return c;
+  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "cleanup", "stage4"}, path, "");
+  if (const YAML::Node m = root["models"]) {
+    CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
+    c.infiller_path = YamlGet<std::string>(m, "infiller", c.infiller_path, path, "models");
+    c.trajpred_path = YamlGet<std::string>(m, "trajpred", c.trajpred_path, path, "models");
+  }
+  c.num_samples = YamlGet<int>(root, "samples", c.num_samples, path, "");
+  if (c.num_samples < 1) throw MakeError(YamlWhere(path, root["samples"], "samples"), ": must be >= 1");
+  c.seed = YamlGet<uint64_t>(root, "seed", c.seed, path, "");
+  c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
+  if (const YAML::Node cl = root["cleanup"]) {
+    CheckYamlKeys(cl, {"max_orientation_jump_rad"}, path, "cleanup");
+    c.flip_threshold_rad = YamlGet<double>(cl, "max_orientation_jump_rad", c.flip_threshold_rad, path, "cleanup");
+  }
+  if (const YAML::Node s = root["stage4"]) {
+    CheckYamlKeys(s, {"max_iterations", "num_threads", "linear_solver", "optimize_cameras", "weights"}, path, "stage4");
+    GlobalOptOptions& o = c.stage4;
+    o.max_iterations = YamlGet<int>(s, "max_iterations", o.max_iterations, path, "stage4");
+    o.num_threads = YamlGet<int>(s, "num_threads", o.num_threads, path, "stage4");
+    o.linear_solver = YamlGet<std::string>(s, "linear_solver", o.linear_solver, path, "stage4");
+    o.optimize_cameras = YamlGet<bool>(s, "optimize_cameras", o.optimize_cameras, path, "stage4");
+    if (o.max_iterations < 1) throw MakeError(YamlWhere(path, s["max_iterations"], "stage4.max_iterations"), ": must be >= 1");
+    const std::vector<std::string> solvers = {"sparse_normal_cholesky", "sparse_schur", "iterative_schur", "dense_qr"};
+    if (std::find(solvers.begin(), solvers.end(), o.linear_solver) == solvers.end())
+      throw MakeError(YamlWhere(path, s["linear_solver"], "stage4.linear_solver"), ": unknown solver '", o.linear_solver,
+                      "' (sparse_normal_cholesky, sparse_schur, iterative_schur, dense_qr)");
+    if (const YAML::Node w = s["weights"]) {
+      GlobalOptWeights& W = o.weights;
+      const std::vector<std::pair<std::string, double*>> fields = {
+          {"kp2d", &W.kp2d},
+          {"kp2d_sigma_px", &W.kp2d_sigma_px},
+          {"kp2d_min_conf", &W.kp2d_min_conf},
+          {"traj_orient", &W.traj_orient},
+          {"traj_trans", &W.traj_trans},
+          {"reg_dxy", &W.reg_dxy},
+          {"reg_z", &W.reg_z},
+          {"reg_eta", &W.reg_eta},
+          {"reg_dphi", &W.reg_dphi},
+          {"root_smooth", &W.root_smooth},
+          {"cam_rot_smooth", &W.cam_rot_smooth},
+          {"cam_centre_smooth", &W.cam_centre_smooth},
+          {"cam_up", &W.cam_up},
+          {"pen", &W.pen},
+          {"pen_radius_m", &W.pen_radius_m}};
+      std::vector<std::string> keys = {"scale_by_fps"};
+      for (const auto& f : fields) keys.push_back(f.first);
+      CheckYamlKeys(w, keys, path, "stage4.weights");
+      for (const auto& f : fields) {
+        *f.second = YamlGet<double>(w, f.first, *f.second, path, "stage4.weights");
+        if (!(*f.second >= 0) || !std::isfinite(*f.second))
+          throw MakeError(YamlWhere(path, w[f.first], "stage4.weights." + f.first), ": must be a finite number >= 0");
+      }
+      W.scale_by_fps = YamlGet<bool>(w, "scale_by_fps", W.scale_by_fps, path, "stage4.weights");
+      if (!(W.kp2d_sigma_px > 0)) throw MakeError(YamlWhere(path, w["kp2d_sigma_px"], "stage4.weights.kp2d_sigma_px"), ": must be > 0");
+    }
+  }
+  return c;
+}
+
+std::vector<Eigen::Matrix4d> InitialCameras(const Eigen::MatrixXd& root_world, const Eigen::MatrixXd& orient_world,
+                                            const Eigen::MatrixXd& est_root_cam, const Eigen::MatrixXd& est_orient_cam,
+                                            const std::vector<bool>& visible) {
+  const int T = static_cast<int>(visible.size());
+  std::vector<int> idx;
+  for (int t = 0; t < T; ++t)
+    if (visible[t]) idx.push_back(t);
+  if (idx.empty()) throw Error("camera initialisation: the anchor person has no visible frame");
+  std::vector<Eigen::Matrix4d> cams(T);
+  std::vector<Quat> q(T);
+  std::vector<Eigen::Vector3d> centre(T);
+  for (int t : idx) {
+    cams[t] = CameraFromPersonPose(root_world.row(t).transpose(), orient_world.row(t).transpose(), est_root_cam.row(t).transpose(),
+                                   est_orient_cam.row(t).transpose());
+    const Mat3 R = cams[t].topLeftCorner<3, 3>();
+    q[t] = rot::MatrixToQuat<double>(R);
+    centre[t] = -R.transpose() * cams[t].topRightCorner<3, 1>();
+  }
+  size_t k = 0;
+  for (int t = 0; t < T; ++t) {
+    if (visible[t]) continue;
+    while (k < idx.size() && idx[k] < t) ++k;
+    Quat qt;
+    Eigen::Vector3d ct;
+    if (k == 0) {
+      qt = q[idx.front()], ct = centre[idx.front()];
+    } else if (k == idx.size()) {
+      qt = q[idx.back()], ct = centre[idx.back()];
+    } else {
+      const int a = idx[k - 1], b = idx[k];
+      const double u = double(t - a) / (b - a);
+      qt = rot::Slerp<double>(q[a], q[b], u);
+      ct = (1 - u) * centre[a] + u * centre[b];
+    }
+    const Mat3 R = rot::QuatToMatrix<double>(qt);
+    cams[t] = Eigen::Matrix4d::Identity();
+    cams[t].topLeftCorner<3, 3>() = R;
+    cams[t].topRightCorner<3, 1>() = -R * ct;
+  }
+  return cams;
+}
+
+void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_target, Eigen::MatrixXd* root_world,
+                     Eigen::MatrixXd* orient_world) {
+  const double yaw = heading_target - RootHeading(rot::AxisAngleToQuat<double>(orient_world->row(f).transpose()));
+  const Mat3 G = rot::AxisAngleToMatrix<double>(Vec3(0, 0, yaw));
+  const Eigen::Vector3d pf = root_world->row(f).transpose();
+  for (int t = 0; t < root_world->rows(); ++t) {
+    Eigen::Vector3d p = root_world->row(t).transpose() - Eigen::Vector3d(pf.x(), pf.y(), 0);
+    p = G * p;
+    p.x() += xy_target.x();
+    p.y() += xy_target.y();
+    root_world->row(t) = p.transpose();
+    orient_world->row(t) = rot::MatrixToAxisAngle<double>(G * rot::AxisAngleToMatrix<double>(orient_world->row(t).transpose())).transpose();
+  }
+}
+
+PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
+                           const nn::TrajPredictor& predictor, const PipelineConfig& config) {
+  const int P = obs.num_people, T = obs.num_frames;
+  PipelineResult res;
+  res.fps = obs.fps;
+  res.people.resize(P);
+
+  // Clean-up.
+  auto t0 = Clock::now();
+  for (int i = 0; i < P; ++i) {
+    PersonResult& pr = res.people[i];
+    pr.visible_used = DropOrientationFlips(obs.est_orient_cam[i], obs.visible[i], config.flip_threshold_rad, &pr.dropped);
+    if (std::none_of(pr.visible_used.begin(), pr.visible_used.end(), [](bool b) { return b; }))
+      throw MakeError(obs.path, ": person ", i, " has no visible frame (after dropping orientation flips)");
+  }
+  res.timings_s.emplace_back("cleanup", Seconds(t0));
+
+  // Stage II: body motion and shape of every frame.
+  t0 = Clock::now();
+  for (int i = 0; i < P; ++i) {
+    PersonResult& pr = res.people[i];
+    nn::InfillOptions io;
+    io.seed = config.seed + 1000 * static_cast<uint64_t>(i);
+    io.num_samples = config.num_samples;
+    const nn::InfillResult sampled = nn::Infill(infiller, obs.est_pose_body[i], pr.visible_used, io);
+    pr.pose_body_samples = sampled.samples;
+    if (config.prior_mean) {
+      io.prior_mean = true;
+      io.num_samples = 1;
+      pr.pose_body = nn::Infill(infiller, obs.est_pose_body[i], pr.visible_used, io).samples.at(0);
+    } else {
+      pr.pose_body = sampled.samples.at(0);
+    }
+    pr.betas = InterpolateRows(obs.est_betas[i], pr.visible_used);
+  }
+  res.timings_s.emplace_back("infill", Seconds(t0));
+
+  // Stage III: each person's global trajectory, in its own frame (start at the origin).
+  t0 = Clock::now();
+  std::vector<Eigen::MatrixXd> ego(P);
+  for (int i = 0; i < P; ++i) {
+    nn::TrajPredictOptions to;
+    to.prior_mean = config.prior_mean;
+    to.seed = config.seed + 1000 * static_cast<uint64_t>(i);
+    const nn::TrajSample s = nn::PredictTrajectory(predictor, res.people[i].pose_body, to).at(0);
+    ego[i] = s.ego;
+    res.people[i].init_root_world = s.trans;
+    res.people[i].init_root_orient = s.root_orient;
+  }
+  res.timings_s.emplace_back("trajpred", Seconds(t0));
+
+  // Cameras from the anchor person (the one seen longest; person 0 on ties), then everyone
+  // else placed where the cameras see them.
+  t0 = Clock::now();
+  int anchor = 0, best = -1;
+  for (int i = 0; i < P; ++i) {
+    const int n = static_cast<int>(std::count(res.people[i].visible_used.begin(), res.people[i].visible_used.end(), true));
+    if (n > best) best = n, anchor = i;
+  }
+  res.anchor_person = anchor;
+  const PersonResult& a = res.people[anchor];
+  res.init_cam_from_world = InitialCameras(a.init_root_world, a.init_root_orient, obs.est_root_cam[anchor], obs.est_orient_cam[anchor],
+                                           a.visible_used);
+  for (int i = 0; i < P; ++i) {
+    if (i == anchor) continue;
+    PersonResult& pr = res.people[i];
+    int f = -1;
+    for (int t = 0; t < T && f < 0; ++t)
+      if (pr.visible_used[t] && a.visible_used[t]) f = t;
+    for (int t = 0; t < T && f < 0; ++t)
+      if (pr.visible_used[t]) f = t;
+    const Eigen::Matrix4d& C = res.init_cam_from_world[f];
+    const Mat3 Rt = C.topLeftCorner<3, 3>().transpose();
+    const Eigen::Vector3d p_world = Rt * (obs.est_root_cam[i].row(f).transpose() - C.topRightCorner<3, 1>());
+    const Mat3 R_world = Rt * rot::AxisAngleToMatrix<double>(obs.est_orient_cam[i].row(f).transpose());
+    PlaceTrajectory(f, p_world.head<2>(), RootHeading(rot::MatrixToQuat<double>(R_world)), &pr.init_root_world,
+                    &pr.init_root_orient);
+  }
+  res.timings_s.emplace_back("camera_init", Seconds(t0));
+
+  // Stage IV.
+  t0 = Clock::now();
+  GlobalOptInput in;
+  in.fps = obs.fps;
+  in.K = obs.K;
+  in.init_cam_from_world = res.init_cam_from_world;
+  // Person order: the anchor first, so that the gauge sits on the person the cameras came from.
+  std::vector<int> order = {anchor};
+  for (int i = 0; i < P; ++i)
+    if (i != anchor) order.push_back(i);
+  for (int i : order) {
+    const PersonResult& pr = res.people[i];
+    GlobalOptPerson gp;
+    gp.pose_body = pr.pose_body;
+    gp.betas = pr.betas;
+    gp.init_root_world = pr.init_root_world;
+    gp.init_orient_world = pr.init_root_orient;
+    gp.ego_pred = ego[i];
+    gp.visible = pr.visible_used;
+    gp.est_root_cam = obs.est_root_cam[i];
+    gp.est_orient_cam = obs.est_orient_cam[i];
+    gp.keypoints_px = obs.keypoints_px[i];
+    in.people.push_back(std::move(gp));
+  }
+  const GlobalOptResult opt = OptimizeGlobal(body, in, config.stage4);
+  res.cam_from_world = opt.cam_from_world;
+  res.stage4_initial_cost = opt.initial_cost;
+  res.stage4_final_cost = opt.final_cost;
+  res.stage4_iterations = opt.iterations;
+  for (size_t k = 0; k < order.size(); ++k) {
+    PersonResult& pr = res.people[order[k]];
+    pr.root_world = opt.root_world[k];
+    pr.root_orient = opt.orient_world[k];
+  }
+  res.timings_s.emplace_back("optimize", Seconds(t0));
+
+  // SMPL translation and world joints of the result.
+  t0 = Clock::now();
+  for (PersonResult& pr : res.people) {
+    pr.trans.resize(T, 3);
+    pr.joints_world.resize(T, 3 * kNumJoints);
+    JointMat rest;
+    Eigen::VectorXd last_betas;
+    for (int t = 0; t < T; ++t) {
+      const Eigen::VectorXd b = pr.betas.row(t).transpose();
+      if (t == 0 || b != last_betas) rest = RestJoints(body, b), last_betas = b;
+      JointMat pose = JointMat::Zero();
+      pose.row(0) = pr.root_orient.row(t);
+      for (int j = 1; j < kNumJoints; ++j) pose.row(j) = pr.pose_body.row(t).segment<3>(3 * (j - 1));
+      const Eigen::Vector3d trans = pr.root_world.row(t).transpose() - rest.row(0).transpose();
+      const JointMat X = ForwardKinematics(rest, body.parents, pose, trans);
+      pr.trans.row(t) = trans.transpose();
+      for (int j = 0; j < kNumJoints; ++j) pr.joints_world.row(t).segment<3>(3 * j) = X.row(j);
+    }
+  }
+  res.timings_s.emplace_back("output", Seconds(t0));
+  return res;
+}
+
+void WriteResultNpz(const std::string& path, const PipelineResult& r) {
+  const int P = static_cast<int>(r.people.size());
+  NpzMap m;
+  auto collect = [&](auto member) {
+    std::vector<const Eigen::MatrixXd*> v;
+    for (const PersonResult& p : r.people) v.push_back(&(p.*member));
+    return v;
+  };
+  m["fps"] = Scalar(r.fps);
+  m["trans"] = Stack(collect(&PersonResult::trans));
+  m["root_world"] = Stack(collect(&PersonResult::root_world));
+  m["root_orient"] = Stack(collect(&PersonResult::root_orient));
+  m["pose_body"] = Stack(collect(&PersonResult::pose_body));
+  m["betas_per_frame"] = Stack(collect(&PersonResult::betas));
+  m["joints_world"] = Stack(collect(&PersonResult::joints_world), true);
+  m["init_root_world"] = Stack(collect(&PersonResult::init_root_world));
+  m["init_root_orient"] = Stack(collect(&PersonResult::init_root_orient));
+  // One shape per person: the mean of the interpolated per-frame shapes.
+  Eigen::MatrixXd betas_mean(P, P ? r.people[0].betas.cols() : 0);
+  for (int i = 0; i < P; ++i) betas_mean.row(i) = r.people[i].betas.colwise().mean();
+  m["betas"] = NdArray::FromMatrix<double>(betas_mean);
+  m["cam_from_world"] = Cameras(r.cam_from_world);
+  m["init_cam_from_world"] = Cameras(r.init_cam_from_world);
+  std::vector<std::vector<bool>> infilled, visible, dropped;
+  for (const PersonResult& p : r.people) {
+    std::vector<bool> f(p.visible_used.size());
+    for (size_t t = 0; t < f.size(); ++t) f[t] = !p.visible_used[t];
+    infilled.push_back(f);
+    visible.push_back(p.visible_used);
+    dropped.push_back(p.dropped);
+  }
+  m["infilled"] = BoolArray(infilled);
+  m["visible_used"] = BoolArray(visible);
+  m["dropped_flips"] = BoolArray(dropped);
+  if (P > 0 && !r.people[0].pose_body_samples.empty()) {
+    const int64_t S = static_cast<int64_t>(r.people[0].pose_body_samples.size());
+    const int64_t T = r.people[0].pose_body.rows();
+    std::vector<double> v;
+    v.reserve(S * P * T * 69);
+    for (int64_t s = 0; s < S; ++s)
+      for (const PersonResult& p : r.people)
+        for (int64_t t = 0; t < T; ++t)
+          for (int c = 0; c < 69; ++c) v.push_back(p.pose_body_samples.at(s)(t, c));
+    m["pose_body_samples"] = NdArray::From<double>({S, static_cast<int64_t>(P), T, 69}, v);
+  }
+  m["anchor_person"] = NdArray::From<int32_t>({}, {r.anchor_person});
+  m["stage4_initial_cost"] = Scalar(r.stage4_initial_cost);
+  m["stage4_final_cost"] = Scalar(r.stage4_final_cost);
+  m["stage4_iterations"] = NdArray::From<int32_t>({}, {r.stage4_iterations});
+  std::string names;
+  std::vector<double> secs;
+  for (const auto& [name, s] : r.timings_s) {
+    names += (names.empty() ? "" : ",") + name;
+    secs.push_back(s);
+    m["time_" + name + "_s"] = Scalar(s);
+  }
+  m["timing_stages"] = NdArray::FromString(names);
+  m["timings_s"] = NdArray::From<double>({static_cast<int64_t>(secs.size())}, secs);
+  WriteNpz(path, m);
+}
+
+}  // namespace glamr

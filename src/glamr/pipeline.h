@@ -1,0 +1,79 @@
+// The GLAMR pipeline after Stage I (docs/pipeline.md): clean-up, Stage II (motion infiller),
+// Stage III (trajectory predictor), camera initialisation and Stage IV (global optimisation),
+// from an observation archive to the world motion of every person and the camera path.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "src/body/body_model.h"
+#include "src/glamr/global_opt.h"
+#include "src/glamr/observations.h"
+
+namespace glamr {
+namespace nn {
+class Infiller;
+class TrajPredictor;
+}  // namespace nn
+
+struct PipelineConfig {
+  std::string infiller_path = "models/infiller.pt";
+  std::string trajpred_path = "models/trajpred.pt";
+  int num_samples = 1;     // Stage II samples; sample 0 goes on through Stages III and IV
+  uint64_t seed = 0;
+  bool prior_mean = true;  // sample 0 uses the priors' means (deterministic best guess)
+  double flip_threshold_rad = 1.0471975511965976;  // pi / 3
+  GlobalOptOptions stage4;
+};
+
+// Reads a pipeline config (scenes/glamr-run.yaml); absent keys keep their defaults, unknown
+// keys and ill-typed values are errors naming file, line and field. Relative model paths are
+// relative to the working directory (the repository root for the shipped config).
+PipelineConfig LoadPipelineConfig(const std::string& yaml_path);
+
+struct PersonResult {
+  Eigen::MatrixXd trans;        // T x 3 SMPL translation (world pelvis - rest pelvis of betas_t)
+  Eigen::MatrixXd root_world;   // T x 3 world pelvis position
+  Eigen::MatrixXd root_orient;  // T x 3 world root orientation (axis-angle, base included)
+  Eigen::MatrixXd pose_body;    // T x 69 (visible frames: the estimate; others: infilled)
+  Eigen::MatrixXd betas;        // T x B interpolated shape
+  Eigen::MatrixXd joints_world; // T x 72
+  Eigen::MatrixXd init_root_world, init_root_orient;  // T x 3 before Stage IV
+  std::vector<bool> visible_used;  // after clean-up
+  std::vector<bool> dropped;       // visible frames dropped by the clean-up
+  std::vector<Eigen::MatrixXd> pose_body_samples;  // num_samples x (T x 69)
+};
+
+struct PipelineResult {
+  double fps = 30;
+  std::vector<PersonResult> people;
+  std::vector<Eigen::Matrix4d> cam_from_world, init_cam_from_world;
+  int anchor_person = 0;  // the person whose trajectory initialised the cameras
+  double stage4_initial_cost = 0, stage4_final_cost = 0;
+  int stage4_iterations = 0;
+  std::vector<std::pair<std::string, double>> timings_s;  // (stage, seconds) in order
+};
+
+// Runs every stage on `obs`. Throws glamr::Error when a person has no visible frame left.
+PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
+                           const nn::TrajPredictor& predictor, const PipelineConfig& config);
+
+// Camera initialisation: cam_from_world of every frame from the anchor person's world
+// trajectory and camera-frame estimates where it is visible; slerped (rotation) and lerped
+// (centre) between those frames, held before the first and after the last.
+std::vector<Eigen::Matrix4d> InitialCameras(const Eigen::MatrixXd& root_world, const Eigen::MatrixXd& orient_world,
+                                            const Eigen::MatrixXd& est_root_cam, const Eigen::MatrixXd& est_orient_cam,
+                                            const std::vector<bool>& visible);
+
+// Moves a trajectory (T x 3 pelvis positions and axis-angle orientations) by the world xy shift
+// and yaw that put frame f on (xy_target, heading_target); z and tilt are kept.
+void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_target, Eigen::MatrixXd* root_world,
+                     Eigen::MatrixXd* orient_world);
+
+// Writes result.npz (docs/pipeline.md lists the arrays) atomically.
+void WriteResultNpz(const std::string& path, const PipelineResult& result);
+
+}  // namespace glamr

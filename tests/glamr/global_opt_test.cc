@@ -1,0 +1,211 @@
+#include "src/glamr/global_opt.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "src/core/error.h"
+#include "src/motion/ego_trajectory.h"
+#include "tests/glamr/scene_fixture.h"
+
+namespace glamr {
+namespace {
+
+using test::MakeOptInput;
+using test::MakeScene;
+using test::MaxCamRotErrorDeg;
+using test::MaxRootError;
+
+// Weights for a camera whose centre moves and that looks down at the people: the paper's
+// camera priors (a still, level camera) would fight that truth, so they are lowered here and
+// the test checks that the optimiser itself recovers the path.
+GlobalOptOptions MovingCameraOptions() {
+  GlobalOptOptions o;
+  o.weights.cam_centre_smooth = 1.0;
+  o.weights.cam_up = 1e2;
+  return o;
+}
+
+TEST(GlobalOpt, RecoversMovingCameraAndTrajectory) {
+  test::SceneOptions so;
+  so.cam_speed_m_s = 0.4;
+  so.cam_height_m = 1.6;
+  const test::Scene s = MakeScene(so);
+  const GlobalOptInput in = MakeOptInput(s);
+  // The start is really off: the initial trajectory drifts away from the truth.
+  ASSERT_GT(MaxRootError(in.people[0].init_root_world, s.truth[0].trans), 0.3);
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, MovingCameraOptions());
+  std::printf("moving camera: root error %.4f m, camera rotation error %.4f deg, %d iterations, %.3f s\n",
+              MaxRootError(r.root_world[0], s.truth[0].trans), MaxCamRotErrorDeg(r.cam_from_world, s.cam_from_world),
+              r.iterations, r.solve_seconds);
+  EXPECT_LT(MaxRootError(r.root_world[0], s.truth[0].trans), 0.05) << r.report;
+  EXPECT_LT(MaxCamRotErrorDeg(r.cam_from_world, s.cam_from_world), 1.0) << r.report;
+  EXPECT_LT(r.final_cost, 0.05 * r.initial_cost);
+}
+
+TEST(GlobalOpt, RecoversPanningCameraWithPaperWeights) {
+  // A camera standing still, level and panning to follow the walker: what the paper's priors
+  // (centre smoothness 1e3, up-vector 1e6) describe.
+  test::SceneOptions so;
+  so.frames = 120;
+  const test::Scene s = MakeScene(so);
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), MakeOptInput(s));
+  std::printf("panning camera, paper weights: root error %.4f m, camera rotation error %.4f deg, %d iterations\n",
+              MaxRootError(r.root_world[0], s.truth[0].trans), MaxCamRotErrorDeg(r.cam_from_world, s.cam_from_world),
+              r.iterations);
+  EXPECT_LT(MaxRootError(r.root_world[0], s.truth[0].trans), 0.05) << r.report;
+  EXPECT_LT(MaxCamRotErrorDeg(r.cam_from_world, s.cam_from_world), 1.0) << r.report;
+}
+
+TEST(GlobalOpt, GaugeHoldsPersonZeroStartAndMovesWithTheScene) {
+  const test::Scene s = MakeScene({});
+  GlobalOptInput in = MakeOptInput(s);
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, MovingCameraOptions());
+  // Person 0's frame-0 x, y and heading stay at their initial values; z and tilt do not.
+  const Eigen::RowVector3d p0 = in.people[0].init_root_world.row(0);
+  EXPECT_NEAR(r.root_world[0](0, 0), p0(0), 1e-12);
+  EXPECT_NEAR(r.root_world[0](0, 1), p0(1), 1e-12);
+  EXPECT_GT(std::abs(r.root_world[0](0, 2) - p0(2)), 0.01);  // the perturbed height was corrected
+  const double h_init = RootHeading(rot::AxisAngleToQuat<double>(in.people[0].init_orient_world.row(0).transpose()));
+  const double h_out = RootHeading(rot::AxisAngleToQuat<double>(r.orient_world[0].row(0).transpose()));
+  EXPECT_NEAR(rot::WrapAngle(h_out - h_init), 0.0, 2e-3);
+
+  // The same problem moved by a world xy shift and yaw: the solution moves with it.
+  const double yaw = 0.7;
+  const Eigen::Vector3d shift(3.0, -2.0, 0.0);
+  const Mat3 G = rot::AxisAngleToMatrix<double>(Vec3(0, 0, yaw));
+  Eigen::Matrix4d world2_from_world = Eigen::Matrix4d::Identity();
+  world2_from_world.topLeftCorner<3, 3>() = G;
+  world2_from_world.topRightCorner<3, 1>() = shift;
+  GlobalOptInput in2 = in;
+  for (GlobalOptPerson& p : in2.people)
+    for (int t = 0; t < s.T; ++t) {
+      p.init_root_world.row(t) = (G * p.init_root_world.row(t).transpose() + shift).transpose();
+      p.init_orient_world.row(t) =
+          rot::MatrixToAxisAngle<double>(G * rot::AxisAngleToMatrix<double>(p.init_orient_world.row(t).transpose())).transpose();
+    }
+  for (Eigen::Matrix4d& C : in2.init_cam_from_world) C = C * world2_from_world.inverse();
+  const GlobalOptResult r2 = OptimizeGlobal(DefaultBodyModel(), in2, MovingCameraOptions());
+  Eigen::MatrixXd moved = r.root_world[0];
+  for (int t = 0; t < s.T; ++t) moved.row(t) = (G * r.root_world[0].row(t).transpose() + shift).transpose();
+  EXPECT_LT(MaxRootError(r2.root_world[0], moved), 1e-3);
+  std::vector<Eigen::Matrix4d> cams_moved = r.cam_from_world;
+  for (Eigen::Matrix4d& C : cams_moved) C = C * world2_from_world.inverse();
+  EXPECT_LT(MaxCamRotErrorDeg(r2.cam_from_world, cams_moved), 0.05);
+}
+
+TEST(GlobalOpt, TwoPeopleKeepTheirRelativePlacement) {
+  test::SceneOptions so;
+  so.people = 2;
+  so.cam_distance_m = 6.0;
+  const test::Scene s = MakeScene(so);
+  // Person 1 starts 0.8 m and 17 degrees off its place: only the video can put it back.
+  const GlobalOptInput in = MakeOptInput(s, 0.8);
+  const Eigen::MatrixXd rel_true = s.truth[1].trans - s.truth[0].trans;
+  ASSERT_GT(MaxRootError(in.people[1].init_root_world - in.people[0].init_root_world, rel_true), 0.5);
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, MovingCameraOptions());
+  EXPECT_LT(MaxRootError(r.root_world[1] - r.root_world[0], rel_true), 0.05) << r.report;
+  EXPECT_LT(MaxRootError(r.root_world[1], s.truth[1].trans), 0.05) << r.report;
+}
+
+// Replaces a fraction of the keypoints with confident outliers 150-400 px away.
+void AddOutliers(GlobalOptInput* in, double fraction, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (GlobalOptPerson& p : in->people)
+    for (int t = 0; t < p.keypoints_px.rows(); ++t)
+      for (int j = 0; j < kNumJoints; ++j) {
+        if (u(rng) >= fraction) continue;
+        const double a = 2 * M_PI * u(rng), d = 150 + 250 * u(rng);
+        p.keypoints_px(t, 3 * j) += d * std::cos(a);
+        p.keypoints_px(t, 3 * j + 1) += d * std::sin(a);
+      }
+}
+
+TEST(GlobalOpt, OutlierKeypointsDoNotPullTheSolution) {
+  const test::Scene s = MakeScene({});
+  GlobalOptInput in = MakeOptInput(s);
+  AddOutliers(&in, 0.15, 7);
+  // Let the keypoints decide the position: no camera-frame translation estimate.
+  GlobalOptOptions o = MovingCameraOptions();
+  o.weights.traj_trans = 0;
+  o.weights.kp2d = 100;
+  const GlobalOptResult robust = OptimizeGlobal(DefaultBodyModel(), in, o);
+  const double err_robust = MaxRootError(robust.root_world[0], s.truth[0].trans);
+  EXPECT_LT(err_robust, 0.05) << robust.report;
+  // The same with a plain squared loss (huge sigma; rho(s) ~ s for s << sigma^2, so small
+  // residuals weigh the same) is pulled away: the test can fail.
+  o.weights.kp2d_sigma_px = 1e7;
+  const GlobalOptResult plain = OptimizeGlobal(DefaultBodyModel(), in, o);
+  EXPECT_GT(MaxRootError(plain.root_world[0], s.truth[0].trans), 2 * err_robust);
+}
+
+TEST(GlobalOpt, LowConfidenceKeypointsAreDropped) {
+  const test::Scene s = MakeScene({});
+  GlobalOptInput in = MakeOptInput(s);
+  // Garbage with confidence 0.2 everywhere in the second half: below min_conf, so ignored.
+  for (int t = s.T / 2; t < s.T; ++t)
+    for (int j = 0; j < kNumJoints; ++j) {
+      in.people[0].keypoints_px(t, 3 * j) += 80;
+      in.people[0].keypoints_px(t, 3 * j + 2) = 0.2;
+    }
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, MovingCameraOptions());
+  EXPECT_LT(MaxRootError(r.root_world[0], s.truth[0].trans), 0.05);
+}
+
+TEST(GlobalOpt, InvisibleFramesFollowThePrediction) {
+  const test::Scene s = MakeScene({});
+  GlobalOptInput in = MakeOptInput(s);
+  for (int t = 30; t < 60; ++t) in.people[0].visible[t] = false;
+  GlobalOptOptions o = MovingCameraOptions();
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, o);
+  // Occluded frames are bridged by the ego trajectory and camera smoothness.
+  EXPECT_LT(MaxRootError(r.root_world[0], s.truth[0].trans), 0.08) << r.report;
+}
+
+TEST(GlobalOpt, PenetrationTermPushesOverlappingPeopleApart) {
+  test::SceneOptions so;
+  so.people = 2;
+  so.frames = 30;
+  so.person_spacing_m = 0.1;  // nearly on top of each other
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  for (GlobalOptPerson& p : in.people) p.visible.assign(s.T, false);  // no video evidence
+  GlobalOptOptions o = MovingCameraOptions();
+  const double d_off = (OptimizeGlobal(DefaultBodyModel(), in, o).root_world[1].row(10) -
+                        OptimizeGlobal(DefaultBodyModel(), in, o).root_world[0].row(10))
+                           .norm();
+  o.weights.pen = 1e4;
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, o);
+  const double d_on = (r.root_world[1].row(10) - r.root_world[0].row(10)).norm();
+  EXPECT_GT(d_on, d_off + 0.05);
+}
+
+TEST(GlobalOpt, BadSizesNameTheField) {
+  const test::Scene s = MakeScene({});
+  GlobalOptInput in = MakeOptInput(s);
+  in.people[0].ego_pred.conservativeResize(s.T, 9);
+  try {
+    OptimizeGlobal(DefaultBodyModel(), in);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("people[0].ego_pred"), std::string::npos) << e.what();
+  }
+  in = MakeOptInput(s);
+  in.init_cam_from_world.pop_back();
+  EXPECT_THROW(OptimizeGlobal(DefaultBodyModel(), in), Error);
+}
+
+TEST(GlobalOpt, CameraFromPersonPoseInvertsTheEstimate) {
+  const Vec3 p_world(1, 2, 0.9), aa_world(0.3, -0.2, 1.1), p_cam(0.2, -0.1, 4.0), aa_cam(-1.0, 0.4, 0.2);
+  const Eigen::Matrix4d C = CameraFromPersonPose(p_world, aa_world, p_cam, aa_cam);
+  EXPECT_LT((C.topLeftCorner<3, 3>() * p_world + C.topRightCorner<3, 1>() - p_cam).norm(), 1e-12);
+  EXPECT_LT(rot::GeodesicAngle<double>(Mat3(C.topLeftCorner<3, 3>() * rot::AxisAngleToMatrix<double>(aa_world)),
+                                       rot::AxisAngleToMatrix<double>(aa_cam)),
+            1e-9);
+}
+
+}  // namespace
+}  // namespace glamr

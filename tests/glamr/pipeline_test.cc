@@ -1,0 +1,219 @@
+#include "src/glamr/pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "src/core/error.h"
+#include "src/core/npy.h"
+#include "src/glamr/observations.h"
+#include "src/nn/infiller.h"
+#include "src/nn/trajpred.h"
+#include "tests/glamr/scene_fixture.h"
+#include "tests/test_util.h"
+
+namespace glamr {
+namespace {
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Observations, LoadsTheBenchmarkFormat) {
+  const test::Scene s = test::MakeScene({});
+  const std::string path = test::TempDir("obs") + "/obs.npz";
+  std::vector<std::vector<bool>> vis(1, std::vector<bool>(s.T, true));
+  for (int t = 20; t < 40; ++t) vis[0][t] = false;
+  test::WriteObsNpz(s, path, vis);
+  const Observations o = LoadObservations(path);
+  EXPECT_EQ(o.num_people, 1);
+  EXPECT_EQ(o.num_frames, s.T);
+  EXPECT_FALSE(o.visible[0][25]);
+  EXPECT_TRUE(o.visible[0][45]);
+  EXPECT_NEAR((o.K[3] - s.K).norm(), 0, 1e-12);
+  EXPECT_NEAR((o.est_root_cam[0].row(5) - s.est_root_cam[0].row(5)).norm(), 0, 1e-12);
+  EXPECT_NEAR(o.keypoints_px[0](7, 3 * 5 + 1), s.keypoints[0](7, 3 * 5 + 1), 1e-12);
+  EXPECT_EQ(o.est_betas[0].cols(), 10);
+}
+
+TEST(Observations, MissingOrInconsistentFieldsAreNamed) {
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("obs-bad");
+  test::WriteObsNpz(s, dir + "/obs.npz");
+  NpzMap m = ReadNpz(dir + "/obs.npz");
+
+  NpzMap missing = m;
+  missing.erase("est_root_orient_cam");
+  WriteNpz(dir + "/missing.npz", missing);
+  EXPECT_NE(ErrorOf([&] { LoadObservations(dir + "/missing.npz"); }).find("'est_root_orient_cam' is missing"), std::string::npos);
+
+  NpzMap wrong = m;
+  wrong["est_pose_body"] = NdArray::From<double>({1, s.T, 63}, std::vector<double>(s.T * 63, 0.0));
+  WriteNpz(dir + "/wrong.npz", wrong);
+  const std::string e = ErrorOf([&] { LoadObservations(dir + "/wrong.npz"); });
+  EXPECT_NE(e.find("'est_pose_body' has shape (1, 90, 63), expected (1, 90, 69)"), std::string::npos) << e;
+
+  NpzMap nan = m;
+  std::vector<double> rc = m["est_root_cam"].As<double>();
+  rc[3 * 4 + 1] = std::nan("");
+  nan["est_root_cam"] = NdArray::From<double>({1, s.T, 3}, rc);
+  WriteNpz(dir + "/nan.npz", nan);
+  EXPECT_NE(ErrorOf([&] { LoadObservations(dir + "/nan.npz"); }).find("non-finite value at person 0, frame 4"), std::string::npos);
+}
+
+TEST(Cleanup, DropsFlippedOrientations) {
+  const int T = 30;
+  Eigen::MatrixXd aa(T, 3);
+  for (int t = 0; t < T; ++t) aa.row(t) << 0.02 * t, 1.0, 0.0;
+  aa.row(10) << 0.2, 1.0 + M_PI, 0.0;  // a flip for one frame
+  aa.row(11) << 0.22, 1.0 + 2.0, 0.0;  // and a wild one right after
+  std::vector<bool> vis(T, true);
+  vis[5] = false;
+  std::vector<bool> dropped;
+  const std::vector<bool> kept = DropOrientationFlips(aa, vis, M_PI / 3, &dropped);
+  EXPECT_FALSE(kept[5]);  // invisible stays invisible
+  EXPECT_FALSE(dropped[5]);
+  EXPECT_FALSE(kept[10]);
+  EXPECT_FALSE(kept[11]);
+  EXPECT_TRUE(dropped[10] && dropped[11]);
+  int n = 0;
+  for (int t = 0; t < T; ++t) n += dropped[t];
+  EXPECT_EQ(n, 2);
+}
+
+TEST(Cleanup, InterpolatesShapes) {
+  Eigen::MatrixXd b(5, 2);
+  b << 0, 0, 9, 9, 2, 4, 9, 9, 9, 9;
+  const Eigen::MatrixXd r = InterpolateRows(b, {false, false, true, false, true});
+  EXPECT_DOUBLE_EQ(r(0, 1), 4);
+  EXPECT_DOUBLE_EQ(r(3, 0), 5.5);
+  EXPECT_DOUBLE_EQ(r(3, 1), 6.5);
+  EXPECT_THROW(InterpolateRows(b, {false, false, false, false, false}), Error);
+}
+
+TEST(Pipeline, CamerasInitialiseFromThePersonAndInterpolate) {
+  const test::Scene s = test::MakeScene({});
+  std::vector<bool> vis(s.T, true);
+  for (int t = 30; t < 50; ++t) vis[t] = false;
+  const std::vector<Eigen::Matrix4d> C =
+      InitialCameras(s.truth[0].trans, s.truth[0].root_orient, s.est_root_cam[0], s.est_orient_cam[0], vis);
+  EXPECT_LT((C[10] - s.cam_from_world[10]).norm(), 1e-9);
+  // The truth pans smoothly, so the interpolated frames are close to it.
+  EXPECT_LT(test::MaxCamRotErrorDeg({C[40]}, {s.cam_from_world[40]}), 2.0);
+}
+
+TEST(Pipeline, PlaceTrajectoryMovesFrameFOnTarget) {
+  const test::Scene s = test::MakeScene({});
+  Eigen::MatrixXd tr = s.truth[0].trans, ori = s.truth[0].root_orient;
+  PlaceTrajectory(12, Eigen::Vector2d(5, -3), 1.0, &tr, &ori);
+  EXPECT_NEAR(tr(12, 0), 5, 1e-12);
+  EXPECT_NEAR(tr(12, 1), -3, 1e-12);
+  EXPECT_NEAR(tr(12, 2), s.truth[0].trans(12, 2), 1e-12);
+  EXPECT_NEAR(RootHeading(rot::AxisAngleToQuat<double>(ori.row(12).transpose())), 1.0, 1e-9);
+  // Rigid: step lengths are kept.
+  EXPECT_NEAR((tr.row(40) - tr.row(12)).norm(), (s.truth[0].trans.row(40) - s.truth[0].trans.row(12)).norm(), 1e-9);
+}
+
+TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
+  // Untrained networks give a poor prediction, but every stage runs and the output is complete.
+  test::SceneOptions so;
+  so.people = 2;
+  so.frames = 60;
+  so.cam_distance_m = 6;
+  const test::Scene s = test::MakeScene(so);
+  const std::string dir = test::TempDir("pipeline");
+  std::vector<std::vector<bool>> vis(2, std::vector<bool>(s.T, true));
+  for (int t = 20; t < 35; ++t) vis[1][t] = false;
+  test::WriteObsNpz(s, dir + "/obs.npz", vis);
+  const Observations obs = LoadObservations(dir + "/obs.npz");
+  const nn::Infiller infiller(nn::InfillerConfig{}, 3);
+  const nn::TrajPredictor predictor(nn::TrajPredConfig{}, 4);
+  PipelineConfig config;
+  config.num_samples = 2;
+  config.stage4.max_iterations = 10;
+  const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
+  ASSERT_EQ(r.people.size(), 2u);
+  EXPECT_EQ(r.cam_from_world.size(), static_cast<size_t>(s.T));
+  // Visible frames keep the estimated body pose; the gap was filled.
+  EXPECT_LT((r.people[1].pose_body.row(10) - s.truth[1].pose_body.row(10)).norm(), 1e-9);
+  EXPECT_FALSE(r.people[1].visible_used[25]);
+  EXPECT_TRUE(r.people[1].pose_body.allFinite());
+  EXPECT_EQ(r.people[0].pose_body_samples.size(), 2u);
+  EXPECT_LE(r.stage4_final_cost, r.stage4_initial_cost);
+  // Stage IV makes the cameras see each person roughly where the estimates say (the untrained
+  // predictor pulls the other way).
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Matrix4d& C = r.cam_from_world[10];
+    const Eigen::Vector3d pc = C.topLeftCorner<3, 3>() * r.people[i].root_world.row(10).transpose() + C.topRightCorner<3, 1>();
+    EXPECT_LT((pc - s.est_root_cam[i].row(10).transpose()).norm(), 0.3) << "person " << i;
+  }
+
+  WriteResultNpz(dir + "/res/result.npz", r);
+  const NpzMap m = ReadNpz(dir + "/res/result.npz");
+  for (const char* name : {"trans", "root_orient", "pose_body", "betas", "betas_per_frame", "joints_world", "cam_from_world",
+                           "infilled", "timings_s", "timing_stages", "time_optimize_s", "pose_body_samples"})
+    EXPECT_TRUE(m.count(name)) << name;
+  EXPECT_EQ(m.at("trans").shape, (std::vector<int64_t>{2, s.T, 3}));
+  EXPECT_EQ(m.at("joints_world").shape, (std::vector<int64_t>{2, s.T, 24, 3}));
+  EXPECT_EQ(m.at("cam_from_world").shape, (std::vector<int64_t>{s.T, 4, 4}));
+  EXPECT_EQ(m.at("pose_body_samples").shape, (std::vector<int64_t>{2, 2, s.T, 69}));
+  EXPECT_EQ(m.at("betas").shape, (std::vector<int64_t>{2, 10}));
+  const std::vector<bool> infilled = m.at("infilled").As<bool>();
+  EXPECT_TRUE(infilled[s.T + 25]);
+  EXPECT_FALSE(infilled[25]);
+  EXPECT_NE(m.at("timing_stages").AsString().find("optimize"), std::string::npos);
+}
+
+TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
+  const PipelineConfig c = LoadPipelineConfig(std::string(GLAMR_SOURCE_DIR) + "/scenes/glamr-run.yaml");
+  const GlobalOptWeights d;
+  EXPECT_EQ(c.stage4.weights.traj_orient, 1e5);
+  EXPECT_EQ(c.stage4.weights.cam_up, 1e6);
+  EXPECT_EQ(c.stage4.weights.reg_eta, d.reg_eta);
+  EXPECT_EQ(c.stage4.weights.kp2d_sigma_px, 100);
+  EXPECT_EQ(c.infiller_path, "models/infiller.pt");
+  EXPECT_EQ(c.stage4.linear_solver, "sparse_normal_cholesky");
+}
+
+TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
+  const std::string dir = test::TempDir("cfg");
+  {
+    std::ofstream f(dir + "/a.yaml");
+    f << "stage4:\n  weights:\n    kp2d: 1\n    cam_upp: 3\n";
+  }
+  EXPECT_NE(ErrorOf([&] { LoadPipelineConfig(dir + "/a.yaml"); }).find("cam_upp"), std::string::npos);
+  {
+    std::ofstream f(dir + "/b.yaml");
+    f << "stage4:\n  weights:\n    reg_z: -1\n";
+  }
+  const std::string e = ErrorOf([&] { LoadPipelineConfig(dir + "/b.yaml"); });
+  EXPECT_NE(e.find("stage4.weights.reg_z"), std::string::npos) << e;
+  EXPECT_NE(e.find(":3"), std::string::npos) << e;  // the line
+}
+
+TEST(RunCommand, MissingWeightsAreNamed) {
+  const std::string bin = test::GlamrBinary();
+  if (bin.empty() || !std::filesystem::exists(bin)) GTEST_SKIP() << "glamr binary not built";
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("run-noweights");
+  test::WriteObsNpz(s, dir + "/seq/obs.npz");
+  {
+    std::ofstream f(dir + "/cfg.yaml");
+    f << "models:\n  infiller: " << dir << "/none/infiller.pt\n  trajpred: " << dir << "/none/trajpred.pt\n";
+  }
+  std::string out;
+  const int rc = test::RunCommand(bin + " run " + dir + "/seq --out " + dir + "/res --config " + dir + "/cfg.yaml", &out);
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(out.find(dir + "/none/infiller.pt"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/res/result.npz"));
+}
+
+}  // namespace
+}  // namespace glamr
