@@ -192,14 +192,17 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     nn::InfillOptions io;
     io.seed = config.seed + 1000 * static_cast<uint64_t>(i);
     io.num_samples = config.num_samples;
-    const nn::InfillResult sampled = nn::Infill(infiller, obs.est_pose_body[i], pr.visible_used, io);
-    pr.pose_body_samples = sampled.samples;
     if (config.prior_mean) {
-      io.prior_mean = true;
-      io.num_samples = 1;
-      pr.pose_body = nn::Infill(infiller, obs.est_pose_body[i], pr.visible_used, io).samples.at(0);
+      nn::InfillOptions mean = io;
+      mean.prior_mean = true;
+      mean.num_samples = 1;
+      pr.pose_body = nn::Infill(infiller, obs.est_pose_body[i], pr.visible_used, mean).samples.at(0);
+      // One sample asked for: the prior mean is it (saves a second pass of the network).
+      pr.pose_body_samples = config.num_samples == 1 ? std::vector<Eigen::MatrixXd>{pr.pose_body}
+                                                     : nn::Infill(infiller, obs.est_pose_body[i], pr.visible_used, io).samples;
     } else {
-      pr.pose_body = sampled.samples.at(0);
+      pr.pose_body_samples = nn::Infill(infiller, obs.est_pose_body[i], pr.visible_used, io).samples;
+      pr.pose_body = pr.pose_body_samples.at(0);
     }
     pr.betas = InterpolateRows(obs.est_betas[i], pr.visible_used);
   }

@@ -173,11 +173,26 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
 
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   const PipelineConfig c = LoadPipelineConfig(std::string(GLAMR_SOURCE_DIR) + "/scenes/glamr-run.yaml");
-  const GlobalOptWeights d;
-  EXPECT_EQ(c.stage4.weights.traj_orient, 1e5);
-  EXPECT_EQ(c.stage4.weights.cam_up, 1e6);
-  EXPECT_EQ(c.stage4.weights.reg_eta, d.reg_eta);
-  EXPECT_EQ(c.stage4.weights.kp2d_sigma_px, 100);
+  // The shipped file and the built-in defaults agree, and both hold the paper's numbers.
+  const GlobalOptWeights d, &w = c.stage4.weights;
+  EXPECT_EQ(w.kp2d, d.kp2d);
+  EXPECT_EQ(w.kp2d_sigma_px, 100);
+  EXPECT_EQ(w.kp2d_min_conf, 0.3);
+  EXPECT_EQ(w.traj_orient, 1e5);
+  EXPECT_EQ(w.traj_trans, d.traj_trans);
+  EXPECT_EQ(w.reg_dxy, 3e2);
+  EXPECT_EQ(w.reg_z, 1e2);
+  EXPECT_EQ(w.reg_eta, 5e3);
+  EXPECT_EQ(w.reg_dphi, 3e3);
+  EXPECT_EQ(w.root_smooth, d.root_smooth);
+  EXPECT_EQ(w.cam_rot_smooth, 1e1);
+  EXPECT_EQ(w.cam_centre_smooth, 1e3);
+  EXPECT_EQ(w.cam_up, 1e6);
+  EXPECT_EQ(w.pen, 0.0);
+  EXPECT_EQ(w.pen_radius_m, d.pen_radius_m);
+  EXPECT_EQ(w.scale_by_fps, d.scale_by_fps);
+  EXPECT_EQ(c.stage4.max_iterations, GlobalOptOptions{}.max_iterations);
+  EXPECT_EQ(c.flip_threshold_rad, PipelineConfig{}.flip_threshold_rad);
   EXPECT_EQ(c.infiller_path, "models/infiller.pt");
   EXPECT_EQ(c.stage4.linear_solver, "sparse_normal_cholesky");
 }

@@ -1,0 +1,34 @@
+# glamr run: default pipeline config (docs/pipeline.md). Weights are the paper's / the authors'
+# dynamic-camera defaults (../shared/notes/glamr-reference.md, Stage IV) except where marked.
+# Every energy term is a mean over its elements; per-frame differences (ego dxy and dphi,
+# camera and root smoothness) are multiplied by fps, so the weights are per second.
+models:
+  infiller: models/infiller.pt   # Stage II checkpoint (relative to the working directory)
+  trajpred: models/trajpred.pt   # Stage III checkpoint
+samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
+seed: 0
+prior_mean: true    # the main result uses the priors' means
+cleanup:
+  max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations
+stage4:
+  max_iterations: 30
+  num_threads: 1
+  linear_solver: sparse_normal_cholesky   # or sparse_schur, iterative_schur, dense_qr
+  optimize_cameras: true
+  weights:
+    kp2d: 1.0              # E_2D, Geman-McClure robust, pixels
+    kp2d_sigma_px: 100.0
+    kp2d_min_conf: 0.3     # keypoints below this confidence are dropped
+    traj_orient: 1.0e+5    # E_traj camera-frame root orientation (rad^2)
+    traj_trans: 1.0e+2     # E_traj camera-frame pelvis position (m^2); ours, the paper gives no value
+    reg_dxy: 3.0e+2        # E_reg ego step
+    reg_z: 1.0e+2          # E_reg root height
+    reg_eta: 5.0e+3        # E_reg tilt (6D)
+    reg_dphi: 3.0e+3       # E_reg heading change
+    root_smooth: 0.0       # world root-orientation smoothness: the implementation's 1e3, not in the paper
+    cam_rot_smooth: 1.0e+1     # E_cam rotation smoothness
+    cam_centre_smooth: 1.0e+3  # E_cam centre smoothness
+    cam_up: 1.0e+6             # E_cam up-vector term
+    pen: 0.0               # E_pen sphere-proxy penetration, off by default as in the implementation
+    pen_radius_m: 0.12
+    scale_by_fps: true

@@ -1,0 +1,68 @@
+// Seconds for the GLAMR pipeline on a 300-frame one-person sequence (target: under 10 s on 2
+// cores), with the trained networks when models/infiller.pt and models/trajpred.pt exist and
+// with untrained ones of the default sizes otherwise (the output says which), then Stage IV
+// alone.
+//
+//   build/bench/pipeline_bench [frames=300] [threads=1]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "src/body/default_body.h"
+#include "src/glamr/global_opt.h"
+#include "src/glamr/observations.h"
+#include "src/glamr/pipeline.h"
+#include "src/nn/infiller.h"
+#include "src/nn/trajpred.h"
+#include "tests/glamr/scene_fixture.h"
+
+int main(int argc, char** argv) {
+  using namespace glamr;
+  using Clock = std::chrono::steady_clock;
+  const int frames = argc > 1 ? std::atoi(argv[1]) : 300;
+  const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
+  test::SceneOptions so;
+  so.frames = frames;
+  const test::Scene scene = test::MakeScene(so);
+  DefaultBodyModel();  // built once per process; not part of the timing
+
+  const std::string root = GLAMR_SOURCE_DIR;
+  const std::string infiller_path = root + "/models/infiller.pt", trajpred_path = root + "/models/trajpred.pt";
+  const bool trained = std::filesystem::exists(infiller_path) && std::filesystem::exists(trajpred_path);
+  {
+    const std::string dir = (std::filesystem::temp_directory_path() / "glamr-pipeline-bench").string();
+    std::vector<std::vector<bool>> vis(1, std::vector<bool>(frames, true));
+    for (int t = frames / 3; t < frames / 3 + 60 && t < frames; ++t) vis[0][t] = false;  // a 2 s occlusion
+    test::WriteObsNpz(scene, dir + "/obs.npz", vis);
+    const auto t0 = Clock::now();
+    const Observations obs = LoadObservations(dir + "/obs.npz");
+    // Without checkpoints, networks of the default sizes with random weights: the same cost,
+    // a meaningless prediction.
+    const nn::Infiller infiller = trained ? nn::Infiller::Load(infiller_path) : nn::Infiller(nn::InfillerConfig{}, 1);
+    const nn::TrajPredictor predictor = trained ? nn::TrajPredictor::Load(trajpred_path) : nn::TrajPredictor(nn::TrajPredConfig{}, 2);
+    const double load_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    PipelineConfig config;
+    config.stage4.num_threads = threads;
+    const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
+    const double total = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::printf("whole pipeline (%s networks), %d frames, 1 person, 60 occluded, %d Ceres thread(s): %.3f s\n",
+                trained ? "trained" : "UNTRAINED default-size", frames, threads, total);
+    std::printf("  load %.3f s\n", load_s);
+    for (const auto& [name, s] : r.timings_s) std::printf("  %s %.3f s\n", name.c_str(), s);
+    std::printf("  stage IV iterations %d\n", r.stage4_iterations);
+  }
+  // Stage IV alone on exact estimates and an exact ego prediction.
+  const GlobalOptInput in = test::MakeOptInput(scene);
+  for (const char* solver : {"sparse_normal_cholesky", "sparse_schur"}) {
+    GlobalOptOptions o;
+    o.num_threads = threads;
+    o.linear_solver = solver;
+    const auto t0 = Clock::now();
+    const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, o);
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::printf("stage IV, %d frames, 1 person, %s, %d thread(s): %.3f s, %d iterations, root error %.3f m\n", frames, solver,
+                threads, s, r.iterations, test::MaxRootError(r.root_world[0], scene.truth[0].trans));
+  }
+  return 0;
+}
