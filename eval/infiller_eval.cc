@@ -1,0 +1,243 @@
+#include "eval/infiller_eval.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "eval/kinetic.h"
+#include "eval/metrics.h"
+#include "src/body/body_model.h"
+#include "src/body/default_body.h"
+#include "src/core/error.h"
+#include "src/core/fs.h"
+#include "src/core/rotation.h"
+#include "src/nn/nn_common.h"
+
+namespace glamr::eval {
+namespace {
+
+// Pelvis-centred joints of the default body (zero shape, zero root rotation), y-up.
+PointSeq BodyJoints(const BodyPoser& poser, const Eigen::MatrixXd& pose_body) {
+  PointSeq out;
+  out.reserve(static_cast<size_t>(pose_body.rows()));
+  for (Eigen::Index t = 0; t < pose_body.rows(); ++t) {
+    JointMat pose = JointMat::Zero();
+    for (int j = 1; j < kNumJoints; ++j) pose.row(j) = pose_body.block<1, 3>(t, 3 * (j - 1));
+    out.push_back(poser.Joints(pose, Eigen::Vector3d::Zero()));
+  }
+  return out;
+}
+
+PointSeq Slice(const PointSeq& s, int begin, int end) { return PointSeq(s.begin() + begin, s.begin() + end); }
+
+struct Accumulator {
+  double pa_sum = 0, accel_sum = 0;
+  int pa_n = 0, accel_n = 0;
+  std::vector<Eigen::VectorXd> features;
+};
+
+}  // namespace
+
+std::vector<std::string> InfillerEvalMethods(int num_samples) {
+  return {"GLAMR infiller (best of " + std::to_string(num_samples) + ")", "GLAMR infiller (prior mean)",
+          "linear interpolation (slerp)", "last pose"};
+}
+
+Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible) {
+  const int T = static_cast<int>(pose_body.rows());
+  if (static_cast<int>(visible.size()) != T) throw MakeError("SlerpInfill: visible has ", visible.size(), " entries for ", T, " frames");
+  Eigen::MatrixXd out = pose_body;
+  const int joints = static_cast<int>(pose_body.cols() / 3);
+  int prev = -1;
+  for (int t = 0; t < T; ++t) {
+    if (visible[t]) {
+      prev = t;
+      continue;
+    }
+    int next = t;
+    while (next < T && !visible[next]) ++next;
+    for (int u = t; u < next; ++u) {
+      if (prev < 0 && next >= T) {
+        out.row(u).setZero();
+      } else if (prev < 0 || next >= T) {
+        out.row(u) = pose_body.row(prev < 0 ? next : prev);
+      } else {
+        const double a = static_cast<double>(u - prev) / (next - prev);
+        for (int j = 0; j < joints; ++j) {
+          const Quat qa = rot::AxisAngleToQuat<double>(pose_body.block<1, 3>(prev, 3 * j).transpose());
+          const Quat qb = rot::AxisAngleToQuat<double>(pose_body.block<1, 3>(next, 3 * j).transpose());
+          out.block<1, 3>(u, 3 * j) = rot::QuatToAxisAngle<double>(rot::Slerp<double>(qa, qb, a)).transpose();
+        }
+      }
+    }
+    t = next - 1;
+  }
+  return out;
+}
+
+Eigen::MatrixXd LastPoseInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible) {
+  const int T = static_cast<int>(pose_body.rows());
+  if (static_cast<int>(visible.size()) != T) throw MakeError("LastPoseInfill: visible has ", visible.size(), " entries for ", T, " frames");
+  Eigen::MatrixXd out = pose_body;
+  int first = 0;
+  while (first < T && !visible[first]) ++first;
+  int last = first < T ? first : -1;
+  for (int t = 0; t < T; ++t) {
+    if (visible[t]) last = t;
+    if (!visible[t]) {
+      if (last < 0) out.row(t).setZero();
+      else out.row(t) = pose_body.row(last);
+    }
+  }
+  return out;
+}
+
+InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vector<MotionClip>& clips,
+                                    const InfillerEvalOptions& o) {
+  if (o.min_gap < 1 || o.max_gap < o.min_gap) throw MakeError("eval infiller: gap lengths [", o.min_gap, ", ", o.max_gap, "] are invalid");
+  if (o.num_samples < 1) throw MakeError("eval infiller: num_samples ", o.num_samples, " must be at least 1");
+  if (o.margin < 1) throw MakeError("eval infiller: margin ", o.margin, " must be at least 1");
+  const BodyPoser poser(DefaultBodyModel(), Eigen::VectorXd::Zero(0));
+  KineticOptions ko;
+  ko.fps = o.fps;
+  ko.up_axis = 1;  // joints are in the body's canonical y-up frame
+  const int window = std::max(o.window_frames, o.max_gap + 2 * o.margin);
+  const int max_gap = std::min(o.max_gap, window - 2 * o.margin);
+
+  InfillerEvalResult res;
+  std::vector<Accumulator> acc(4);
+  std::vector<Eigen::VectorXd> gt_features;
+  for (size_t c = 0; c < clips.size(); ++c) {
+    const MotionClip& clip = clips[c];
+    if (clip.pose_body.cols() != 69) throw MakeError("clip '", clip.name, "': pose_body has ", clip.pose_body.cols(), " columns");
+    bool used = false;
+    for (int w0 = 0; w0 + window <= clip.num_frames(); w0 += window) {
+      if (o.max_windows > 0 && res.windows >= o.max_windows) break;
+      nn::NormalStream rng(o.seed * 0x100000001B3ULL + c * 7919 + static_cast<uint64_t>(w0));
+      const int gap = rng.UniformInt(o.min_gap, max_gap);
+      const int start = rng.UniformInt(o.margin, window - o.margin - gap);
+      const Eigen::MatrixXd gt_pose = clip.pose_body.middleRows(w0, window);
+      std::vector<bool> vis(window, true);
+      for (int t = start; t < start + gap; ++t) vis[t] = false;
+
+      const auto t0 = std::chrono::steady_clock::now();
+      nn::InfillOptions io;
+      io.num_samples = o.num_samples;
+      io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
+      const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
+      io.prior_mean = true;
+      const nn::InfillResult mean = nn::Infill(infiller, gt_pose, vis, io);
+      res.infill_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+      const PointSeq gt = BodyJoints(poser, gt_pose);
+      std::vector<PointSeq> sample_joints;
+      for (const Eigen::MatrixXd& s : samples.samples) sample_joints.push_back(BodyJoints(poser, s));
+      const std::vector<PointSeq> preds = {sample_joints[0], BodyJoints(poser, mean.samples[0]),
+                                           BodyJoints(poser, SlerpInfill(gt_pose, vis)),
+                                           BodyJoints(poser, LastPoseInfill(gt_pose, vis))};
+      const int f0 = start - 1, f1 = start + gap + 1;  // gap plus one frame each side
+      for (int m = 0; m < 4; ++m) {
+        const bool best_of = m == 0;
+        const PaMpjpeResult pa = PaMpjpe(preds[m], gt, vis, best_of ? sample_joints : std::vector<PointSeq>{});
+        acc[m].pa_sum += pa.invisible * pa.num_invisible;
+        acc[m].pa_n += pa.num_invisible;
+        const PointSeq& scored = best_of ? sample_joints[std::max(0, pa.best_sample)] : preds[m];
+        const FrameErrors ae = AccelError(scored, gt);
+        for (size_t k = 0; k < ae.frames.size(); ++k)
+          if (ae.frames[k] >= f0 && ae.frames[k] < f1) {
+            acc[m].accel_sum += ae.per_frame[k];
+            ++acc[m].accel_n;
+          }
+        if (best_of) {
+          for (const PointSeq& s : sample_joints) acc[m].features.push_back(KineticFeatures(Slice(s, f0, f1), ko));
+        } else {
+          acc[m].features.push_back(KineticFeatures(Slice(preds[m], f0, f1), ko));
+        }
+      }
+      gt_features.push_back(KineticFeatures(Slice(gt, f0, f1), ko));
+      ++res.windows;
+      res.infilled_frames += gap;
+      used = true;
+    }
+    res.clips_used += used ? 1 : 0;
+  }
+  if (res.windows == 0)
+    throw MakeError("eval infiller: no clip has ", window, " frames (", clips.size(), " clips given)");
+  const Eigen::MatrixXd gtf = StackFeatures(gt_features);
+  const std::vector<std::string> names = InfillerEvalMethods(o.num_samples);
+  for (int m = 0; m < 4; ++m) {
+    InfillerMethodScore s;
+    s.method = names[m];
+    s.pa_mpjpe_mm = acc[m].pa_sum / std::max(1, acc[m].pa_n);
+    s.accel_mm = acc[m].accel_n ? acc[m].accel_sum / acc[m].accel_n : std::numeric_limits<double>::quiet_NaN();
+    s.fid = res.windows >= 2 ? Fid(StackFeatures(acc[m].features), gtf) : std::numeric_limits<double>::quiet_NaN();
+    res.methods.push_back(s);
+  }
+  return res;
+}
+
+MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerEvalResult>>& labelled,
+                              const std::string& title) {
+  MetricTable t;
+  t.title = title;
+  t.columns = {{"pa_mpjpe", "PA-MPJPE (infilled)", "mm", 1, true},
+               {"accel", "Accel (infilled)", "mm/frame^2", 2, true},
+               {"fid", "FID (kinetic)", "", 2, true},
+               {"windows", "windows", "", 0, false},
+               {"frames", "infilled frames", "", 0, false}};
+  for (const auto& [label, r] : labelled)
+    for (const InfillerMethodScore& m : r.methods)
+      t.rows.push_back({label, m.method, {m.pa_mpjpe_mm, m.accel_mm, m.fid, static_cast<double>(r.windows),
+                                          static_cast<double>(r.infilled_frames)}});
+  return t;
+}
+
+void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sweep, const std::string& path) {
+  if (sweep.empty()) throw Error("WriteGapSweepPlot: no sweep points");
+  const int Wpx = 900, Hpx = 540, left = 70, right = 260, top = 40, bottom = 50;
+  cv::Mat img(Hpx, Wpx, CV_8UC3, cv::Scalar(255, 255, 255));
+  double ymax = 1.0;
+  int gmax = 1;
+  for (const auto& [gap, r] : sweep) {
+    gmax = std::max(gmax, gap);
+    for (const InfillerMethodScore& m : r.methods)
+      if (std::isfinite(m.pa_mpjpe_mm)) ymax = std::max(ymax, m.pa_mpjpe_mm);
+  }
+  ymax = std::ceil(ymax / 20.0) * 20.0;
+  auto X = [&](double g) { return left + static_cast<int>((Wpx - left - right) * g / gmax); };
+  auto Y = [&](double v) { return top + static_cast<int>((Hpx - top - bottom) * (1.0 - v / ymax)); };
+  cv::rectangle(img, {left, top}, {Wpx - right, Hpx - bottom}, cv::Scalar(0, 0, 0));
+  for (int k = 0; k <= 4; ++k) {
+    const double v = ymax * k / 4;
+    cv::line(img, {left, Y(v)}, {Wpx - right, Y(v)}, cv::Scalar(225, 225, 225));
+    cv::putText(img, std::to_string(static_cast<int>(v)), {10, Y(v) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0));
+  }
+  for (const auto& [gap, r] : sweep) {
+    cv::line(img, {X(gap), Hpx - bottom}, {X(gap), Hpx - bottom + 5}, cv::Scalar(0, 0, 0));
+    cv::putText(img, std::to_string(gap), {X(gap) - 10, Hpx - bottom + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+  }
+  const cv::Scalar colors[4] = {cv::Scalar(200, 80, 0), cv::Scalar(230, 170, 60), cv::Scalar(0, 0, 220), cv::Scalar(0, 140, 0)};
+  const size_t nm = sweep.front().second.methods.size();
+  for (size_t m = 0; m < nm; ++m) {
+    std::vector<cv::Point> pts;
+    for (const auto& [gap, r] : sweep)
+      if (m < r.methods.size() && std::isfinite(r.methods[m].pa_mpjpe_mm)) pts.emplace_back(X(gap), Y(r.methods[m].pa_mpjpe_mm));
+    const cv::Scalar col = colors[m % 4];
+    if (pts.size() >= 2) cv::polylines(img, pts, false, col, 2, cv::LINE_AA);
+    for (const cv::Point& p : pts) cv::circle(img, p, 4, col, -1, cv::LINE_AA);
+    const int ly = top + 20 + 22 * static_cast<int>(m);
+    cv::line(img, {Wpx - right + 15, ly - 4}, {Wpx - right + 40, ly - 4}, col, 2);
+    cv::putText(img, sweep.front().second.methods[m].method, {Wpx - right + 45, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(0, 0, 0));
+  }
+  cv::putText(img, "PA-MPJPE of infilled frames (mm) vs occlusion length (frames)", {left, 25}, cv::FONT_HERSHEY_SIMPLEX,
+              0.55, cv::Scalar(0, 0, 0));
+  std::vector<uint8_t> png;
+  if (!cv::imencode(".png", img, png)) throw MakeError(path, ": PNG encoding failed");
+  AtomicWriteFile(path, png.data(), png.size());
+}
+
+}  // namespace glamr::eval

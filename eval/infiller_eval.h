@@ -1,0 +1,65 @@
+// `glamr eval infiller`: the Stage II stress test. Test-split clips are cut into windows with
+// one seeded occlusion each; the infilled frames of GLAMR's infiller (best of N samples, and
+// the prior mean), spherical linear interpolation and last-pose hold are scored side by side
+// with PA-MPJPE, Accel and FID on kinetic features.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "eval/report_table.h"
+#include "src/motion/clip.h"
+#include "src/nn/infiller.h"
+
+namespace glamr::eval {
+
+struct InfillerEvalOptions {
+  int window_frames = 300;  // frames per evaluated window (non-overlapping, from frame 0)
+  int min_gap = 5, max_gap = 200;  // occlusion length, drawn uniformly per window
+  // Visible frames kept on each side of the occlusion; a window grows to gap + 2 margin
+  // frames when the gap does not fit otherwise (the 300-frame sweep point).
+  int margin = 10;
+  int num_samples = 5;
+  uint64_t seed = 0;
+  int max_windows = 0;  // 0: every window of every clip
+  double fps = 30.0;
+};
+
+// Scores of one method over all windows.
+struct InfillerMethodScore {
+  std::string method;
+  double pa_mpjpe_mm = 0;  // mean over the infilled frames of all windows
+  double accel_mm = 0;     // mean Accel error at frames whose second difference touches the gap
+  double fid = 0;          // Frechet distance of kinetic features of the gap (+/- 1 frame)
+};
+
+struct InfillerEvalResult {
+  std::vector<InfillerMethodScore> methods;  // GLAMR best-of-N, GLAMR prior mean, slerp, last pose
+  int windows = 0;
+  int infilled_frames = 0;
+  int clips_used = 0;
+  double infill_seconds = 0;  // wall time in Infill (all samples and the prior mean)
+};
+
+// Names of the methods, in the order of InfillerEvalResult::methods.
+std::vector<std::string> InfillerEvalMethods(int num_samples);
+
+// Runs the protocol on `clips` with the given infiller. Throws when no clip is long enough.
+InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vector<MotionClip>& clips,
+                                    const InfillerEvalOptions& options);
+
+// The baselines on one sequence (T x 69 body pose, visible mask): slerp between the nearest
+// visible frames on each side (holding at the ends), and holding the last visible pose (the
+// next one before the first visible frame). Frames with no visible frame at all stay zero.
+Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible);
+Eigen::MatrixXd LastPoseInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible);
+
+// The table of one result (sequence label `label`), columns PA-MPJPE, Accel, FID.
+MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerEvalResult>>& labelled,
+                              const std::string& title);
+
+// A PNG plot of PA-MPJPE against gap length, one line per method.
+void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sweep, const std::string& path);
+
+}  // namespace glamr::eval
