@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -76,16 +77,17 @@ void main() {
 
 // Lights live in the camera frame (x right, y down, z forward): a key light above-left of the
 // camera and a weaker fill from the right, so every view is lit the same way.
-const char* kMainFs = R"(#version 330 core
+// Compiled in variants (TEXTURED, PATTERN 0 none / 1 checker / 2 grid) rather than branching on
+// uniforms: llvmpipe runs masked-off branches anyway, so every pixel would pay for the texture
+// fetch and the ground pattern.
+const char* kMainFs = R"(
 in vec3 v_pos_cam;
 in vec3 v_nrm_cam;
 in vec2 v_uv;
 in vec3 v_world;
 uniform vec4 u_color;
-uniform int u_use_texture;
 uniform sampler2D u_tex;
 uniform int u_instance;
-uniform int u_pattern;
 uniform vec3 u_color_b;
 uniform float u_cell;
 uniform float u_line;
@@ -99,17 +101,21 @@ void main() {
   vec3 n = normalize(v_nrm_cam);
   if (!gl_FrontFacing) n = -n;
   vec4 albedo = u_color;
-  if (u_use_texture != 0) albedo *= texture(u_tex, v_uv);
-  if (u_pattern == 1) {
-    vec2 c = floor(v_world.xy / u_cell);
-    albedo.rgb = mix(u_color.rgb, u_color_b, mod(c.x + c.y, 2.0));
-  } else if (u_pattern == 2) {
+#if TEXTURED
+  albedo *= texture(u_tex, v_uv);
+#endif
+#if PATTERN == 1
+  vec2 c = floor(v_world.xy / u_cell);
+  albedo.rgb = mix(u_color.rgb, u_color_b, mod(c.x + c.y, 2.0));
+#elif PATTERN == 2
+  {
     vec2 dist = abs(fract(v_world.xy / u_cell + 0.5) - 0.5) * u_cell;
     vec2 fw = max(fwidth(v_world.xy), vec2(1e-6));
     vec2 half_w = max(vec2(0.5 * u_line), 0.6 * fw);
     vec2 cover = clamp((half_w - dist) / fw + 0.5, 0.0, 1.0);
     albedo.rgb = mix(u_color.rgb, u_color_b, max(cover.x, cover.y));
   }
+#endif
   vec3 key = normalize(vec3(-0.35, -0.6, -0.7));
   vec3 fill = normalize(vec3(0.7, -0.1, -0.7));
   float kd = max(dot(n, key), 0.0);
@@ -138,12 +144,15 @@ void main() { o_color = vec4(texelFetch(u_bg, ivec2(gl_FragCoord.xy), 0).rgb, 1.
 )";
 
 struct MainUniforms {
-  GLint cam_from_model, normal_cam_from_model, world_from_model, clip_from_cam, color, use_texture, tex, instance,
-      pattern, color_b, cell, line, light, shininess, phong;
+  GLint cam_from_model, normal_cam_from_model, world_from_model, clip_from_cam, color, tex, instance, color_b, cell, line,
+      light, shininess, phong;
 };
+enum Variant { kPlain = 0, kTextured = 1, kChecker = 2, kGrid = 3, kNumVariants = 4 };
 
 struct MeshGpu {
   GLuint vao = 0, vbo = 0, ebo = 0;
+  size_t vbo_bytes = 0;
+  std::vector<int> faces;  // what the element buffer holds (re-uploaded only on change)
 };
 
 struct GpuPrimitive {
@@ -183,8 +192,13 @@ struct Renderer::Impl {
   std::unique_ptr<internal::GlContext> ctx;
   GlApi gl;
   std::string renderer, version;
-  GLuint main_prog = 0, bg_prog = 0;
-  MainUniforms u{};
+  GLuint prog[kNumVariants] = {}, bg_prog = 0;
+  MainUniforms prog_u[kNumVariants]{};
+  bool frame_uniforms_set[kNumVariants] = {};
+  MainUniforms u{};  // of the program in use
+  Mat4f frame_clip;
+  const Scene* frame_scene = nullptr;
+  Eigen::Matrix4d frame_cam_from_world;
   GLint bg_tex_loc = -1;
   GLuint fbo = 0, rb_color = 0, rb_depth_m = 0, rb_instance = 0, rb_z = 0;
   int fb_w = 0, fb_h = 0;
@@ -232,12 +246,16 @@ struct Renderer::Impl {
     renderer = reinterpret_cast<const char*>(gl.GetString(GL_RENDERER));
     version = reinterpret_cast<const char*>(gl.GetString(GL_VERSION));
     gl.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
-    main_prog = Link(kMainVs, kMainFs, "main");
+    for (int v = 0; v < kNumVariants; ++v) {
+      const std::string fs = std::string("#version 330 core\n#define TEXTURED ") + (v == kTextured ? "1" : "0") +
+                             "\n#define PATTERN " + std::to_string(v == kChecker ? 1 : v == kGrid ? 2 : 0) + "\n" + kMainFs;
+      prog[v] = Link(kMainVs, fs.c_str(), "main");
+      auto loc = [&](const char* n) { return gl.GetUniformLocation(prog[v], n); };
+      prog_u[v] = {loc("u_cam_from_model"), loc("u_normal_cam_from_model"), loc("u_world_from_model"), loc("u_clip_from_cam"),
+                   loc("u_color"), loc("u_tex"), loc("u_instance"), loc("u_color_b"), loc("u_cell"), loc("u_line"),
+                   loc("u_light"), loc("u_shininess"), loc("u_phong")};
+    }
     bg_prog = Link(kBackgroundVs, kBackgroundFs, "background");
-    auto loc = [&](const char* n) { return gl.GetUniformLocation(main_prog, n); };
-    u = {loc("u_cam_from_model"), loc("u_normal_cam_from_model"), loc("u_world_from_model"), loc("u_clip_from_cam"),
-         loc("u_color"), loc("u_use_texture"), loc("u_tex"), loc("u_instance"), loc("u_pattern"), loc("u_color_b"),
-         loc("u_cell"), loc("u_line"), loc("u_light"), loc("u_shininess"), loc("u_phong")};
     bg_tex_loc = gl.GetUniformLocation(bg_prog, "u_bg");
     gl.GenFramebuffers(1, &fbo);
     gl.GenVertexArrays(1, &empty_vao.vao);
@@ -370,13 +388,36 @@ struct Renderer::Impl {
       }
     gl.BindVertexArray(m->vao);
     gl.BindBuffer(GL_ARRAY_BUFFER, m->vbo);
-    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(scratch_vertices.size() * sizeof(float)),
-                  scratch_vertices.data(), GL_STREAM_DRAW);
-    gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(f * 3 * sizeof(int)), mesh.faces.data(), GL_STREAM_DRAW);
+    // Same-sized updates reuse the buffer's storage: a fresh allocation every frame costs
+    // page faults that show up as a tenth of the frame time.
+    const size_t bytes = scratch_vertices.size() * sizeof(float);
+    if (bytes == m->vbo_bytes) {
+      gl.BufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(bytes), scratch_vertices.data());
+    } else {
+      gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(bytes), scratch_vertices.data(), GL_DYNAMIC_DRAW);
+      m->vbo_bytes = bytes;
+    }
+    const size_t nidx = static_cast<size_t>(3 * f);
+    if (m->faces.size() != nidx || std::memcmp(m->faces.data(), mesh.faces.data(), nidx * sizeof(int)) != 0) {
+      m->faces.assign(mesh.faces.data(), mesh.faces.data() + nidx);
+      gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(nidx * sizeof(int)), m->faces.data(), GL_STATIC_DRAW);
+    }
   }
 
-  void SetModel(const Eigen::Matrix4d& cam_from_world, const Eigen::Matrix4d& world_from_model) {
-    const Eigen::Matrix4d cam_from_model = cam_from_world * world_from_model;
+  // Switches to a program variant (setting this frame's camera and lights on first use) and
+  // sets the model transform.
+  void Begin(Variant v, const Eigen::Matrix4d& world_from_model) {
+    gl.UseProgram(prog[v]);
+    u = prog_u[v];
+    if (!frame_uniforms_set[v]) {
+      frame_uniforms_set[v] = true;
+      gl.UniformMatrix4fv(u.clip_from_cam, 1, GL_TRUE, frame_clip.data());
+      const Lighting& L = frame_scene->lighting;
+      gl.Uniform4f(u.light, float(L.ambient), float(L.diffuse), float(L.fill), float(L.specular));
+      gl.Uniform1f(u.shininess, float(L.shininess));
+      gl.Uniform1i(u.tex, 0);
+    }
+    const Eigen::Matrix4d cam_from_model = frame_cam_from_world * world_from_model;
     Eigen::Matrix4d normal = Eigen::Matrix4d::Identity();
     normal.topLeftCorner<3, 3>() = cam_from_model.topLeftCorner<3, 3>().inverse().transpose();
     const Mat4f a = ToFloat(cam_from_model), b = ToFloat(normal), c = ToFloat(world_from_model);
@@ -384,18 +425,17 @@ struct Renderer::Impl {
     gl.UniformMatrix4fv(u.normal_cam_from_model, 1, GL_TRUE, b.data());
     gl.UniformMatrix4fv(u.world_from_model, 1, GL_TRUE, c.data());
   }
-  void SetSurface(const Eigen::Vector4d& color, int instance, bool phong, int pattern) {
+  void SetSurface(const Eigen::Vector4d& color, int instance, bool phong) {
     gl.Uniform4f(u.color, float(color[0]), float(color[1]), float(color[2]), float(color[3]));
     gl.Uniform1i(u.instance, instance);
     gl.Uniform1i(u.phong, phong ? 1 : 0);
-    gl.Uniform1i(u.pattern, pattern);
-    gl.Uniform1i(u.use_texture, 0);
   }
 
-  FrameBuffers Render(const Scene& scene, const Camera& cam, const ReadbackMask& read);
+  void Render(const Scene& scene, const Camera& cam, const ReadbackMask& read, FrameBuffers* out);
 };
 
-FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const ReadbackMask& read) {
+void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const ReadbackMask& read, FrameBuffers* out_ptr) {
+  FrameBuffers& out = *out_ptr;
   if (cam.width <= 0 || cam.height <= 0) throw MakeError("render: camera size ", cam.width, "x", cam.height, " is not positive");
   if (!cam.K.allFinite() || !cam.cam_from_world.allFinite() || cam.K(0, 0) <= 0 || cam.K(1, 1) <= 0)
     throw MakeError("render: camera K must be finite with positive focal lengths");
@@ -456,9 +496,13 @@ FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const
 
   gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
   gl.Viewport(0, 0, W, H);
-  const GLenum all_buffers[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+  // Only the attachments that will be read are drawn: llvmpipe then compiles the other
+  // outputs away (a colour-only frame, as for videos, is cheaper).
+  const GLenum all_buffers[3] = {GL_COLOR_ATTACHMENT0, GLenum(read.depth ? GL_COLOR_ATTACHMENT1 : GL_NONE),
+                                 GLenum(read.instance ? GL_COLOR_ATTACHMENT2 : GL_NONE)};
+  const GLenum clear_buffers[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
   const GLenum color_only[3] = {GL_COLOR_ATTACHMENT0, GL_NONE, GL_NONE};
-  gl.DrawBuffers(3, all_buffers);
+  gl.DrawBuffers(3, clear_buffers);
   gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   gl.DepthMask(GL_TRUE);
   const GLfloat bg[4] = {float(scene.background_rgb[0]), float(scene.background_rgb[1]), float(scene.background_rgb[2]), 0.f};
@@ -466,9 +510,10 @@ FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const
   const GLint none[4] = {kNoInstance, 0, 0, 0};
   const GLfloat one = 1.f;
   gl.ClearBufferfv(GL_COLOR, 0, bg);
-  gl.ClearBufferfv(GL_COLOR, 1, zero);
-  gl.ClearBufferiv(GL_COLOR, 2, none);
+  if (read.depth) gl.ClearBufferfv(GL_COLOR, 1, zero);
+  if (read.instance) gl.ClearBufferiv(GL_COLOR, 2, none);
   gl.ClearBufferfv(GL_DEPTH, 0, &one);
+  gl.DrawBuffers(3, all_buffers);
 
   if (!scene.background_bgr.empty()) {
     cv::Mat img = scene.background_bgr;
@@ -492,19 +537,59 @@ FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const
     gl.DrawBuffers(3, all_buffers);
   }
 
-  gl.UseProgram(main_prog);
-  const Mat4f clip_f = ToFloat(clip);
-  gl.UniformMatrix4fv(u.clip_from_cam, 1, GL_TRUE, clip_f.data());
-  const Lighting& L = scene.lighting;
-  gl.Uniform4f(u.light, float(L.ambient), float(L.diffuse), float(L.fill), float(L.specular));
-  gl.Uniform1f(u.shininess, float(L.shininess));
-  gl.Uniform1i(u.tex, 0);
+  frame_clip = ToFloat(clip);
+  frame_scene = &scene;
+  frame_cam_from_world = cam_from_world;
+  for (bool& b : frame_uniforms_set) b = false;
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LESS);
   gl.Disable(GL_BLEND);
   gl.FrontFace(GL_CW);  // see the file comment: the y flip mirrors the winding
   gl.CullFace(GL_BACK);
 
+  while (mesh_gpu.size() < scene.meshes.size()) {
+    mesh_gpu.emplace_back();
+    NewMeshGpu(&mesh_gpu.back());
+  }
+  std::vector<std::pair<double, size_t>> transparent;
+  for (size_t i = 0; i < scene.meshes.size(); ++i) {
+    const Mesh& m = scene.meshes[i];
+    if (m.vertices_world.rows() == 0 || m.faces.rows() == 0) continue;
+    if (m.instance_id < 0) throw MakeError("render: scene.meshes[", i, "].instance_id = ", m.instance_id, " must be >= 0");
+    if (!(m.alpha >= 0.0 && m.alpha <= 1.0)) throw MakeError("render: scene.meshes[", i, "].alpha = ", m.alpha, " is outside [0, 1]");
+    UploadMesh(m, i, &mesh_gpu[i]);
+    if (m.alpha < 1.0) {
+      const Eigen::Vector3d c = m.vertices_world.colwise().mean().transpose();
+      transparent.emplace_back(rz.dot(c) + t.z(), i);
+      continue;
+    }
+    Begin(kPlain, Eigen::Matrix4d::Identity());
+    SetSurface(Eigen::Vector4d(m.color_rgb[0], m.color_rgb[1], m.color_rgb[2], 1.0), m.instance_id, m.phong);
+    if (m.two_sided) gl.Disable(GL_CULL_FACE);
+    else gl.Enable(GL_CULL_FACE);
+    gl.VertexAttrib2f(2, 0.f, 0.f);
+    gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * m.faces.rows()), GL_UNSIGNED_INT, nullptr);
+  }
+
+  for (const SceneObject& o : scene.objects) {
+    GpuScene& g = Upload(o.scene);
+    for (size_t i = 0; i < g.primitives.size(); ++i) {
+      const ScenePrimitive& p = o.scene->primitives[i];
+      Begin(p.texture >= 0 ? kTextured : kPlain, o.world_from_scene);
+      SetSurface(p.base_color.cast<double>(), o.instance_id, false);
+      if (p.texture >= 0) {
+        gl.ActiveTexture(GL_TEXTURE0);
+        gl.BindTexture(GL_TEXTURE_2D, g.textures[static_cast<size_t>(p.texture)]);
+      }
+      if (p.double_sided) gl.Disable(GL_CULL_FACE);
+      else gl.Enable(GL_CULL_FACE);
+      gl.BindVertexArray(g.primitives[i].vao);
+      gl.DrawElements(GL_TRIANGLES, g.primitives[i].count, GL_UNSIGNED_INT, nullptr);
+    }
+  }
+
+  // The ground last among opaque things: early depth tests skip what bodies and scenes
+  // cover, and a glTF floor on the same plane wins instead of z-fighting.
   if (draw_ground) {
     float quad[4 * 6];
     for (int c = 0; c < 4; ++c) {
@@ -519,56 +604,13 @@ FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const
     gl.BufferData(GL_ARRAY_BUFFER, sizeof(quad), quad, GL_STREAM_DRAW);
     gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof(idx), idx, GL_STREAM_DRAW);
     gl.VertexAttrib2f(2, 0.f, 0.f);
-    SetModel(cam_from_world, Eigen::Matrix4d::Identity());
-    SetSurface(Eigen::Vector4d(gp.color_a_rgb[0], gp.color_a_rgb[1], gp.color_a_rgb[2], 1.0), gp.instance_id, false,
-               gp.pattern == GroundPattern::kChecker ? 1 : 2);
+    Begin(gp.pattern == GroundPattern::kChecker ? kChecker : kGrid, Eigen::Matrix4d::Identity());
+    SetSurface(Eigen::Vector4d(gp.color_a_rgb[0], gp.color_a_rgb[1], gp.color_a_rgb[2], 1.0), gp.instance_id, false);
     gl.Uniform3f(u.color_b, float(gp.color_b_rgb[0]), float(gp.color_b_rgb[1]), float(gp.color_b_rgb[2]));
     gl.Uniform1f(u.cell, float(gp.cell_m));
     gl.Uniform1f(u.line, float(gp.line_width_m));
     gl.Disable(GL_CULL_FACE);
     gl.DrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_INT, nullptr);
-  }
-
-  for (const SceneObject& o : scene.objects) {
-    GpuScene& g = Upload(o.scene);
-    SetModel(cam_from_world, o.world_from_scene);
-    for (size_t i = 0; i < g.primitives.size(); ++i) {
-      const ScenePrimitive& p = o.scene->primitives[i];
-      SetSurface(p.base_color.cast<double>(), o.instance_id, false, 0);
-      if (p.texture >= 0) {
-        gl.ActiveTexture(GL_TEXTURE0);
-        gl.BindTexture(GL_TEXTURE_2D, g.textures[static_cast<size_t>(p.texture)]);
-        gl.Uniform1i(u.use_texture, 1);
-      }
-      if (p.double_sided) gl.Disable(GL_CULL_FACE);
-      else gl.Enable(GL_CULL_FACE);
-      gl.BindVertexArray(g.primitives[i].vao);
-      gl.DrawElements(GL_TRIANGLES, g.primitives[i].count, GL_UNSIGNED_INT, nullptr);
-    }
-  }
-
-  while (mesh_gpu.size() < scene.meshes.size()) {
-    mesh_gpu.emplace_back();
-    NewMeshGpu(&mesh_gpu.back());
-  }
-  std::vector<std::pair<double, size_t>> transparent;
-  SetModel(cam_from_world, Eigen::Matrix4d::Identity());
-  for (size_t i = 0; i < scene.meshes.size(); ++i) {
-    const Mesh& m = scene.meshes[i];
-    if (m.vertices_world.rows() == 0 || m.faces.rows() == 0) continue;
-    if (m.instance_id < 0) throw MakeError("render: scene.meshes[", i, "].instance_id = ", m.instance_id, " must be >= 0");
-    if (!(m.alpha >= 0.0 && m.alpha <= 1.0)) throw MakeError("render: scene.meshes[", i, "].alpha = ", m.alpha, " is outside [0, 1]");
-    UploadMesh(m, i, &mesh_gpu[i]);
-    if (m.alpha < 1.0) {
-      const Eigen::Vector3d c = m.vertices_world.colwise().mean().transpose();
-      transparent.emplace_back(rz.dot(c) + t.z(), i);
-      continue;
-    }
-    SetSurface(Eigen::Vector4d(m.color_rgb[0], m.color_rgb[1], m.color_rgb[2], 1.0), m.instance_id, m.phong, 0);
-    if (m.two_sided) gl.Disable(GL_CULL_FACE);
-    else gl.Enable(GL_CULL_FACE);
-    gl.VertexAttrib2f(2, 0.f, 0.f);
-    gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(3 * m.faces.rows()), GL_UNSIGNED_INT, nullptr);
   }
 
   // Transparent meshes far to near; each blends only its nearest surface (a depth pre-pass
@@ -582,7 +624,8 @@ FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const
       const Mesh& m = scene.meshes[i];
       // Its buffers were filled in the opaque loop above.
       gl.BindVertexArray(mesh_gpu[i].vao);
-      SetSurface(Eigen::Vector4d(m.color_rgb[0], m.color_rgb[1], m.color_rgb[2], m.alpha), m.instance_id, m.phong, 0);
+      Begin(kPlain, Eigen::Matrix4d::Identity());
+      SetSurface(Eigen::Vector4d(m.color_rgb[0], m.color_rgb[1], m.color_rgb[2], m.alpha), m.instance_id, m.phong);
       if (m.two_sided) gl.Disable(GL_CULL_FACE);
       else gl.Enable(GL_CULL_FACE);
       const GLsizei count = static_cast<GLsizei>(3 * m.faces.rows());
@@ -604,8 +647,11 @@ FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const
   }
   gl.BindVertexArray(0);
 
-  FrameBuffers out;
   gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  // create() keeps a buffer of the right size and type (unless shared): no page faults.
+  if (!read.bgr) out.bgr.release();
+  if (!read.depth) out.depth_m.release();
+  if (!read.instance) out.instance.release();
   if (read.bgr) {
     out.bgr.create(H, W, CV_8UC3);
     gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
@@ -624,7 +670,6 @@ FrameBuffers Renderer::Impl::Render(const Scene& scene, const Camera& cam, const
   if (!read.bgr && !read.depth && !read.instance) gl.Finish();
   const GLenum err = gl.GetError();
   if (err != GL_NO_ERROR) throw MakeError("render: GL error 0x", std::hex, err, " while rendering a frame");
-  return out;
 }
 
 Renderer::Renderer(const RendererOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -642,7 +687,13 @@ Renderer::Renderer(const RendererOptions& options) : impl_(std::make_unique<Impl
 Renderer::~Renderer() = default;
 
 FrameBuffers Renderer::RenderFrame(const Scene& scene, const Camera& camera, const ReadbackMask& read) {
-  return impl_->Render(scene, camera, read);
+  FrameBuffers out;
+  impl_->Render(scene, camera, read, &out);
+  return out;
+}
+
+void Renderer::RenderFrameInto(const Scene& scene, const Camera& camera, FrameBuffers* out, const ReadbackMask& read) {
+  impl_->Render(scene, camera, read, out);
 }
 
 Backend Renderer::backend() const { return impl_->ctx->backend(); }

@@ -109,6 +109,10 @@ class Renderer {
 
   // Renders one frame; throws on invalid input (bad face index, camera size <= 0, ...).
   FrameBuffers RenderFrame(const Scene& scene, const Camera& camera, const ReadbackMask& read = {});
+  // The same into `out`, reusing its images when their size matches (for videos: saves the
+  // allocation and page faults of three full-frame images per frame). Buffers not read are
+  // released.
+  void RenderFrameInto(const Scene& scene, const Camera& camera, FrameBuffers* out, const ReadbackMask& read = {});
 
   Backend backend() const;          // the backend in use (never kAuto)
   const std::string& gl_renderer() const;  // GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"

@@ -120,6 +120,7 @@ int RunRenderMotion(const RenderMotionArgs& a) {
 
   Progress progress("render", frames, a.quiet);
   JointMat pose;
+  render::FrameBuffers fb;
   for (int t = 0; t < frames; ++t) {
     pose.row(0) = clip.root_orient.row(t);
     for (int j = 1; j < kNumJoints; ++j) pose.row(j) = clip.pose_body.block<1, 3>(t, 3 * (j - 1));
@@ -127,7 +128,7 @@ int RunRenderMotion(const RenderMotionArgs& a) {
     // Keep the finite ground under the body; the pattern itself is fixed in the world.
     const double cell = scene.ground.cell_m;
     scene.ground.center_xy = Eigen::Vector2d(std::round(clip.trans(t, 0) / cell) * cell, std::round(clip.trans(t, 1) / cell) * cell);
-    render::FrameBuffers fb = renderer.RenderFrame(scene, cams[static_cast<size_t>(t)], render::ReadbackMask{true, false, false});
+    renderer.RenderFrameInto(scene, cams[static_cast<size_t>(t)], &fb, render::ReadbackMask{true, false, false});
     if (!a.no_caption) {
       char buf[64];
       std::snprintf(buf, sizeof(buf), "  %d/%d  %.2f s", t + 1, T, t / clip.fps);

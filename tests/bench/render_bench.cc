@@ -6,6 +6,7 @@
 // Skinning (BodyPoser) is done before timing and reported on its own line.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -17,6 +18,14 @@
 
 using namespace glamr;
 using Clock = std::chrono::steady_clock;
+
+// CPU seconds of the whole process (all llvmpipe threads): on a shared machine this says what
+// a frame costs even when the wall clock is stretched by other jobs.
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 int main(int argc, char** argv) {
   int frames = 150, repeats = 3;
@@ -65,33 +74,39 @@ int main(int argc, char** argv) {
   for (const Size sz : {Size{640, 480}, Size{1920, 1080}}) {
     const int n = sz.w > 1000 ? std::max(10, frames / 3) : frames;
     for (int with_room = 0; with_room < 2; ++with_room)
-      for (int full = 0; full < 2; ++full) {
+      for (int full = 0; full < 3; ++full) {
         render::Scene scene;
         scene.meshes.resize(1);
         scene.meshes[0].faces = model.faces;
         scene.meshes[0].color_rgb = render::PersonColor(0);
         if (with_room) scene.objects.push_back(render::SceneObject{room, Eigen::Matrix4d::Identity(), 5});
-        const render::ReadbackMask mask{true, full == 1, full == 1};
+        // full: 0 = read nothing (glFinish), 1 = colour, 2 = colour + depth + instance
+        const render::ReadbackMask mask{full >= 1, full == 2, full == 2};
         render::FollowCameraOptions fo;
         fo.distance_m = 3.0;
         const Eigen::Matrix3d K = render::CenteredIntrinsics(render::FocalFromVerticalFov(55, sz.h), sz.w, sz.h);
         const std::vector<render::Camera> cams = render::FollowCameraPath(pelvis, K, sz.w, sz.h, fo);
-        std::vector<double> fps;
+        std::vector<double> fps, cpu_ms;
         for (int r = 0; r < repeats; ++r) {
           for (int t = 0; t < 5; ++t) renderer.RenderFrame(scene, cams[0], mask);  // warm-up
           const auto t0 = Clock::now();
+          const double c0 = ProcessCpuSeconds();
+          render::FrameBuffers fb;
           for (int t = 0; t < n; ++t) {
             const size_t k = static_cast<size_t>(t) % posed.size();
             scene.meshes[0].vertices_world = posed[k];
-            const render::FrameBuffers fb = renderer.RenderFrame(scene, cams[k], mask);
-            if (fb.bgr.empty()) return 1;
+            renderer.RenderFrameInto(scene, cams[k], &fb, mask);
+            if (mask.bgr && fb.bgr.empty()) return 1;
           }
           fps.push_back(n / std::chrono::duration<double>(Clock::now() - t0).count());
+          cpu_ms.push_back(1e3 * (ProcessCpuSeconds() - c0) / n);
         }
         std::sort(fps.begin(), fps.end());
-        std::printf("%4dx%-4d body+ground%s  read %-20s fps: median %6.1f  best %6.1f  (%d frames x %d)\n", sz.w, sz.h,
-                    with_room ? "+room" : "     ", full ? "bgr+depth+instance" : "bgr", fps[fps.size() / 2], fps.back(), n,
-                    repeats);
+        std::sort(cpu_ms.begin(), cpu_ms.end());
+        const char* what[] = {"nothing (glFinish)", "bgr", "bgr+depth+instance"};
+        std::printf("%4dx%-4d body+ground%s  read %-18s  fps: median %6.1f  best %6.1f   cpu %6.2f ms/frame  (%d frames x %d)\n",
+                    sz.w, sz.h, with_room ? "+room" : "     ", what[full], fps[fps.size() / 2], fps.back(),
+                    cpu_ms[cpu_ms.size() / 2], n, repeats);
         std::fflush(stdout);
       }
   }
