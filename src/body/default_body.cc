@@ -54,6 +54,7 @@ struct Primitive {
   Eigen::Vector3d a, b;  // cone: axis ends; ellipsoid: centre and radii
   double ra = 0, rb = 0;
   int bone = 0;
+  bool torso = false;  // torso pieces blend among themselves with a wider radius
   double Sdf(const Eigen::Vector3d& p) const {
     if (kind == kCone) {
       const Eigen::Vector3d ab = b - a;
@@ -74,11 +75,14 @@ std::vector<Primitive> BodyPrimitives() {
     P.push_back({Primitive::kCone, a, b, ra, rb, bone});
   };
   auto ell = [&](int bone, Eigen::Vector3d c, Eigen::Vector3d r) { P.push_back({Primitive::kEllipsoid, c, r, 0, 0, bone}); };
+  auto torso = [&](int bone, Eigen::Vector3d c, Eigen::Vector3d r) {
+    P.push_back({Primitive::kEllipsoid, c, r, 0, 0, bone, true});
+  };
   // Torso, neck and head.
-  ell(0, F(0, 0.91, -0.01), {0.165, 0.10, 0.11});
-  ell(3, F(0, 1.06, 0.0), {0.145, 0.12, 0.105});
-  ell(6, F(0, 1.18, 0.0), {0.155, 0.11, 0.11});
-  ell(9, F(0, 1.30, 0.0), {0.17, 0.12, 0.115});
+  torso(0, F(0, 0.91, -0.01), {0.165, 0.10, 0.11});
+  torso(3, F(0, 1.06, 0.0), {0.145, 0.12, 0.105});
+  torso(6, F(0, 1.18, 0.0), {0.155, 0.11, 0.11});
+  torso(9, F(0, 1.30, 0.0), {0.17, 0.12, 0.115});
   cone(9, F(0, 1.43, -0.02), F(0.15, 1.41, -0.02), 0.045, 0.04);
   cone(9, F(0, 1.43, -0.02), F(-0.15, 1.41, -0.02), 0.045, 0.04);
   cone(12, F(0, 1.40, -0.015), F(0, 1.53, 0.0), 0.055, 0.05);
@@ -107,17 +111,24 @@ std::vector<Primitive> BodyPrimitives() {
   return P;
 }
 
-constexpr double kBlend = 0.025;  // smooth-union radius, metres
+constexpr double kBlend = 0.025;       // smooth-union radius, metres
+constexpr double kTorsoBlend = 0.09;   // wider between torso pieces: no waist ridges
 
-double SmoothMin(double a, double b) {
-  const double h = std::max(kBlend - std::abs(a - b), 0.0) / kBlend;
-  return std::min(a, b) - h * h * kBlend * 0.25;
+double SmoothMin(double a, double b, double k = kBlend) {
+  const double h = std::max(k - std::abs(a - b), 0.0) / k;
+  return std::min(a, b) - h * h * k * 0.25;
 }
 
 double Field(const std::vector<Primitive>& prims, const Eigen::Vector3d& p) {
-  double d = 1e9;
-  for (const Primitive& q : prims) d = SmoothMin(d, q.Sdf(p));
-  return d;
+  double torso = 1e9, rest = 1e9;
+  for (const Primitive& q : prims) {
+    if (q.torso) {
+      torso = SmoothMin(torso, q.Sdf(p), kTorsoBlend);
+    } else {
+      rest = SmoothMin(rest, q.Sdf(p));
+    }
+  }
+  return SmoothMin(torso, rest);
 }
 
 Eigen::Vector3d FieldGradient(const std::vector<Primitive>& prims, const Eigen::Vector3d& p) {

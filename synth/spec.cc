@@ -1,0 +1,283 @@
+#include "synth/spec.h"
+
+#include <filesystem>
+
+#include "src/core/config.h"
+#include "src/core/fs.h"
+
+namespace glamr::synth {
+namespace {
+
+struct Ctx {
+  std::string file;
+  std::string base_dir;
+};
+
+std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : a + "." + b; }
+
+template <class T> void Get(const YAML::Node& n, const char* key, T* out, const Ctx& c, const std::string& path) {
+  *out = YamlGet<T>(n, key, *out, c.file, path);
+}
+
+template <int N>
+void GetVec(const YAML::Node& n, const char* key, Eigen::Matrix<double, N, 1>* out, const Ctx& c, const std::string& path) {
+  const YAML::Node v = n[key];
+  if (!v || v.IsNull()) return;
+  if (!v.IsSequence() || static_cast<int>(v.size()) != N)
+    throw MakeError(YamlWhere(c.file, v, Join(path, key)), ": expected a list of ", N, " numbers");
+  for (int i = 0; i < N; ++i) {
+    try {
+      (*out)[i] = v[i].as<double>();
+    } catch (const YAML::Exception&) {
+      throw MakeError(YamlWhere(c.file, v[i], Join(path, key)), ": '", YAML::Dump(v[i]), "' is not a number");
+    }
+  }
+}
+
+void GetNumbers(const YAML::Node& n, const char* key, std::vector<double>* out, const Ctx& c, const std::string& path) {
+  const YAML::Node v = n[key];
+  if (!v || v.IsNull()) return;
+  if (!v.IsSequence()) throw MakeError(YamlWhere(c.file, v, Join(path, key)), ": expected a list of numbers");
+  out->clear();
+  for (const auto& e : v) {
+    try {
+      out->push_back(e.as<double>());
+    } catch (const YAML::Exception&) {
+      throw MakeError(YamlWhere(c.file, e, Join(path, key)), ": '", YAML::Dump(e), "' is not a number");
+    }
+  }
+}
+
+void OneOf(const YAML::Node& n, const char* key, const std::string& value, std::initializer_list<const char*> allowed,
+           const Ctx& c, const std::string& path) {
+  for (const char* a : allowed)
+    if (value == a) return;
+  std::string list;
+  for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+  throw MakeError(YamlWhere(c.file, n[key] ? n[key] : n, Join(path, key)), ": '", value, "' is not one of ", list);
+}
+
+void Positive(const YAML::Node& n, const char* key, double v, const Ctx& c, const std::string& path, bool allow_zero = false) {
+  if (allow_zero ? v < 0 : v <= 0)
+    throw MakeError(YamlWhere(c.file, n[key] ? n[key] : n, Join(path, key)), ": must be ", allow_zero ? ">= 0" : "> 0", ", got ", v);
+}
+
+std::string Resolve(const std::string& p, const Ctx& c) {
+  if (p.empty() || std::filesystem::path(p).is_absolute()) return p;
+  return (std::filesystem::path(c.base_dir) / p).lexically_normal().string();
+}
+
+PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& path, const std::string& mocap_library) {
+  CheckYamlKeys(n, {"motion", "gait", "speed_scale", "max_turn_rate_deg_s", "area_radius_m", "library", "split", "clip", "clip_start_frame",
+                    "start", "heading_deg", "start_jitter_m", "heading_jitter_deg", "betas", "body"},
+                c.file, path);
+  PersonSpec p;
+  Get(n, "motion", &p.motion, c, path);
+  OneOf(n, "motion", p.motion, {"auto", "procedural", "mocap", "clip"}, c, path);
+  Get(n, "gait", &p.gait, c, path);
+  OneOf(n, "gait", p.gait, {"walk", "jog", "mixed"}, c, path);
+  Get(n, "speed_scale", &p.speed_scale, c, path);
+  Get(n, "max_turn_rate_deg_s", &p.max_turn_rate_deg_s, c, path);
+  Get(n, "area_radius_m", &p.area_radius_m, c, path);
+  Positive(n, "area_radius_m", p.area_radius_m, c, path, true);
+  Get(n, "library", &p.library, c, path);
+  Get(n, "split", &p.split, c, path);
+  OneOf(n, "split", p.split, {"train", "val", "test", "all"}, c, path);
+  Get(n, "clip", &p.clip, c, path);
+  Get(n, "clip_start_frame", &p.clip_start_frame, c, path);
+  GetVec<2>(n, "start", &p.start_xy, c, path);
+  Get(n, "heading_deg", &p.heading_deg, c, path);
+  Get(n, "start_jitter_m", &p.start_jitter_m, c, path);
+  Get(n, "heading_jitter_deg", &p.heading_jitter_deg, c, path);
+  GetNumbers(n, "betas", &p.betas, c, path);
+  if (p.betas.size() > 10) throw MakeError(YamlWhere(c.file, n["betas"], Join(path, "betas")), ": at most 10 betas");
+  Get(n, "body", &p.body, c, path);
+  if (p.body != "default") p.body = Resolve(p.body, c);
+  if (p.library == "auto" || (p.library.empty() && p.motion == "auto")) p.library = mocap_library;
+  if (!p.library.empty()) p.library = Resolve(p.library, c);
+  if (p.motion == "auto") p.motion = p.library.empty() ? "procedural" : "mocap";
+  if (p.motion == "mocap" && p.library.empty())
+    throw MakeError(YamlWhere(c.file, n, path), ": motion 'mocap' needs a library (the field, or glamr synth --mocap DIR)");
+  if (p.motion == "clip") {
+    if (p.clip.empty()) throw MakeError(YamlWhere(c.file, n, path), ": motion 'clip' needs clip: FILE.npz");
+    p.clip = Resolve(p.clip, c);
+  }
+  return p;
+}
+
+}  // namespace
+
+SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, const std::string& base_dir,
+                         const std::string& mocap_library) {
+  const Ctx c{where, base_dir};
+  const YAML::Node root = LoadYamlString(text, where);
+  if (!root.IsMap()) throw MakeError(where, ": a benchmark spec is a YAML mapping");
+  CheckYamlKeys(root, {"frames", "fps", "seed", "sequences", "people", "camera", "crop", "occluders", "detections",
+                       "visibility", "keypoints", "estimates", "output", "ground", "scene"},
+                where, "");
+  SynthSpec s;
+  s.source = where;
+  Get(root, "frames", &s.frames, c, "");
+  Positive(root, "frames", s.frames, c, "");
+  Get(root, "fps", &s.fps, c, "");
+  Positive(root, "fps", s.fps, c, "");
+  Get(root, "seed", &s.seed, c, "");
+  Get(root, "sequences", &s.sequences, c, "");
+  Positive(root, "sequences", s.sequences, c, "");
+  Get(root, "ground", &s.ground, c, "");
+  OneOf(root, "ground", s.ground, {"checker", "grid", "none"}, c, "");
+  Get(root, "scene", &s.scene, c, "");
+  s.scene = Resolve(s.scene, c);
+
+  const YAML::Node people = root["people"];
+  if (!people || !people.IsSequence() || people.size() == 0)
+    throw MakeError(YamlWhere(where, people ? people : root, "people"), ": needs a list of at least one person");
+  for (size_t i = 0; i < people.size(); ++i)
+    s.people.push_back(ParsePerson(people[i], c, "people[" + std::to_string(i) + "]", mocap_library));
+
+  if (const YAML::Node n = root["camera"]) {
+    const std::string p = "camera";
+    CheckYamlKeys(n, {"type", "width", "height", "focal_px", "fov_deg", "position", "look_at", "radius_m", "orbit_deg_s",
+                      "shake_deg", "shake_m", "shake_hz", "track_person", "track_lag_s"},
+                  where, p);
+    CameraSpec& k = s.camera;
+    Get(n, "type", &k.type, c, p);
+    OneOf(n, "type", k.type, {"static", "orbit", "handheld", "pan"}, c, p);
+    Get(n, "width", &k.width, c, p);
+    Positive(n, "width", k.width, c, p);
+    Get(n, "height", &k.height, c, p);
+    Positive(n, "height", k.height, c, p);
+    Get(n, "focal_px", &k.focal_px, c, p);
+    Positive(n, "focal_px", k.focal_px, c, p);
+    Get(n, "fov_deg", &k.fov_deg, c, p);
+    GetVec<3>(n, "position", &k.position, c, p);
+    GetVec<3>(n, "look_at", &k.look_at, c, p);
+    Get(n, "radius_m", &k.radius_m, c, p);
+    Get(n, "orbit_deg_s", &k.orbit_deg_s, c, p);
+    Get(n, "shake_deg", &k.shake_deg, c, p);
+    Get(n, "shake_m", &k.shake_m, c, p);
+    Get(n, "shake_hz", &k.shake_hz, c, p);
+    Positive(n, "shake_hz", k.shake_hz, c, p);
+    Get(n, "track_person", &k.track_person, c, p);
+    Get(n, "track_lag_s", &k.track_lag_s, c, p);
+    if (k.track_person < 0 || k.track_person >= static_cast<int>(s.people.size()))
+      throw MakeError(YamlWhere(where, n, p + ".track_person"), ": no person ", k.track_person);
+  }
+  if (const YAML::Node n = root["crop"]) {
+    const std::string p = "crop";
+    CheckYamlKeys(n, {"enabled", "width", "height", "magnitude_px", "period_frames", "axis", "phase_rad", "target_person",
+                      "assumed_intrinsics"},
+                  where, p);
+    CropSpec& k = s.crop;
+    Get(n, "enabled", &k.enabled, c, p);
+    Get(n, "width", &k.width, c, p);
+    Positive(n, "width", k.width, c, p);
+    Get(n, "height", &k.height, c, p);
+    Positive(n, "height", k.height, c, p);
+    Get(n, "magnitude_px", &k.magnitude_px, c, p);
+    Get(n, "period_frames", &k.period_frames, c, p);
+    Positive(n, "period_frames", k.period_frames, c, p);
+    Get(n, "axis", &k.axis, c, p);
+    OneOf(n, "axis", k.axis, {"x", "y"}, c, p);
+    Get(n, "phase_rad", &k.phase_rad, c, p);
+    Get(n, "target_person", &k.target_person, c, p);
+    Get(n, "assumed_intrinsics", &k.assumed_intrinsics, c, p);
+    OneOf(n, "assumed_intrinsics", k.assumed_intrinsics, {"exact", "approximate"}, c, p);
+    if (k.target_person < 0 || k.target_person >= static_cast<int>(s.people.size()))
+      throw MakeError(YamlWhere(where, n, p + ".target_person"), ": no person ", k.target_person);
+    if (k.width > s.camera.width || k.height > s.camera.height)
+      throw MakeError(YamlWhere(where, n, p), ": crop ", k.width, "x", k.height, " is larger than the image ", s.camera.width,
+                      "x", s.camera.height);
+  }
+  if (const YAML::Node occ = root["occluders"]) {
+    if (!occ.IsSequence()) throw MakeError(YamlWhere(where, occ, "occluders"), ": expected a list");
+    for (size_t i = 0; i < occ.size(); ++i) {
+      const YAML::Node n = occ[i];
+      const std::string p = "occluders[" + std::to_string(i) + "]";
+      CheckYamlKeys(n, {"type", "size", "radius_m", "height_m", "file", "scale", "position", "yaw_deg", "path", "speed_mps",
+                        "color"},
+                    where, p);
+      OccluderSpec o;
+      Get(n, "type", &o.type, c, p);
+      OneOf(n, "type", o.type, {"box", "pillar", "wall", "gltf"}, c, p);
+      if (o.type == "wall") o.size = {3.0, 0.15, 2.2};
+      GetVec<3>(n, "size", &o.size, c, p);
+      Get(n, "radius_m", &o.radius_m, c, p);
+      Get(n, "height_m", &o.height_m, c, p);
+      Get(n, "file", &o.file, c, p);
+      o.file = Resolve(o.file, c);
+      if (o.type == "gltf" && o.file.empty()) throw MakeError(YamlWhere(where, n, p), ": a gltf occluder needs file:");
+      Get(n, "scale", &o.scale, c, p);
+      GetVec<2>(n, "position", &o.position, c, p);
+      Get(n, "yaw_deg", &o.yaw_deg, c, p);
+      if (const YAML::Node path = n["path"]) {
+        if (!path.IsSequence()) throw MakeError(YamlWhere(where, path, p + ".path"), ": expected a list of [x, y] points");
+        for (const auto& w : path) {
+          if (!w.IsSequence() || w.size() != 2) throw MakeError(YamlWhere(where, w, p + ".path"), ": expected [x, y]");
+          o.path.emplace_back(w[0].as<double>(), w[1].as<double>());
+        }
+      }
+      Get(n, "speed_mps", &o.speed_mps, c, p);
+      GetVec<3>(n, "color", &o.color, c, p);
+      s.occluders.push_back(o);
+    }
+  }
+  if (const YAML::Node n = root["detections"]) {
+    CheckYamlKeys(n, {"miss_rate", "burst_min", "burst_max"}, where, "detections");
+    Get(n, "miss_rate", &s.detections.miss_rate, c, "detections");
+    Get(n, "burst_min", &s.detections.burst_min, c, "detections");
+    Get(n, "burst_max", &s.detections.burst_max, c, "detections");
+    if (s.detections.miss_rate < 0 || s.detections.miss_rate > 1)
+      throw MakeError(YamlWhere(where, n["miss_rate"], "detections.miss_rate"), ": must be in [0, 1]");
+    if (s.detections.burst_min < 1 || s.detections.burst_max < s.detections.burst_min)
+      throw MakeError(YamlWhere(where, n, "detections"), ": need 1 <= burst_min <= burst_max");
+  }
+  if (const YAML::Node n = root["visibility"]) {
+    CheckYamlKeys(n, {"min_bbox_fraction", "min_joints_inside", "min_unoccluded_fraction"}, where, "visibility");
+    Get(n, "min_bbox_fraction", &s.visibility.min_bbox_fraction, c, "visibility");
+    Get(n, "min_joints_inside", &s.visibility.min_joints_inside, c, "visibility");
+    Get(n, "min_unoccluded_fraction", &s.visibility.min_unoccluded_fraction, c, "visibility");
+  }
+  if (const YAML::Node n = root["keypoints"]) {
+    CheckYamlKeys(n, {"noise_px", "visible_conf", "occluded_conf"}, where, "keypoints");
+    Get(n, "noise_px", &s.keypoints.noise_px, c, "keypoints");
+    Get(n, "visible_conf", &s.keypoints.visible_conf, c, "keypoints");
+    Get(n, "occluded_conf", &s.keypoints.occluded_conf, c, "keypoints");
+  }
+  if (const YAML::Node n = root["estimates"]) {
+    const std::string p = "estimates";
+    CheckYamlKeys(n, {"joint_rot_deg", "root_rot_deg", "depth_rel", "depth_ref_m", "lateral_px", "shape_sigma",
+                      "correlation_frames"},
+                  where, p);
+    EstimateSpec& e = s.estimates;
+    Get(n, "joint_rot_deg", &e.joint_rot_deg, c, p);
+    Get(n, "root_rot_deg", &e.root_rot_deg, c, p);
+    Get(n, "depth_rel", &e.depth_rel, c, p);
+    Get(n, "depth_ref_m", &e.depth_ref_m, c, p);
+    Positive(n, "depth_ref_m", e.depth_ref_m, c, p);
+    Get(n, "lateral_px", &e.lateral_px, c, p);
+    Get(n, "shape_sigma", &e.shape_sigma, c, p);
+    Get(n, "correlation_frames", &e.correlation_frames, c, p);
+    Positive(n, "correlation_frames", e.correlation_frames, c, p, true);
+  }
+  if (const YAML::Node n = root["output"]) {
+    CheckYamlKeys(n, {"image_format", "jpeg_quality", "video", "frames"}, where, "output");
+    Get(n, "image_format", &s.output.image_format, c, "output");
+    OneOf(n, "image_format", s.output.image_format, {"jpg", "png"}, c, "output");
+    Get(n, "jpeg_quality", &s.output.jpeg_quality, c, "output");
+    Get(n, "video", &s.output.video, c, "output");
+    Get(n, "frames", &s.output.frames, c, "output");
+  }
+  if (!s.crop.enabled) {
+    s.crop.width = s.camera.width;
+    s.crop.height = s.camera.height;
+  }
+  return s;
+}
+
+SynthSpec LoadSynthSpec(const std::string& path, const std::string& mocap_library) {
+  const std::string base = std::filesystem::path(path).parent_path().string();
+  return ParseSynthSpec(ReadFileText(path), path, base, mocap_library);
+}
+
+}  // namespace glamr::synth
