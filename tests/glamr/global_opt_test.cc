@@ -59,6 +59,25 @@ TEST(GlobalOpt, RecoversPanningCameraWithPaperWeights) {
   EXPECT_LT(MaxCamRotErrorDeg(r.cam_from_world, s.cam_from_world), 1.0) << r.report;
 }
 
+// With the paper's camera priors a dolly shot is recovered as a nearly still camera: moving
+// camera and person together costs only E_reg's dxy (3e2) against centre smoothness (1e3), so
+// the recovered centre moves a small fraction of the true path (docs/pipeline.md).
+TEST(GlobalOpt, PaperCameraPriorSlowsADollyShot) {
+  test::SceneOptions so;
+  so.cam_speed_m_s = 0.6;
+  const test::Scene s = MakeScene(so);
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), MakeOptInput(s));
+  auto centre = [](const Eigen::Matrix4d& C) -> Eigen::Vector3d {
+    return -C.topLeftCorner<3, 3>().transpose() * C.topRightCorner<3, 1>();
+  };
+  const double true_move = (centre(s.cam_from_world.back()) - centre(s.cam_from_world.front())).norm();
+  const double got_move = (centre(r.cam_from_world.back()) - centre(r.cam_from_world.front())).norm();
+  std::printf("dolly %.2f m/s, paper weights: camera moved %.3f m of %.3f m, root error %.3f m\n", so.cam_speed_m_s, got_move,
+              true_move, MaxRootError(r.root_world[0], s.truth[0].trans));
+  EXPECT_LT(got_move, 0.5 * true_move);
+  EXPECT_GT(MaxRootError(r.root_world[0], s.truth[0].trans), 0.2);
+}
+
 TEST(GlobalOpt, GaugeHoldsPersonZeroStartAndMovesWithTheScene) {
   const test::Scene s = MakeScene({});
   GlobalOptInput in = MakeOptInput(s);

@@ -230,5 +230,30 @@ TEST(RunCommand, MissingWeightsAreNamed) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/res/result.npz"));
 }
 
+TEST(RunCommand, WritesResultWithCheckpoints) {
+  const std::string bin = test::GlamrBinary();
+  if (bin.empty() || !std::filesystem::exists(bin)) GTEST_SKIP() << "glamr binary not built";
+  test::SceneOptions so;
+  so.frames = 45;
+  const test::Scene s = test::MakeScene(so);
+  const std::string dir = test::TempDir("run-ckpt");
+  test::WriteObsNpz(s, dir + "/seq/obs.npz");
+  // Untrained checkpoints: the command's plumbing, not the networks, is under test here.
+  nn::Infiller(nn::InfillerConfig{}, 5).Save(dir + "/infiller.pt");
+  nn::TrajPredictor(nn::TrajPredConfig{}, 6).Save(dir + "/trajpred.pt");
+  {
+    std::ofstream f(dir + "/cfg.yaml");
+    f << "models:\n  infiller: " << dir << "/infiller.pt\n  trajpred: " << dir << "/trajpred.pt\nstage4:\n  max_iterations: 5\n";
+  }
+  std::string out;
+  const int rc = test::RunCommand(bin + " run " + dir + "/seq --out " + dir + "/res --samples 2 --config " + dir + "/cfg.yaml", &out);
+  ASSERT_EQ(rc, 0) << out;
+  const NpzMap m = ReadNpz(dir + "/res/result.npz");
+  EXPECT_EQ(m.at("root_orient").shape, (std::vector<int64_t>{1, 45, 3}));
+  EXPECT_EQ(m.at("pose_body_samples").shape, (std::vector<int64_t>{2, 1, 45, 69}));
+  EXPECT_NE(m.at("timing_stages").AsString().find("load"), std::string::npos);
+  EXPECT_NE(out.find("optimize"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace glamr
