@@ -104,16 +104,22 @@ void main() {
 #if TEXTURED
   albedo *= texture(u_tex, v_uv);
 #endif
+#if PATTERN != 0
+  // Far away, where a cell shrinks to a few pixels, fade the pattern to its mean colour
+  // instead of aliasing into moire.
+  vec2 fw = max(fwidth(v_world.xy), vec2(1e-6));
+  float fade = clamp(max(fw.x, fw.y) / (0.35 * u_cell) - 0.5, 0.0, 1.0);
+#endif
 #if PATTERN == 1
   vec2 c = floor(v_world.xy / u_cell);
-  albedo.rgb = mix(u_color.rgb, u_color_b, mod(c.x + c.y, 2.0));
+  albedo.rgb = mix(u_color.rgb, u_color_b, mix(mod(c.x + c.y, 2.0), 0.5, fade));
 #elif PATTERN == 2
   {
     vec2 dist = abs(fract(v_world.xy / u_cell + 0.5) - 0.5) * u_cell;
-    vec2 fw = max(fwidth(v_world.xy), vec2(1e-6));
     vec2 half_w = max(vec2(0.5 * u_line), 0.6 * fw);
     vec2 cover = clamp((half_w - dist) / fw + 0.5, 0.0, 1.0);
-    albedo.rgb = mix(u_color.rgb, u_color_b, max(cover.x, cover.y));
+    float mean_cover = min(1.0, 2.0 * max(0.5 * u_line, 0.6 * max(fw.x, fw.y)) / u_cell * 2.0);
+    albedo.rgb = mix(u_color.rgb, u_color_b, mix(max(cover.x, cover.y), mean_cover, fade));
   }
 #endif
   vec3 key = normalize(vec3(-0.35, -0.6, -0.7));
