@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <Eigen/Dense>
 
 #include "src/core/error.h"
 #include "src/core/rotation.h"
@@ -79,6 +80,43 @@ double RobustGroundLevel(const Eigen::VectorXd& lowest_z) {
   const double shorth = 0.5 * (z[best] + z[best + h - 1]);
   const double p10 = z[static_cast<size_t>(std::floor(0.1 * (n - 1)))];
   return shorth - p10 > 0.05 ? p10 : shorth;
+}
+
+GroundPlane FitGroundPlane(const Eigen::VectorXd& low, const Eigen::MatrixXd& xy, double max_slope) {
+  GroundPlane g;
+  g.z0 = RobustGroundLevel(low);
+  const int n = static_cast<int>(low.size());
+  if (n < 10) return g;
+  const double span = (xy.colwise().maxCoeff() - xy.colwise().minCoeff()).norm();
+  if (span < 1.0) return g;  // too little travel to see a tilt
+  const Eigen::Vector2d mean_xy = xy.colwise().mean().transpose();
+  for (int it = 0; it < 4; ++it) {
+    std::vector<double> res(n);
+    for (int t = 0; t < n; ++t) res[t] = low[t] - g.At(xy(t, 0), xy(t, 1));
+    std::vector<double> sorted = res;
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    const double med = sorted[n / 2];
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    for (int t = 0; t < n; ++t) {
+      if (res[t] > med) continue;
+      const Eigen::Vector3d a(1, xy(t, 0) - mean_xy.x(), xy(t, 1) - mean_xy.y());
+      A += a * a.transpose();
+      b += a * low[t];
+    }
+    A.diagonal().array() += 1e-9;
+    const Eigen::Vector3d p = A.ldlt().solve(b);
+    Eigen::Vector2d slope(p[1], p[2]);
+    if (slope.norm() > max_slope) slope *= max_slope / slope.norm();
+    g.slope_x = slope.x();
+    g.slope_y = slope.y();
+    g.z0 = 0;
+    // Re-level with the capped slope: the robust level of the de-tilted heights.
+    Eigen::VectorXd detilted(n);
+    for (int t = 0; t < n; ++t) detilted[t] = low[t] - g.At(xy(t, 0), xy(t, 1));
+    g.z0 = RobustGroundLevel(detilted);
+  }
+  return g;
 }
 
 double MedianAbs(const Eigen::VectorXd& z) {

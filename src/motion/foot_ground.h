@@ -37,6 +37,17 @@ class FootGround {
 // the air). Returns 0 for an empty input.
 double RobustGroundLevel(const Eigen::VectorXd& lowest_z);
 
+// A ground plane z = z0 + slope_x x + slope_y y under a clip: capture floors are often tilted by
+// a degree or so relative to the recorded vertical. Fitted by least squares to the frames whose
+// lowest foot point is within the lower half of the residuals (the contact frames), starting
+// from RobustGroundLevel and iterated; the slope is capped at `max_slope` (so stairs, hops and
+// platforms are not mistaken for a tilt). `xy` holds the pelvis xy per frame.
+struct GroundPlane {
+  double z0 = 0, slope_x = 0, slope_y = 0;
+  double At(double x, double y) const { return z0 + slope_x * x + slope_y * y; }
+};
+GroundPlane FitGroundPlane(const Eigen::VectorXd& lowest_z, const Eigen::MatrixXd& xy, double max_slope = 0.035);
+
 // Median of |z| (the ground check reported by the importer), 0 for an empty input.
 double MedianAbs(const Eigen::VectorXd& z);
 

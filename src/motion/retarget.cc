@@ -359,15 +359,20 @@ RetargetResult Retarget(const SourceMotion& src_in, const SkeletonMapping& map, 
   // Ground: the lowest foot point on z = 0.
   const FootGround feet(body);
   const Eigen::VectorXd low = feet.LowestZ(clip);
-  const double g = RobustGroundLevel(low);
-  clip.trans.col(2).array() -= g;
-  for (int j = 0; j < NJ; ++j) world.col(3 * j + 2).array() -= g;
-  for (int j = 0; j < kNumJoints; ++j) mapped.col(3 * j + 2).array() -= g;
+  const Eigen::MatrixXd pelvis_xy = clip.trans.leftCols(2);
+  const GroundPlane plane = FitGroundPlane(low, pelvis_xy);
+  Eigen::VectorXd shift(T);
+  for (int t = 0; t < T; ++t) shift[t] = plane.At(pelvis_xy(t, 0), pelvis_xy(t, 1));
+  clip.trans.col(2) -= shift;
+  for (int j = 0; j < NJ; ++j) world.col(3 * j + 2) -= shift;
+  for (int j = 0; j < kNumJoints; ++j) mapped.col(3 * j + 2) -= shift;
+  const double g = plane.z0;
 
   res.quality = MeasureQuality(clip, mapped, body);
   res.quality.leg_scale = scale;
   res.quality.ground_shift_m = g;
-  res.quality.foot_median_abs_m = MedianAbs((low.array() - g).matrix());
+  res.quality.foot_median_abs_m = MedianAbs(low - shift);
+  res.quality.ground_slope = std::hypot(plane.slope_x, plane.slope_y);
   res.source_world = std::move(world);
   res.mapped_world = std::move(mapped);
   res.smpl_joints.resize(T, 72);

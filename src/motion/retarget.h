@@ -60,7 +60,8 @@ struct RetargetQuality {
   std::array<double, kNumJoints> bone_mean_by_joint_deg{};  // bone parent(j) -> j, 0 when unmapped
   double leg_scale = 1;           // body leg length / source leg length (root path scale)
   double foot_median_abs_m = 0;   // median |lowest foot point z| after grounding
-  double ground_shift_m = 0;      // height removed to put the feet on the ground
+  double ground_shift_m = 0;      // height removed to put the feet on the ground (at the plane's origin)
+  double ground_slope = 0;        // tilt of the fitted ground plane (rise per metre), capped at 0.035
 };
 
 struct RetargetResult {
