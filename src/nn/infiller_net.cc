@@ -61,7 +61,8 @@ std::pair<torch::Tensor, torch::Tensor> InfillerNetImpl::EncodeContext(const tor
   // Occluded frames are zeroed as well as masked so that nothing of them can leak.
   const torch::Tensor vis_f = visible.transpose(0, 1).unsqueeze(-1).to(torch::kFloat32);  // (W, N, 1)
   const torch::Tensor x = pose6d * vis_f;
-  torch::Tensor h = context_in_->forward(torch::cat({x, TimeCodes(W).expand({W, N, config_.d_model})}, -1));
+  const torch::Tensor tc = TimeCodes(W).expand({W, N, config_.d_model});
+  torch::Tensor h = context_in_->forward(torch::cat({x, tc}, -1)) + tc;
   h = torch::cat({summary_token_.expand({1, N, config_.d_model}), h}, 0);
   const torch::Tensor mask =
       torch::cat({torch::zeros({N, 1}, torch::kBool), visible.logical_not()}, 1);  // true = ignored
@@ -72,7 +73,8 @@ std::pair<torch::Tensor, torch::Tensor> InfillerNetImpl::EncodeContext(const tor
 GaussianParams InfillerNetImpl::Posterior(const torch::Tensor& pose6d_full, const torch::Tensor& memory,
                                           const torch::Tensor& memory_mask) {
   const int64_t W = pose6d_full.size(0), N = pose6d_full.size(1);
-  torch::Tensor frames = posterior_in_->forward(torch::cat({pose6d_full, TimeCodes(W).expand({W, N, config_.d_model})}, -1));
+  const torch::Tensor tc = TimeCodes(W).expand({W, N, config_.d_model});
+  torch::Tensor frames = posterior_in_->forward(torch::cat({pose6d_full, tc}, -1)) + tc;
   torch::Tensor x = torch::cat({posterior_tokens_.expand({2, N, config_.d_model}), frames}, 0);
   x = RunDecoderStack(posterior_, x, memory, memory_mask);
   return {post_mu_->forward(x[0]), post_logvar_->forward(x[1]).clamp(-12.0, 8.0)};
@@ -87,7 +89,8 @@ GaussianParams InfillerNetImpl::Prior(const torch::Tensor& memory, const torch::
 torch::Tensor InfillerNetImpl::Decode(const torch::Tensor& z, const torch::Tensor& memory, const torch::Tensor& memory_mask) {
   const int64_t W = config_.window(), N = z.size(0);
   const torch::Tensor zr = z.unsqueeze(0).expand({W, N, config_.latent});
-  torch::Tensor x = decoder_in_->forward(torch::cat({zr, TimeCodes(W).expand({W, N, config_.d_model})}, -1));
+  const torch::Tensor tc = TimeCodes(W).expand({W, N, config_.d_model});
+  torch::Tensor x = decoder_in_->forward(torch::cat({zr, tc}, -1)) + tc;
   x = RunDecoderStack(decoder_, x, memory, memory_mask);
   return head_->forward(x);
 }

@@ -2,6 +2,9 @@
 //
 // Tensors are sequence-first, (S, N, E), as LibTorch's Transformer layers expect. A window
 // holds W frames of 6D body pose (23 joints x 6 = 138 numbers); `visible` is (N, W) bool.
+// Every per-frame input is concatenated with the sinusoidal code of its frame index and
+// projected to d_model; the code is also added back after the projection, so that attention
+// can align frames by time from the first step (a short cut for small CPU training budgets).
 #pragma once
 
 #include <torch/torch.h>

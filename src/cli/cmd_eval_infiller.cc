@@ -1,0 +1,87 @@
+// `glamr eval infiller`: the Stage II stress test on a motion library's test split (see
+// eval/infiller_eval.h); markdown, CSV and JSON tables, and with --sweep a PNG of error
+// against occlusion length.
+#include <cstdio>
+#include <memory>
+
+#include "eval/infiller_eval.h"
+#include "src/cli/cli_groups.h"
+#include "src/cli/registry.h"
+#include "src/core/error.h"
+#include "src/motion/library.h"
+#include "src/nn/nn_common.h"
+
+namespace glamr::cli {
+namespace {
+
+struct EvalInfillerArgs {
+  std::string motions, split = "test", model = "models/infiller.pt", out = "eval_out/infiller";
+  bool sweep = false;
+  int threads = 1;
+  eval::InfillerEvalOptions o;
+};
+
+void Print(const eval::InfillerEvalResult& r, const std::string& label) {
+  std::printf("%s: %d windows from %d clips, %d infilled frames, infilling %.1f s\n", label.c_str(), r.windows,
+              r.clips_used, r.infilled_frames, r.infill_seconds);
+  for (const eval::InfillerMethodScore& m : r.methods)
+    std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f\n", m.method.c_str(), m.pa_mpjpe_mm, m.accel_mm, m.fid);
+}
+
+int Run(EvalInfillerArgs& a) {
+  if (a.motions.empty()) throw Error("eval infiller: give --motions DIR (a motion library with index.json)");
+  if (a.threads > 0) nn::SetNumThreads(a.threads);
+  const nn::Infiller inf = nn::Infiller::Load(a.model);
+  const std::vector<MotionClip> clips = LoadLibrarySplit(a.motions, a.split);
+  std::vector<std::pair<std::string, eval::InfillerEvalResult>> rows;
+  if (!a.sweep) {
+    const eval::InfillerEvalResult r = eval::EvaluateInfiller(inf, clips, a.o);
+    const std::string label = "gap " + std::to_string(a.o.min_gap) + "-" + std::to_string(a.o.max_gap);
+    Print(r, label);
+    rows.emplace_back(label, r);
+  } else {
+    std::vector<std::pair<int, eval::InfillerEvalResult>> sweep;
+    for (int gap : {5, 15, 30, 60, 120, 200, 300}) {
+      eval::InfillerEvalOptions o = a.o;
+      o.min_gap = o.max_gap = gap;
+      const eval::InfillerEvalResult r = eval::EvaluateInfiller(inf, clips, o);
+      const std::string label = "gap " + std::to_string(gap);
+      Print(r, label);
+      rows.emplace_back(label, r);
+      sweep.emplace_back(gap, r);
+    }
+    eval::WriteGapSweepPlot(sweep, a.out + "_sweep.png");
+    std::printf("wrote %s_sweep.png\n", a.out.c_str());
+  }
+  const eval::MetricTable t = eval::InfillerEvalTable(
+      rows, "Motion infilling on the " + a.split + " split of " + a.motions + " (model " + a.model + ")");
+  eval::WriteTable(t, a.out);
+  std::printf("wrote %s.md, %s.csv, %s.json\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void RegisterEvalInfillerCommands(CLI::App& app);
+const CommandRegistrar kRegisterEvalInfiller(70, RegisterEvalInfillerCommands);
+
+void RegisterEvalInfillerCommands(CLI::App& app) {
+  CLI::App* ev = GetOrAddGroup(app, "eval", "Evaluate stages and benchmarks");
+  auto a = std::make_shared<EvalInfillerArgs>();
+  CLI::App* c = ev->add_subcommand("infiller", "Stress-test the motion infiller against slerp and last pose");
+  c->add_option("--motions", a->motions, "Motion library folder (index.json)")->required();
+  c->add_option("--split", a->split, "Library split to evaluate on")->capture_default_str();
+  c->add_option("--model", a->model, "Infiller weights")->capture_default_str();
+  c->add_option("--out", a->out, "Output stem: writes STEM.md, STEM.csv, STEM.json (and STEM_sweep.png)")->capture_default_str();
+  c->add_option("--window", a->o.window_frames, "Frames per evaluated window")->capture_default_str();
+  c->add_option("--min-gap", a->o.min_gap, "Shortest occlusion, frames")->capture_default_str();
+  c->add_option("--max-gap", a->o.max_gap, "Longest occlusion, frames")->capture_default_str();
+  c->add_option("--samples", a->o.num_samples, "Samples for best-of-N")->capture_default_str();
+  c->add_option("--seed", a->o.seed, "Seed of occlusions and samples")->capture_default_str();
+  c->add_option("--max-windows", a->o.max_windows, "Stop after this many windows (0: all)")->capture_default_str();
+  c->add_option("--threads", a->threads, "Torch threads")->capture_default_str();
+  c->add_flag("--sweep", a->sweep, "Repeat for gap lengths 5, 15, 30, 60, 120, 200, 300 and plot");
+  c->callback([a]() { Run(*a); });
+}
+
+}  // namespace glamr::cli

@@ -1,0 +1,117 @@
+// `glamr train infiller`: trains the Stage II motion infiller on a motion library's train
+// split, selecting weights by the loss on its val split.
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "src/cli/cli_groups.h"
+#include "src/cli/registry.h"
+#include "src/core/error.h"
+#include "src/motion/library.h"
+#include "src/motion/procedural.h"
+#include "src/nn/infiller_train.h"
+
+namespace glamr::cli {
+namespace {
+
+struct TrainInfillerArgs {
+  std::string motions, out = "models/infiller.pt";
+  int procedural = 0;
+  double time_limit_min = 0;
+  bool no_resume = false, no_mirror = false;
+  nn::InfillerTrainOptions o;
+};
+
+// "where: N clips, M min; [licence skeleton: clips, min] ..." for the weights' metadata.
+std::string Describe(const std::string& where, const std::vector<MotionClip>& clips) {
+  std::map<std::string, std::pair<int, double>> by;
+  double total = 0;
+  for (const MotionClip& c : clips) {
+    auto& e = by[c.licence + " " + c.skeleton];
+    e.first += 1;
+    e.second += c.duration_s() / 60.0;
+    total += c.duration_s() / 60.0;
+  }
+  std::ostringstream os;
+  os.precision(3);
+  os << where << ": " << clips.size() << " training clips, " << total << " min;";
+  for (const auto& [k, v] : by) os << " [" << k << ": " << v.first << " clips, " << v.second << " min]";
+  return os.str();
+}
+
+int Run(TrainInfillerArgs& a) {
+  std::vector<MotionClip> train, val;
+  std::string where;
+  if (!a.motions.empty() && a.procedural > 0) throw Error("train infiller: give --motions DIR or --procedural N, not both");
+  if (!a.motions.empty()) {
+    train = LoadLibrarySplit(a.motions, "train");
+    val = LoadLibrarySplit(a.motions, "val");
+    where = "motion library " + a.motions + " (train split; val split for selection)";
+  } else if (a.procedural > 0) {
+    for (int i = 0; i < a.procedural + std::max(1, a.procedural / 10); ++i) {
+      ProceduralMotionOptions po;
+      po.seed = static_cast<uint64_t>(i);
+      po.duration_s = 20;
+      po.gait = "mixed";
+      (i < a.procedural ? train : val).push_back(ProceduralMotion(po));
+    }
+    where = "procedural motion (src/motion/procedural.h, CC0)";
+  } else {
+    throw Error("train infiller: give --motions DIR (a motion library with index.json) or --procedural N");
+  }
+  a.o.out = a.out;
+  a.o.resume = !a.no_resume;
+  a.o.mirror = !a.no_mirror;
+  a.o.time_limit_s = 60.0 * a.time_limit_min;
+  a.o.sources_note = Describe(where, train);
+  std::fprintf(stderr, "%s\n", a.o.sources_note.c_str());
+  const nn::InfillerTrainReport r =
+      nn::TrainInfiller(train, val, a.o, [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); });
+  std::printf("trained %s: %d steps in %.0f s, best val loss %.4f at step %d (log %s, plot %s)\n", a.out.c_str(), r.steps,
+              r.train_seconds, r.best_val_loss, r.best_step, r.log_csv.c_str(), r.plot_png.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void RegisterTrainInfillerCommands(CLI::App& app);
+const CommandRegistrar kRegisterTrainInfiller(60, RegisterTrainInfillerCommands);
+
+void RegisterTrainInfillerCommands(CLI::App& app) {
+  CLI::App* train = GetOrAddGroup(app, "train", "Train the networks of the pipeline");
+  auto a = std::make_shared<TrainInfillerArgs>();
+  CLI::App* c = train->add_subcommand("infiller", "Train the Stage II motion infiller (Transformer CVAE)");
+  nn::InfillerTrainOptions& o = a->o;
+  nn::InfillerConfig& m = o.model;
+  c->add_option("--motions", a->motions, "Motion library folder (index.json; train and val splits)");
+  c->add_option("--procedural", a->procedural, "Train on N procedural clips instead (for smoke tests)");
+  c->add_option("--out", a->out, "Weights to write (the best validation checkpoint)")->capture_default_str();
+  c->add_option("--work-dir", o.work_dir, "Checkpoint, log.csv and loss.png (default: OUT.train)");
+  c->add_option("--steps", o.max_steps, "Training steps")->capture_default_str();
+  c->add_option("--time-limit-min", a->time_limit_min, "Stop after this many minutes of training in total (0: none)");
+  c->add_option("--batch", o.batch_size, "Windows per step")->capture_default_str();
+  c->add_option("--lr", o.lr, "Adam learning rate")->capture_default_str();
+  c->add_option("--warmup", o.warmup_steps, "Linear learning-rate warm-up steps")->capture_default_str();
+  c->add_option("--kl-weight", o.kl_weight, "Weight of KL(q || p)")->capture_default_str();
+  c->add_option("--grad-clip", o.grad_clip, "Gradient-norm clipping")->capture_default_str();
+  c->add_option("--min-occlusion", o.min_occlusion, "Shortest training occlusion, frames")->capture_default_str();
+  c->add_option("--max-occlusion", o.max_occlusion, "Longest training occlusion, frames")->capture_default_str();
+  c->add_option("--seed", o.seed, "Seed of initialisation, data sampling and dropout")->capture_default_str();
+  c->add_option("--threads", o.threads, "Torch threads")->capture_default_str();
+  c->add_option("--val-every", o.val_every, "Validation and checkpoint interval, steps")->capture_default_str();
+  c->add_option("--val-windows", o.val_windows, "Validation windows (fixed, seeded)")->capture_default_str();
+  c->add_option("--log-every", o.log_every, "Training-loss rows in log.csv, steps")->capture_default_str();
+  c->add_flag("--no-resume", a->no_resume, "Start afresh even when a checkpoint exists");
+  c->add_flag("--no-mirror", a->no_mirror, "No left-right mirroring augmentation");
+  c->add_option("--d-model", m.d_model, "Transformer width")->capture_default_str();
+  c->add_option("--heads", m.heads, "Attention heads")->capture_default_str();
+  c->add_option("--feedforward", m.feedforward, "Feed-forward width")->capture_default_str();
+  c->add_option("--latent", m.latent, "Latent size")->capture_default_str();
+  c->add_option("--dropout", m.dropout, "Dropout")->capture_default_str();
+  c->add_option("--encoder-layers", m.encoder_layers, "Context-encoder layers")->capture_default_str();
+  c->add_option("--decoder-layers", m.decoder_layers, "Decoder layers")->capture_default_str();
+  c->callback([a]() { Run(*a); });
+}
+
+}  // namespace glamr::cli
