@@ -36,6 +36,26 @@ TEST(CmdRender, ProceduralMotion) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/frame_00029.png"));
 }
 
+// $GLAMR_GL_BACKEND picks the backend under --backend auto; the log names the one in use.
+TEST(CmdRender, BackendFromEnvironment) {
+  const std::string dir = test::TempDir("cmd-render-env");
+  std::string out;
+  for (const std::string b : {"osmesa", "egl"}) {
+    const int rc = test::RunCommand("GLAMR_GL_BACKEND=" + b + " " + test::GlamrBinary() +
+                                        " render motion --procedural 2 --duration 0.2 --png-dir " + dir + " --width 64 --height 48",
+                                    &out);
+    if (rc != 0 && out.find("no off-screen OpenGL") != std::string::npos) {
+      std::printf("backend %s unavailable here: %s\n", b.c_str(), out.c_str());
+      continue;
+    }
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("render: " + b + " context"), std::string::npos) << out;
+  }
+  EXPECT_EQ(test::RunCommand("GLAMR_GL_BACKEND=vulkan " + test::GlamrBinary() + " render motion --procedural 2 --duration 0.2 --png-dir " +
+                                 dir, &out), 1);
+  EXPECT_NE(out.find("$GLAMR_GL_BACKEND"), std::string::npos) << out;
+}
+
 TEST(CmdRender, BadInputFailsWithAClearMessage) {
   const std::string dir = test::TempDir("cmd-render-bad");
   std::string out;
