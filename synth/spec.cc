@@ -117,6 +117,7 @@ SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, cons
                 where, "");
   SynthSpec s;
   s.source = where;
+  s.text = text;
   Get(root, "frames", &s.frames, c, "");
   Positive(root, "frames", s.frames, c, "");
   Get(root, "fps", &s.fps, c, "");

@@ -111,6 +111,7 @@ struct OutputSpec {
 
 struct SynthSpec {
   std::string source;  // the YAML file
+  std::string text;    // its contents (recorded in meta.json)
   int frames = 300;
   double fps = 30;
   uint64_t seed = 0;

@@ -769,7 +769,7 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
     meta["tool"] = "glamr";
     meta["version"] = GLAMR_VERSION;
     meta["spec_file"] = spec.source;
-    meta["spec"] = ReadFileText(spec.source.empty() ? "/dev/null" : spec.source);
+    meta["spec"] = spec.text;
     meta["sequence_index"] = i;
     meta["seed"] = base_seed;
     meta["sequence_seed"] = seed;
