@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 #include "src/body/body_model.h"
@@ -304,5 +305,7 @@ std::vector<TrajSample> PredictTrajectory(const TrajPredictor& predictor, const 
                                           const TrajPredictOptions& options) {
   return PredictTrajectoryFromFeatures(predictor, TrajInputFeatures(pose_body), options);
 }
+
+void SetTrajPredThreads(int threads) { torch::set_num_threads(std::max(1, threads)); }
 
 }  // namespace glamr::nn

@@ -86,4 +86,7 @@ std::vector<TrajSample> PredictTrajectory(const TrajPredictor& predictor, const 
 std::vector<TrajSample> PredictTrajectoryFromFeatures(const TrajPredictor& predictor, const Eigen::MatrixXd& features,
                                                       const TrajPredictOptions& options = {});
 
+// Sets LibTorch's intra-op thread count (process-wide) for callers that cannot include LibTorch.
+void SetTrajPredThreads(int threads);
+
 }  // namespace glamr::nn

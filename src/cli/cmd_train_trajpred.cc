@@ -1,0 +1,108 @@
+// `glamr train trajpred`: trains the Stage III trajectory predictor (or its no-ego variant) on a
+// motion library's train split, validating on its val split.
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "src/cli/cli_groups.h"
+#include "src/cli/registry.h"
+#include "src/core/error.h"
+#include "src/motion/clip.h"
+#include "src/motion/library.h"
+#include "src/motion/procedural.h"
+#include "src/nn/trajpred_train.h"
+
+namespace glamr::cli {
+namespace {
+
+struct TrainTrajArgs {
+  std::string motions, out = "models/trajpred.pt";
+  int procedural = 0;
+  bool no_ego = false;
+  nn::TrajTrainOptions o;
+};
+
+// "N clips, M min: licence (clips, min), ..." for the model metadata and card.
+std::string DescribeData(const std::string& where, const std::vector<MotionClip>& clips) {
+  std::map<std::string, std::pair<int, double>> by;
+  double total = 0;
+  for (const MotionClip& c : clips) {
+    const std::string key = c.licence + " " + c.skeleton;
+    by[key].first += 1;
+    by[key].second += c.duration_s() / 60.0;
+    total += c.duration_s() / 60.0;
+  }
+  std::ostringstream os;
+  os << where << ": " << clips.size() << " training clips, " << static_cast<int>(total + 0.5) << " min;";
+  for (const auto& [k, v] : by) os << " [" << k << ": " << v.first << " clips, " << static_cast<int>(v.second + 0.5) << " min]";
+  return os.str();
+}
+
+int Run(TrainTrajArgs& a) {
+  std::vector<MotionClip> train, val;
+  std::string where;
+  if (!a.motions.empty() && a.procedural > 0) throw Error("train trajpred: give --motions DIR or --procedural N, not both");
+  if (!a.motions.empty()) {
+    train = LoadLibrarySplit(a.motions, "train");
+    val = LoadLibrarySplit(a.motions, "val");
+    where = "motion library " + a.motions;
+  } else if (a.procedural > 0) {
+    for (int i = 0; i < a.procedural + std::max(1, a.procedural / 10); ++i) {
+      ProceduralMotionOptions po;
+      po.seed = static_cast<uint64_t>(i);
+      po.duration_s = 20;
+      po.gait = "mixed";
+      (i < a.procedural ? train : val).push_back(ProceduralMotion(po));
+    }
+    where = "procedural motion (src/motion/procedural.h, CC0)";
+  } else {
+    throw Error("train trajpred: give --motions DIR (a motion library with index.json) or --procedural N");
+  }
+  a.o.out = a.out;
+  a.o.config.ego = !a.no_ego;
+  a.o.data_description = DescribeData(where, train);
+  std::fprintf(stderr, "%s\n", a.o.data_description.c_str());
+  const nn::TrajTrainResult r = nn::TrainTrajPredictor(train, val, a.o);
+  std::printf("%s %s: %d iterations, train loss %.4f, val loss %.4f, val prior-mean root error %.3f m, %.0f s\n",
+              r.finished ? "trained" : "stopped (resume with --resume)", a.out.c_str(), r.iterations_done, r.train_loss,
+              r.val_loss, r.val_trans_m, r.seconds);
+  return 0;
+}
+
+}  // namespace
+
+void RegisterTrainTrajpredCommands(CLI::App& app);
+const CommandRegistrar kRegisterTrainTrajpred(61, RegisterTrainTrajpredCommands);
+
+void RegisterTrainTrajpredCommands(CLI::App& app) {
+  CLI::App* train = GetOrAddGroup(app, "train", "Train the networks of the pipeline");
+  auto a = std::make_shared<TrainTrajArgs>();
+  CLI::App* c = train->add_subcommand("trajpred", "Train the Stage III global trajectory predictor (bidirectional-LSTM CVAE)");
+  c->add_option("--motions", a->motions, "Motion library folder (index.json; train and val splits)");
+  c->add_option("--procedural", a->procedural, "Train on N procedural clips instead (for smoke tests)");
+  c->add_option("--out", a->out, "Model file; the checkpoint, CSV log and PNG plot go beside it (.ckpt/.csv/.png)")->capture_default_str();
+  c->add_flag("--no-ego", a->no_ego, "Train the 'no ego' variant (direct global output, paper Table 4)");
+  c->add_flag("--resume", a->o.resume, "Continue from OUT.ckpt when it exists");
+  c->add_option("--iterations", a->o.iterations, "Training iterations")->capture_default_str();
+  c->add_option("--batch", a->o.batch, "Windows per iteration")->capture_default_str();
+  c->add_option("--seq-len", a->o.seq_len, "Frames per training window")->capture_default_str();
+  c->add_option("--lr", a->o.lr, "Adam learning rate (cosine decay to --lr-final)")->capture_default_str();
+  c->add_option("--lr-final", a->o.lr_final, "Learning rate at the last iteration")->capture_default_str();
+  c->add_option("--kl-weight", a->o.kl_weight, "Weight of KL(q || p)")->capture_default_str();
+  c->add_option("--dphi-weight", a->o.dphi_weight, "Weight of the mean squared heading change")->capture_default_str();
+  c->add_option("--threads", a->o.threads, "LibTorch threads")->capture_default_str();
+  c->add_option("--seed", a->o.seed, "Seed of initialisation, windows and noise")->capture_default_str();
+  c->add_option("--checkpoint-every", a->o.checkpoint_every, "Iterations between checkpoints")->capture_default_str();
+  c->add_option("--val-every", a->o.val_every, "Iterations between validations")->capture_default_str();
+  c->add_option("--log-every", a->o.log_every, "Iterations between log rows")->capture_default_str();
+  c->add_option("--max-minutes", a->o.max_minutes, "Checkpoint and stop after this many minutes (0: no limit)")->capture_default_str();
+  c->add_option("--lstm-hidden", a->o.config.lstm_hidden, "LSTM units per direction")->capture_default_str();
+  c->add_option("--latent", a->o.config.latent, "Latent size")->capture_default_str();
+  c->add_flag("--quiet", a->o.quiet, "No progress lines");
+  c->callback([a] {
+    if (Run(*a) != 0) throw CLI::RuntimeError(1);
+  });
+}
+
+}  // namespace glamr::cli

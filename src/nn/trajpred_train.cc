@@ -1,0 +1,425 @@
+#include "src/nn/trajpred_train.h"
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "src/core/error.h"
+#include "src/core/fs.h"
+#include "src/core/rotation.h"
+#include "src/motion/ego_trajectory.h"
+#include "src/nn/nn_common.h"
+#include "src/nn/nn_common_torch.h"
+#include "src/nn/trajpred_net.h"
+
+namespace glamr::nn {
+namespace {
+
+constexpr const char* kCkptFormat = "glamr-trajpred-ckpt-v1";
+constexpr const char* kCsvHeader = "iteration,lr,loss,trans,rot,kl,dphi,val_loss,val_trans_m,seconds\n";
+
+struct ClipData {
+  std::string name;
+  Eigen::MatrixXd features;  // T x 69
+  Eigen::MatrixXd trans;     // T x 3
+  Eigen::MatrixXd quat;      // T x 4
+};
+
+std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min_frames) {
+  std::vector<ClipData> out;
+  for (const MotionClip& c : clips) {
+    if (std::abs(c.fps - 30.0) > 1e-6) throw MakeError("train trajpred: clip '", c.name, "' is at ", c.fps, " fps, expected 30");
+    if (c.num_frames() < min_frames) continue;
+    if (c.pose_body.rows() != c.num_frames() || c.pose_body.cols() != 69 || c.root_orient.rows() != c.num_frames())
+      throw MakeError("train trajpred: clip '", c.name, "' has inconsistent trans/root_orient/pose_body sizes");
+    ClipData d;
+    d.name = c.name;
+    d.features = TrajInputFeatures(c.pose_body);
+    d.trans = c.trans;
+    d.quat.resize(c.num_frames(), 4);
+    for (int t = 0; t < c.num_frames(); ++t) d.quat.row(t) = rot::AxisAngleToQuat<double>(c.root_orient.row(t).transpose()).transpose();
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+struct Batch {
+  torch::Tensor features;  // (B, L, 69)
+  torch::Tensor target;    // (B, L, D) in output units
+  torch::Tensor gt_trans;  // (B, L, 3)
+  torch::Tensor gt_rot;    // (B, L, 3, 3)
+};
+
+// Targets of one window, re-expressed to start at xy = 0 with heading 0.
+void WindowTargets(const ClipData& c, int start, int L, bool ego, Eigen::MatrixXd* target, Eigen::MatrixXd* gt_trans,
+                   Eigen::MatrixXd* gt_rot9) {
+  Eigen::MatrixXd psi = GlobalToEgoQuat(c.trans.middleRows(start, L), c.quat.middleRows(start, L));
+  SetEgoStart(&psi, 0, 0, 0);
+  Eigen::MatrixXd aa;
+  EgoToGlobal(psi, gt_trans, &aa);
+  gt_rot9->resize(L, 9);
+  Eigen::MatrixXd d6(L, 6);
+  for (int t = 0; t < L; ++t) {
+    const Mat3 R = rot::AxisAngleToMatrix<double>(aa.row(t).transpose());
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) (*gt_rot9)(t, 3 * r + k) = R(r, k);
+    d6.row(t) = rot::MatrixTo6D(R).transpose();
+  }
+  if (ego) {
+    *target = psi;
+  } else {
+    target->resize(L, 9);
+    *target << *gt_trans, d6;
+  }
+}
+
+Batch MakeBatch(const std::vector<ClipData>& clips, const std::vector<std::pair<int, int>>& windows, int L, bool ego) {
+  const int B = static_cast<int>(windows.size());
+  const int D = ego ? 11 : 9;
+  Eigen::MatrixXd feat(B * L, kTrajFeatureDim), target(B * L, D), tr(B * L, 3), rot9(B * L, 9);
+  for (int b = 0; b < B; ++b) {
+    const ClipData& c = clips[windows[b].first];
+    Eigen::MatrixXd tg, gt, r9;
+    WindowTargets(c, windows[b].second, L, ego, &tg, &gt, &r9);
+    feat.middleRows(b * L, L) = c.features.middleRows(windows[b].second, L);
+    target.middleRows(b * L, L) = tg;
+    tr.middleRows(b * L, L) = gt;
+    rot9.middleRows(b * L, L) = r9;
+  }
+  Batch batch;
+  batch.features = ToTensor(feat).view({B, L, kTrajFeatureDim});
+  batch.target = ToTensor(target).view({B, L, D});
+  batch.gt_trans = ToTensor(tr).view({B, L, 3});
+  batch.gt_rot = ToTensor(rot9).view({B, L, 3, 3});
+  return batch;
+}
+
+// Random windows, each clip weighted by its number of window starts; deterministic in the seed.
+std::vector<std::pair<int, int>> SampleWindows(const std::vector<ClipData>& clips, int L, int B, uint64_t seed) {
+  std::vector<double> cum;
+  double total = 0;
+  for (const ClipData& c : clips) cum.push_back(total += c.features.rows() - L + 1);
+  NormalStream rng(seed);
+  std::vector<std::pair<int, int>> w;
+  for (int b = 0; b < B; ++b) {
+    const double u = rng.Uniform() * total;
+    const int ci = static_cast<int>(std::upper_bound(cum.begin(), cum.end(), u) - cum.begin());
+    const int c = std::min(ci, static_cast<int>(clips.size()) - 1);
+    const int starts = static_cast<int>(clips[c].features.rows()) - L + 1;
+    w.emplace_back(c, rng.UniformInt(0, starts - 1));
+  }
+  return w;
+}
+
+struct LossParts {
+  torch::Tensor total, trans, rot, kl, dphi;
+};
+
+// Frame 0's absolute slots (xy, heading) are set to the window's start (0, 0, heading 0).
+torch::Tensor FixEgoStart(const torch::Tensor& out) {
+  torch::Tensor mask = torch::ones({1, 1, 11});
+  torch::Tensor fill = torch::zeros({1, 1, 11});
+  for (int k : {kEgoDxy, kEgoDxy + 1, kEgoDphi, kEgoDphi + 1}) mask[0][0][k] = 0;
+  fill[0][0][kEgoDphi] = 1;
+  const int64_t T = out.size(1);
+  torch::Tensor m = torch::cat({mask, torch::ones({1, T - 1, 11})}, 1);
+  torch::Tensor f = torch::cat({fill, torch::zeros({1, T - 1, 11})}, 1);
+  return out * m + f;
+}
+
+// eps undefined: z = posterior mean. use_prior: z = prior mean (validation of what inference sees).
+LossParts ComputeLoss(TrajPredNet& net, const Batch& batch, const torch::Tensor& eps, const TrajTrainOptions& o,
+                      bool use_prior, torch::Tensor* trans_err_m = nullptr) {
+  const TrajPredConfig& c = net->config();
+  const torch::Tensor ctx = net->Context(batch.features);
+  const TrajGaussian post = net->Posterior(batch.target, ctx);
+  const TrajGaussian prior = net->Prior(ctx);
+  torch::Tensor z = use_prior ? prior.mu : post.mu;
+  if (!use_prior && eps.defined()) z = post.mu + torch::exp(0.5 * post.logvar) * eps;
+  torch::Tensor out = net->Decode(z, ctx);
+  if (c.ego) out = FixEgoStart(out);
+  torch::Tensor tr, R, dphi;
+  OutputToGlobal(c, out, &tr, &R, &dphi);
+  LossParts l;
+  const torch::Tensor d = tr - batch.gt_trans;
+  l.trans = (d * d).sum(-1).mean();
+  l.rot = SquaredGeodesic(R, batch.gt_rot).mean();
+  l.kl = GaussianKl(post.mu, post.logvar, prior.mu, prior.logvar).mean();
+  l.dphi = c.ego ? (dphi.narrow(1, 1, dphi.size(1) - 1) * dphi.narrow(1, 1, dphi.size(1) - 1)).mean() : torch::zeros({});
+  l.total = l.trans + l.rot + o.kl_weight * l.kl + o.dphi_weight * l.dphi;
+  if (trans_err_m) *trans_err_m = d.norm(2, -1).mean();
+  return l;
+}
+
+double LearningRate(const TrajTrainOptions& o, int it) {
+  const double u = o.iterations > 1 ? static_cast<double>(it) / (o.iterations - 1) : 1.0;
+  return o.lr_final + 0.5 * (o.lr - o.lr_final) * (1 + std::cos(M_PI * std::min(1.0, u)));
+}
+
+std::string RunKey(const TrajTrainOptions& o) {
+  const nlohmann::json j = {{"config", TrajPredConfigToJson(o.config)}, {"seed", o.seed}, {"batch", o.batch}, {"seq_len", o.seq_len}};
+  return j.dump();
+}
+
+// Loss curves: log10 of the training loss (blue) and validation loss (red dots) per iteration.
+void WritePlot(const std::string& path, const std::string& csv) {
+  std::vector<double> it, loss, vit, vloss;
+  std::istringstream is(csv);
+  std::string line;
+  std::getline(is, line);  // header
+  while (std::getline(is, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string tok;
+    while (std::getline(ss, tok, ',')) f.push_back(tok);
+    if (f.size() < 8) continue;
+    const double x = std::atof(f[0].c_str());
+    if (!f[2].empty()) {
+      it.push_back(x);
+      loss.push_back(std::log10(std::max(1e-8, std::atof(f[2].c_str()))));
+    }
+    if (!f[7].empty()) {
+      vit.push_back(x);
+      vloss.push_back(std::log10(std::max(1e-8, std::atof(f[7].c_str()))));
+    }
+  }
+  if (it.empty()) return;
+  const int W = 900, H = 500, L = 70, R = 20, Tm = 30, Bm = 50;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  double x1 = it.back(), y0 = 1e9, y1 = -1e9;
+  for (double v : loss) y0 = std::min(y0, v), y1 = std::max(y1, v);
+  for (double v : vloss) y0 = std::min(y0, v), y1 = std::max(y1, v);
+  for (double v : vit) x1 = std::max(x1, v);
+  y0 = std::floor(y0 * 2) / 2;
+  y1 = std::ceil(y1 * 2) / 2;
+  if (y1 <= y0) y1 = y0 + 0.5;
+  if (x1 <= 0) x1 = 1;
+  auto px = [&](double x, double y) {
+    return cv::Point(L + static_cast<int>((W - L - R) * x / x1), H - Bm - static_cast<int>((H - Tm - Bm) * (y - y0) / (y1 - y0)));
+  };
+  cv::rectangle(img, cv::Point(L, Tm), cv::Point(W - R, H - Bm), cv::Scalar(0, 0, 0), 1);
+  for (double y = y0; y <= y1 + 1e-9; y += 0.5) {
+    const cv::Point p = px(0, y);
+    cv::line(img, p, cv::Point(W - R, p.y), cv::Scalar(220, 220, 220), 1);
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "1e%.1f", y);
+    cv::putText(img, buf, cv::Point(5, p.y + 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
+  }
+  for (int k = 0; k <= 4; ++k) {
+    const double x = x1 * k / 4;
+    const cv::Point p = px(x, y0);
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.0f", x);
+    cv::putText(img, buf, cv::Point(p.x - 15, H - Bm + 20), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1);
+  }
+  for (size_t k = 1; k < it.size(); ++k) cv::line(img, px(it[k - 1], loss[k - 1]), px(it[k], loss[k]), cv::Scalar(200, 80, 0), 2);
+  for (size_t k = 0; k < vit.size(); ++k) cv::circle(img, px(vit[k], vloss[k]), 4, cv::Scalar(0, 0, 220), -1);
+  cv::putText(img, "trajectory predictor: training loss (blue), validation loss (red), log10", cv::Point(L, 20),
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
+  cv::putText(img, "iteration", cv::Point(W / 2 - 30, H - 10), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
+  std::vector<uchar> png;
+  if (!cv::imencode(".png", img, png)) throw MakeError(path, ": could not encode the training plot as PNG");
+  AtomicWriteFile(path, png.data(), png.size());
+}
+
+}  // namespace
+
+TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, const std::vector<MotionClip>& val_clips,
+                                   const TrajTrainOptions& o) {
+  if (o.out.empty()) throw Error("train trajpred: no output path (--out)");
+  if (o.seq_len < 2) throw MakeError("train trajpred: seq_len ", o.seq_len, " must be at least 2");
+  if (o.batch < 1 || o.iterations < 1) throw MakeError("train trajpred: batch and iterations must be at least 1");
+  CheckTrajPredConfig(o.config);
+  const auto wall0 = std::chrono::steady_clock::now();
+  torch::set_num_threads(std::max(1, o.threads));
+  const int L = o.seq_len;
+  const std::vector<ClipData> train = PrepareClips(train_clips, L);
+  const std::vector<ClipData> val = PrepareClips(val_clips, L);
+  if (train.empty()) throw MakeError("train trajpred: no training clip has at least ", L, " frames (", train_clips.size(), " clips given)");
+  int64_t train_frames = 0;
+  for (const ClipData& c : train) train_frames += c.features.rows();
+  if (!o.quiet)
+    std::fprintf(stderr, "train trajpred: %zu training clips (%.1f min), %zu validation clips, variant %s\n", train.size(),
+                 train_frames / 30.0 / 60.0, val.size(), o.config.ego ? "ego" : "no-ego");
+
+  // Fixed validation windows: consecutive windows of every validation clip, at most 128.
+  std::vector<std::pair<int, int>> val_windows;
+  for (size_t c = 0; c < val.size() && val_windows.size() < 128; ++c)
+    for (int s = 0; s + L <= val[c].features.rows() && val_windows.size() < 128; s += L) val_windows.emplace_back(static_cast<int>(c), s);
+
+  TrajPredictor predictor(o.config, o.seed);
+  TrajPredNet& net = predictor.impl().net;
+  torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.lr));
+  const std::string ckpt = o.out + ".ckpt", csv_path = o.out + ".csv", png_path = o.out + ".png";
+  int start_it = 0;
+  double prior_seconds = 0;
+  std::string csv = kCsvHeader;
+  if (o.resume && std::filesystem::exists(ckpt)) {
+    torch::serialize::InputArchive a;
+    LoadArchive(ckpt, &a);
+    if (ReadArchiveString(a, "format", ckpt) != kCkptFormat) throw MakeError(ckpt, ": field 'format' is not '", kCkptFormat, "'");
+    if (ReadArchiveString(a, "run", ckpt) != RunKey(o))
+      throw MakeError(ckpt, ": field 'run' (configuration, seed, batch, seq_len) differs from this run's: ",
+                      ReadArchiveString(a, "run", ckpt), " vs ", RunKey(o));
+    ReadModule(a, "net.", ckpt, net.get());
+    torch::serialize::InputArchive oa;
+    a.read("optimizer", oa);
+    optimizer.load(oa);
+    c10::IValue v;
+    if (!a.try_read("iteration", v) || !v.isInt()) throw MakeError(ckpt, ": field 'iteration' missing");
+    start_it = static_cast<int>(v.toInt());
+    if (!a.try_read("seconds", v) || !v.isDouble()) throw MakeError(ckpt, ": field 'seconds' missing");
+    prior_seconds = v.toDouble();
+    csv = ReadArchiveString(a, "log", ckpt);
+    if (!o.quiet) std::fprintf(stderr, "train trajpred: resumed from %s at iteration %d\n", ckpt.c_str(), start_it);
+  }
+
+  TrajTrainResult result;
+  result.val_loss = std::numeric_limits<double>::quiet_NaN();
+  result.val_trans_m = std::numeric_limits<double>::quiet_NaN();
+  auto seconds_now = [&] {
+    return prior_seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  };
+  auto metadata = [&](int done) {
+    nlohmann::json j = {{"variant", o.config.ego ? "ego" : "no-ego"},
+                        {"config", nlohmann::json::parse(TrajPredConfigToJson(o.config))},
+                        {"iterations_done", done},
+                        {"iterations_planned", o.iterations},
+                        {"batch", o.batch},
+                        {"seq_len", o.seq_len},
+                        {"lr", o.lr},
+                        {"lr_final", o.lr_final},
+                        {"kl_weight", o.kl_weight},
+                        {"dphi_weight", o.dphi_weight},
+                        {"seed", o.seed},
+                        {"threads", o.threads},
+                        {"train_clips", train.size()},
+                        {"train_minutes", train_frames / 30.0 / 60.0},
+                        {"val_clips", val.size()},
+                        {"train_seconds", seconds_now()},
+                        {"train_loss", result.train_loss},
+                        {"data", o.data_description}};
+    if (!std::isnan(result.val_loss)) {
+      j["val_loss"] = result.val_loss;
+      j["val_prior_mean_trans_m"] = result.val_trans_m;
+    }
+    return j.dump(2);
+  };
+  auto save_checkpoint = [&](int done) {
+    torch::serialize::OutputArchive a;
+    a.write("format", c10::IValue(std::string(kCkptFormat)));
+    a.write("run", c10::IValue(RunKey(o)));
+    a.write("iteration", c10::IValue(static_cast<int64_t>(done)));
+    a.write("seconds", c10::IValue(seconds_now()));
+    a.write("log", c10::IValue(csv));
+    WriteModule(*net, "net.", &a);
+    torch::serialize::OutputArchive oa;
+    optimizer.save(oa);
+    a.write("optimizer", oa);
+    SaveArchive(a, ckpt);
+    net->eval();
+    predictor.Save(o.out, metadata(done));
+    net->train();
+    AtomicWriteFile(csv_path, csv);
+    WritePlot(png_path, csv);
+  };
+  auto validate = [&]() {
+    if (val_windows.empty()) return;
+    torch::NoGradGuard ng;
+    net->eval();
+    double loss = 0, terr = 0;
+    int n = 0;
+    for (size_t b = 0; b < val_windows.size(); b += 32) {
+      const std::vector<std::pair<int, int>> w(val_windows.begin() + b, val_windows.begin() + std::min(val_windows.size(), b + 32));
+      const Batch batch = MakeBatch(val, w, L, o.config.ego);
+      const LossParts l = ComputeLoss(net, batch, torch::Tensor(), o, false);
+      torch::Tensor te;
+      ComputeLoss(net, batch, torch::Tensor(), o, true, &te);
+      loss += l.total.item<double>() * w.size();
+      terr += te.item<double>() * w.size();
+      n += static_cast<int>(w.size());
+    }
+    result.val_loss = loss / n;
+    result.val_trans_m = terr / n;
+    net->train();
+  };
+
+  net->train();
+  double acc[5] = {0, 0, 0, 0, 0};
+  int acc_n = 0;
+  int it = start_it;
+  bool stopped = false;
+  for (; it < o.iterations; ++it) {
+    const double lr = LearningRate(o, it);
+    for (auto& g : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    const uint64_t it_seed = o.seed * 1000003ULL + static_cast<uint64_t>(it);
+    const Batch batch = MakeBatch(train, SampleWindows(train, L, o.batch, it_seed), L, o.config.ego);
+    NormalStream rng(it_seed ^ 0x5bd1e995ULL);
+    std::vector<float> e(static_cast<size_t>(o.batch) * o.config.latent);
+    for (float& x : e) x = static_cast<float>(rng.Next());
+    const torch::Tensor eps = torch::tensor(e).view({o.batch, o.config.latent});
+    optimizer.zero_grad();
+    const LossParts l = ComputeLoss(net, batch, eps, o, false);
+    l.total.backward();
+    torch::nn::utils::clip_grad_norm_(net->parameters(), o.grad_clip);
+    optimizer.step();
+    acc[0] += l.total.item<double>();
+    acc[1] += l.trans.item<double>();
+    acc[2] += l.rot.item<double>();
+    acc[3] += l.kl.item<double>();
+    acc[4] += l.dphi.item<double>();
+    ++acc_n;
+    const int done = it + 1;
+    const bool do_val = done % o.val_every == 0 || done == o.iterations;
+    if (do_val) validate();
+    if (done % o.log_every == 0 || do_val || done == o.iterations) {
+      result.train_loss = acc[0] / acc_n;
+      char line[512];
+      std::snprintf(line, sizeof(line), "%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,", done, lr, acc[0] / acc_n, acc[1] / acc_n,
+                    acc[2] / acc_n, acc[3] / acc_n, acc[4] / acc_n);
+      std::string row = line;
+      if (do_val && !std::isnan(result.val_loss)) {
+        std::snprintf(line, sizeof(line), "%.6g,%.6g,", result.val_loss, result.val_trans_m);
+        row += line;
+      } else {
+        row += ",,";
+      }
+      std::snprintf(line, sizeof(line), "%.1f\n", seconds_now());
+      row += line;
+      csv += row;
+      if (!o.quiet) std::fprintf(stderr, "  it %d loss %.4f (trans %.4f rot %.4f kl %.2f) val %.4f val_trans %.3f m  %.0f s\n", done,
+                                 acc[0] / acc_n, acc[1] / acc_n, acc[2] / acc_n, acc[3] / acc_n, result.val_loss,
+                                 result.val_trans_m, seconds_now());
+      for (double& a : acc) a = 0;
+      acc_n = 0;
+    }
+    if (done % o.checkpoint_every == 0 || done == o.iterations) save_checkpoint(done);
+    if (o.max_minutes > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() > 60 * o.max_minutes) {
+      if (done % o.checkpoint_every != 0 && done != o.iterations) save_checkpoint(done);
+      it = done;
+      stopped = done < o.iterations;
+      break;
+    }
+  }
+  if (start_it >= o.iterations) {
+    // Nothing left to do: still write the model so that --resume of a finished run is idempotent.
+    net->eval();
+    predictor.Save(o.out, metadata(start_it));
+  }
+  result.iterations_done = std::max(it, start_it);
+  result.finished = !stopped;
+  result.seconds = seconds_now();
+  return result;
+}
+
+}  // namespace glamr::nn

@@ -1,0 +1,206 @@
+#include "src/nn/trajpred.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <filesystem>
+
+#include "src/body/body_model.h"
+#include "src/body/default_body.h"
+#include "src/core/error.h"
+#include "src/core/fs.h"
+#include "src/core/rotation.h"
+#include "src/motion/ego_trajectory.h"
+#include "src/motion/procedural.h"
+#include "src/nn/trajpred_train.h"
+#include "tests/test_util.h"
+
+namespace glamr::nn {
+namespace {
+
+TrajPredConfig Tiny(bool ego) {
+  TrajPredConfig c;
+  c.ego = ego;
+  c.mlp_hidden1 = 32;
+  c.mlp_hidden2 = 32;
+  c.lstm_hidden = 16;
+  c.posterior_hidden = 32;
+  c.latent = 8;
+  c.dec_hidden1 = 32;
+  c.dec_hidden2 = 32;
+  return c;
+}
+
+MotionClip Walk(uint64_t seed, double seconds) {
+  ProceduralMotionOptions o;
+  o.seed = seed;
+  o.duration_s = seconds;
+  o.gait = "mixed";
+  return ProceduralMotion(o);
+}
+
+TEST(TrajInputFeatures, RestPoseGivesRestJointsRelativeToPelvis) {
+  const Eigen::MatrixXd f = TrajInputFeatures(Eigen::MatrixXd::Zero(2, 69));
+  ASSERT_EQ(f.rows(), 2);
+  ASSERT_EQ(f.cols(), 69);
+  const JointMat rest = RestJoints(DefaultBodyModel(), Eigen::VectorXd::Zero(0));
+  for (int j = 1; j < kNumJoints; ++j)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(f(1, 3 * (j - 1) + k), rest(j, k) - rest(0, k), 1e-12);
+  // Bending the left knee moves the left ankle and foot only.
+  Eigen::MatrixXd pose = Eigen::MatrixXd::Zero(1, 69);
+  pose(0, 3 * (4 - 1)) = 1.0;  // joint 4 = L_knee, about x
+  const Eigen::MatrixXd g = TrajInputFeatures(pose);
+  for (int j = 1; j < kNumJoints; ++j) {
+    const double moved = (g.block<1, 3>(0, 3 * (j - 1)) - f.block<1, 3>(0, 3 * (j - 1))).norm();
+    if (j == 7 || j == 10) EXPECT_GT(moved, 0.05) << j;
+    else EXPECT_LT(moved, 1e-12) << j;
+  }
+  EXPECT_THROW(TrajInputFeatures(Eigen::MatrixXd::Zero(3, 72)), Error);
+}
+
+TEST(TrajPredictor, PredictShapesStartAndDeterminism) {
+  for (bool ego : {true, false}) {
+    const TrajPredictor p(Tiny(ego), 3);
+    const MotionClip clip = Walk(1, 4);
+    TrajPredictOptions o;
+    o.num_samples = 3;
+    o.seed = 7;
+    o.start_x = 1.5;
+    o.start_y = -2;
+    o.start_heading = 0.8;
+    const std::vector<TrajSample> a = PredictTrajectory(p, clip.pose_body, o);
+    const std::vector<TrajSample> b = PredictTrajectory(p, clip.pose_body, o);
+    ASSERT_EQ(a.size(), 3u);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(a[i].trans.rows(), clip.num_frames());
+      ASSERT_EQ(a[i].root_orient.cols(), 3);
+      ASSERT_EQ(a[i].ego.cols(), kEgoDim);
+      EXPECT_EQ(a[i].trans, b[i].trans);
+      EXPECT_TRUE(a[i].trans.allFinite());
+      // The no-ego variant's first frame is its own output, the ego variant's is the start.
+      if (ego) {
+        EXPECT_NEAR(a[i].trans(0, 0), 1.5, 1e-6);
+        EXPECT_NEAR(a[i].trans(0, 1), -2.0, 1e-6);
+        // Heading = start heading plus whatever twist the network's eta_0 carries.
+        const Mat3 eta0 = rot::SixDToMatrix<double>(a[i].ego.row(0).segment<6>(kEgoEta).transpose());
+        const double expect = rot::WrapAngle(0.8 + rot::HeadingAngle(rot::MatrixToQuat(eta0)));
+        EXPECT_NEAR(RootHeading(rot::AxisAngleToQuat<double>(a[i].root_orient.row(0).transpose())), expect, 1e-6);
+      }
+      // ego and global agree.
+      Eigen::MatrixXd tr, ro;
+      EgoToGlobal(a[i].ego, &tr, &ro);
+      EXPECT_LT((tr - a[i].trans).cwiseAbs().maxCoeff(), 1e-6);
+    }
+    // Different samples differ; the prior mean is one result.
+    EXPECT_GT((a[0].ego - a[1].ego).cwiseAbs().maxCoeff(), 1e-7);
+    o.prior_mean = true;
+    EXPECT_EQ(PredictTrajectory(p, clip.pose_body, o).size(), 1u);
+    o.prior_mean = false;
+    o.num_samples = 0;
+    EXPECT_THROW(PredictTrajectory(p, clip.pose_body, o), Error);
+  }
+}
+
+TEST(TrajPredictor, SaveLoadRoundTrip) {
+  const std::string dir = test::TempDir("trajpred-save");
+  const TrajPredictor p(Tiny(true), 5);
+  p.Save(dir + "/m.pt", "{\"note\": 1}");
+  const TrajPredictor q = TrajPredictor::Load(dir + "/m.pt");
+  EXPECT_EQ(q.metadata(), "{\"note\": 1}");
+  EXPECT_TRUE(q.config().ego);
+  EXPECT_EQ(q.config().lstm_hidden, 16);
+  EXPECT_EQ(q.num_parameters(), p.num_parameters());
+  const MotionClip clip = Walk(2, 2);
+  TrajPredictOptions o;
+  o.num_samples = 2;
+  const auto a = PredictTrajectory(p, clip.pose_body, o), b = PredictTrajectory(q, clip.pose_body, o);
+  EXPECT_EQ(a[1].ego, b[1].ego);
+  AtomicWriteFile(dir + "/bad.pt", std::string("not a checkpoint"));
+  EXPECT_THROW(TrajPredictor::Load(dir + "/bad.pt"), Error);
+  EXPECT_THROW(TrajPredictor::Load(dir + "/missing.pt"), Error);
+}
+
+TEST(TrajTraining, LossFallsResumeContinuesAndSeedReproduces) {
+  const std::string dir = test::TempDir("trajpred-train");
+  std::vector<MotionClip> train = {Walk(10, 8), Walk(11, 8)}, val = {Walk(12, 5)};
+  TrajTrainOptions o;
+  o.config = Tiny(true);
+  o.out = dir + "/m.pt";
+  o.iterations = 60;
+  o.batch = 8;
+  o.seq_len = 40;
+  o.lr = 3e-3;
+  o.lr_final = 1e-3;
+  o.log_every = 10;
+  o.val_every = 30;
+  o.checkpoint_every = 30;
+  o.quiet = true;
+  // First 30 iterations, then resume to 60.
+  TrajTrainOptions first = o;
+  first.iterations = 60;
+  first.max_minutes = 1e-9;  // stops right after the first iteration, checkpointed
+  const TrajTrainResult r0 = TrainTrajPredictor(train, val, first);
+  EXPECT_FALSE(r0.finished);
+  EXPECT_EQ(r0.iterations_done, 1);
+  ASSERT_TRUE(std::filesystem::exists(o.out + ".ckpt"));
+  TrajTrainOptions resume = o;
+  resume.resume = true;
+  const TrajTrainResult r1 = TrainTrajPredictor(train, val, resume);
+  EXPECT_TRUE(r1.finished);
+  EXPECT_EQ(r1.iterations_done, 60);
+  EXPECT_TRUE(std::isfinite(r1.val_loss));
+  EXPECT_TRUE(std::filesystem::exists(o.out + ".csv"));
+  EXPECT_TRUE(std::filesystem::exists(o.out + ".png"));
+  const std::string csv = ReadFileText(o.out + ".csv");
+  EXPECT_EQ(csv.rfind("iteration,lr,loss", 0), 0u);
+  // The log's first and last training losses: training lowers the loss.
+  std::vector<double> losses;
+  size_t pos = csv.find('\n') + 1;
+  while (pos < csv.size()) {
+    const size_t e = csv.find('\n', pos);
+    const std::string row = csv.substr(pos, e - pos);
+    const size_t c1 = row.find(','), c2 = row.find(',', c1 + 1), c3 = row.find(',', c2 + 1);
+    losses.push_back(std::stod(row.substr(c2 + 1, c3 - c2 - 1)));
+    pos = e + 1;
+  }
+  ASSERT_GE(losses.size(), 3u);
+  EXPECT_LT(losses.back(), losses[1]);
+
+  // An uninterrupted run with the same seed gives the same weights.
+  TrajTrainOptions straight = o;
+  straight.out = dir + "/m2.pt";
+  TrainTrajPredictor(train, val, straight);
+  const TrajPredictor a = TrajPredictor::Load(o.out), b = TrajPredictor::Load(straight.out);
+  TrajPredictOptions po;
+  po.prior_mean = true;
+  const auto pa = PredictTrajectory(a, val[0].pose_body, po), pb = PredictTrajectory(b, val[0].pose_body, po);
+  EXPECT_LT((pa[0].ego - pb[0].ego).cwiseAbs().maxCoeff(), 1e-5);
+
+  // A checkpoint of another configuration is refused.
+  TrajTrainOptions other = resume;
+  other.config.latent = 4;
+  EXPECT_THROW(TrainTrajPredictor(train, val, other), Error);
+}
+
+TEST(TrajTraining, NoEgoVariantTrains) {
+  const std::string dir = test::TempDir("trajpred-noego");
+  TrajTrainOptions o;
+  o.config = Tiny(false);
+  o.out = dir + "/m.pt";
+  o.iterations = 10;
+  o.batch = 4;
+  o.seq_len = 30;
+  o.log_every = 5;
+  o.quiet = true;
+  const TrajTrainResult r = TrainTrajPredictor({Walk(20, 4)}, {}, o);
+  EXPECT_TRUE(r.finished);
+  EXPECT_TRUE(std::isfinite(r.train_loss));
+  EXPECT_FALSE(TrajPredictor::Load(o.out).config().ego);
+  // Too-short clips only: a clear error.
+  o.seq_len = 1000;
+  EXPECT_THROW(TrainTrajPredictor({Walk(20, 4)}, {}, o), Error);
+}
+
+}  // namespace
+}  // namespace glamr::nn
