@@ -98,6 +98,8 @@ void Mp4Writer::Close() {
   pipe_ = nullptr;
   if (status != 0) throw MakeError(path_, ": ffmpeg failed (status ", status, "): ", ReadLog(log_));
   std::filesystem::rename(tmp_, path_);
+  std::error_code ec;
+  std::filesystem::remove(log_, ec);  // now, not in the destructor: the folder may have moved
   closed_ = true;
 }
 
