@@ -9,5 +9,6 @@ foreach(lib glamr_core glamr_body glamr_motion glamr_nn glamr_pipeline glamr_syn
 endforeach()
 target_link_libraries(glamr PRIVATE ${cli_libs} CLI11::CLI11)
 target_include_directories(glamr PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(glamr PRIVATE GLAMR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 glamr_warnings(glamr)
 set_target_properties(glamr PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -23,8 +23,15 @@ struct RunArgs {
   bool verbose = false;
 };
 
-// No silent fallback to untrained networks: a missing checkpoint stops the run.
-void RequireModel(const std::string& path, const char* key) {
+// No silent fallback to untrained networks: a missing checkpoint stops the run. A relative
+// path is looked up in the working directory, then in the source tree's models/ (so that the
+// committed weights are found from anywhere).
+void RequireModel(std::string& path, const char* key) {
+  const std::filesystem::path p(path);
+  if (!std::filesystem::exists(p) && p.is_relative()) {
+    const std::filesystem::path in_tree = std::filesystem::path(GLAMR_SOURCE_DIR) / p;
+    if (std::filesystem::exists(in_tree)) path = in_tree.string();
+  }
   if (!std::filesystem::exists(path))
     throw MakeError("glamr run: weights file '", path, "' (models.", key,
                     ") does not exist; train the network or set models.", key, " in --config to a checkpoint");
