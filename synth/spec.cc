@@ -186,7 +186,7 @@ SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, cons
     OneOf(n, "assumed_intrinsics", k.assumed_intrinsics, {"exact", "approximate"}, c, p);
     if (k.target_person < 0 || k.target_person >= static_cast<int>(s.people.size()))
       throw MakeError(YamlWhere(where, n, p + ".target_person"), ": no person ", k.target_person);
-    if (k.width > s.camera.width || k.height > s.camera.height)
+    if (k.enabled && (k.width > s.camera.width || k.height > s.camera.height))
       throw MakeError(YamlWhere(where, n, p), ": crop ", k.width, "x", k.height, " is larger than the image ", s.camera.width,
                       "x", s.camera.height);
   }
