@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "src/core/error.h"
+
 namespace glamr::test {
 namespace fs = std::filesystem;
 
@@ -51,6 +53,15 @@ int RunCommand(const std::string& cmd, std::string* output) {
   const int status = ::pclose(pipe);
   if (output) *output = out;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string ErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 std::string PythonWithNumpy() {

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <string>
 
 namespace glamr::test {
@@ -28,6 +29,9 @@ std::string TempDir(const std::string& tag);
 
 // Runs a shell command; returns its exit status and captures stdout+stderr into *output.
 int RunCommand(const std::string& cmd, std::string* output);
+
+// The message of the glamr::Error that `fn` throws, or "" when it throws none.
+std::string ErrorOf(const std::function<void()>& fn);
 
 // Debian's python3 with numpy (the setup installs python3-numpy), or empty when absent.
 std::string PythonWithNumpy();

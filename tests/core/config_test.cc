@@ -10,14 +10,7 @@
 namespace glamr {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 TEST(Config, SyntaxErrorNamesFileAndLine) {
   const std::string msg = ErrorOf([] { LoadYamlString("a: 1\nb: [1, 2\nc: 3\n", "spec.yaml"); });

@@ -264,14 +264,7 @@ people:
   for (int t = 0; t < 300; ++t) EXPECT_LT((s.motion[0].trans.row(t).head<2>() - Eigen::RowVector2d(1, 2)).norm(), 2.0 + 1e-9) << t;
 }
 
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 TEST(Spec, UnknownAndIllTypedFieldsAreNamed) {
   std::string m = ErrorOf([] { ParseSynthSpec("frames: 10\npeople:\n  - motion: procedural\ncamera:\n  typ: static\n", "s.yaml", "."); });
