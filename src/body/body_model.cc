@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <map>
 
 #include "src/core/error.h"
 #include "src/core/rotation.h"
@@ -62,6 +63,19 @@ std::vector<std::string> CheckBodyModel(const BodyModel& m) {
   if (m.faces.rows() == 0) add("no faces");
   if (m.faces.size() && (m.faces.minCoeff() < 0 || m.faces.maxCoeff() >= n)) add("face indices out of range");
   return problems;
+}
+
+int CountOpenEdges(const RowMatX3i& faces) {
+  std::map<std::pair<int, int>, int> edges;
+  for (Eigen::Index t = 0; t < faces.rows(); ++t)
+    for (int e = 0; e < 3; ++e) {
+      int a = faces(t, e), b = faces(t, (e + 1) % 3);
+      if (a > b) std::swap(a, b);
+      ++edges[{a, b}];
+    }
+  int open = 0;
+  for (const auto& [edge, count] : edges) open += count != 2;
+  return open;
 }
 
 RowMatX3d ShapedVertices(const BodyModel& m, const Eigen::VectorXd& betas) {

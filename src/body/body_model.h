@@ -44,6 +44,9 @@ struct BodyModel {
 // empty when it is consistent.
 std::vector<std::string> CheckBodyModel(const BodyModel& model);
 
+// Number of undirected edges not shared by exactly two faces (0 for a closed manifold mesh).
+int CountOpenEdges(const RowMatX3i& faces);
+
 // v_template + shapedirs * betas (betas shorter than B are zero-padded, longer is an error).
 RowMatX3d ShapedVertices(const BodyModel& model, const Eigen::VectorXd& betas);
 // Rest joints J_regressor * shaped vertices.

@@ -1,6 +1,5 @@
 // `glamr body export` and `glamr body info`.
 #include <cstdio>
-#include <map>
 #include <memory>
 #include <sstream>
 
@@ -89,16 +88,7 @@ int RunInfo(const std::string& path) {
   std::printf("  pose blend       %s\n", m.has_pose_blend() ? "yes" : "no (posedirs zero)");
   const RowMatX3d& v = m.v_template;
   std::printf("  rest height      %.3f m (extent along the model's y axis)\n", v.col(1).maxCoeff() - v.col(1).minCoeff());
-  // Closedness: every undirected edge in exactly two faces.
-  std::map<std::pair<int, int>, int> edges;
-  for (Eigen::Index t = 0; t < m.faces.rows(); ++t)
-    for (int e = 0; e < 3; ++e) {
-      int a = m.faces(t, e), b = m.faces(t, (e + 1) % 3);
-      if (a > b) std::swap(a, b);
-      ++edges[{a, b}];
-    }
-  int open = 0;
-  for (const auto& [e, c] : edges) open += c != 2;
+  const int open = CountOpenEdges(m.faces);
   std::printf("  closed mesh      %s (%d edges not shared by exactly two faces)\n", open ? "no" : "yes", open);
   int max_infl = 0;
   for (Eigen::Index i = 0; i < m.weights.rows(); ++i) max_infl = std::max(max_infl, static_cast<int>((m.weights.row(i).array() > 1e-9).count()));

@@ -36,6 +36,9 @@ TEST(DefaultBody, MeshIsClosedAndOutwardFacing) {
   int bad = 0;
   for (const auto& [e, c] : edges) bad += c != 2;
   EXPECT_EQ(bad, 0) << "edges not shared by exactly two faces";
+  EXPECT_EQ(CountOpenEdges(m.faces), 0);
+  // Removing a face opens its three edges.
+  EXPECT_EQ(CountOpenEdges(m.faces.topRows(m.faces.rows() - 1)), 3);
   // Consistent orientation: each directed edge appears once (its twin goes the other way).
   int dup = 0;
   for (const auto& [e, c] : directed) dup += c != 1;
