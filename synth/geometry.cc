@@ -110,6 +110,16 @@ Eigen::Matrix3d ApproximateCropIntrinsics(const CropWindow& c) {
   return render::CenteredIntrinsics(std::max(c.width, c.height), c.width, c.height);
 }
 
+Eigen::Matrix3d VirtualCropRotation(const Eigen::Matrix3d& K_crop, const Eigen::Matrix3d& K_assumed) {
+  const Eigen::Vector3d z = (K_crop.inverse() * Eigen::Vector3d(K_assumed(0, 2), K_assumed(1, 2), 1.0)).normalized();
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitY().cross(z).normalized();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R;
+}
+
 double BoxFractionInside(const Eigen::Vector4d& b, const CropWindow& c) {
   const double area = std::max(0.0, b[2] - b[0]) * std::max(0.0, b[3] - b[1]);
   if (!(area > 0)) return 0.0;

@@ -37,6 +37,10 @@ Eigen::Matrix3d CropIntrinsics(const Eigen::Matrix3d& K_full, const CropWindow& 
 // What Dynamic Human3.6M stores instead: f = the larger crop side, principal point at the
 // crop's centre.
 Eigen::Matrix3d ApproximateCropIntrinsics(const CropWindow& crop);
+// Orientation (columns = its axes in the true camera frame) of the virtual camera an estimator
+// implies when it is given a crop with K_assumed: optical axis through the crop pixel at
+// K_assumed's principal point, x axis kept horizontal in the true camera (no roll).
+Eigen::Matrix3d VirtualCropRotation(const Eigen::Matrix3d& K_crop, const Eigen::Matrix3d& K_assumed);
 
 // Fraction of the box (x0, y0, x1, y1) inside the crop window's pixel area.
 double BoxFractionInside(const Eigen::Vector4d& box, const CropWindow& crop);

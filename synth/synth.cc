@@ -521,6 +521,19 @@ Sequence SimulateSequence(const SynthSpec& spec, int index, uint64_t seed, const
       se_shape += (b.head(betas[p].size()) - betas[p]).squaredNorm();
       n_shape_el += static_cast<int>(betas[p].size());
       ++n_err;
+
+      // An estimator run on the crop with the assumed intrinsics answers in the crop's own
+      // virtual camera: its optical axis through the crop centre, its depth from apparent size
+      // under the assumed focal length. This is what makes a swinging crop look like a moving
+      // camera (Dynamic Human3.6M); the noise above was measured in the true camera.
+      if (spec.crop.assumed_intrinsics == "approximate") {
+        const Eigen::Matrix3d& Ka = s.K_assumed.back();
+        const Eigen::Matrix3d R_virtual = VirtualCropRotation(Kc, Ka);
+        const Eigen::Vector3d uvw = Kc * est;
+        const double z_virtual = est.z() * Ka(0, 0) / Kc(0, 0);
+        s.est_root_cam[p][t] = z_virtual * (Ka.inverse() * Eigen::Vector3d(uvw.x() / uvw.z(), uvw.y() / uvw.z(), 1.0));
+        s.est_root_orient_cam[p][t] = rot::MatrixToAxisAngle<double>(R_virtual.transpose() * R_est);
+      }
     }
 
     if (sink) {

@@ -219,6 +219,39 @@ TEST(Synth, MissedDetectionsComeInBursts) {
   EXPECT_GT(bursts, 5);
 }
 
+TEST(Synth, ApproximateIntrinsicsGiveEstimatesInTheCropsVirtualCamera) {
+  const std::string dir = test::TempDir("synth-virtual");
+  SynthSpec exact = StandingSpec(dir, 120, "");
+  exact.crop.magnitude_px = 80;  // the person stays in view while the window swings
+  exact.crop.assumed_intrinsics = "exact";
+  SynthSpec approx = exact;
+  approx.crop.assumed_intrinsics = "approximate";
+  const Sequence a = SimulateSequence(exact, 0, 1), b = SimulateSequence(approx, 0, 1);
+  int checked = 0;
+  double min_yaw = 1e9, max_yaw = -1e9;
+  for (int t = 0; t < 120; ++t) {
+    if (!a.visible[0][t]) continue;
+    ASSERT_TRUE(b.visible[0][t]);
+    const Eigen::Vector3d ea = a.est_root_cam[0][t], eb = b.est_root_cam[0][t];
+    // Same pixel: the exact estimate through the crop camera, the approximate one through K_assumed.
+    const Eigen::Vector3d ua = a.K_crop[t] * ea, ub = b.K_assumed[t] * eb;
+    EXPECT_LT((ua.head<2>() / ua.z() - ub.head<2>() / ub.z()).norm(), 1e-6) << t;
+    // Depth from apparent size under the assumed focal length.
+    EXPECT_NEAR(eb.z(), ea.z() * b.K_assumed[t](0, 0) / b.K_crop[t](0, 0), 1e-9) << t;
+    // The root orientation turns with the virtual camera: the relative rotation is the crop's look direction.
+    const Eigen::Matrix3d Ra = rot::AxisAngleToMatrix<double>(a.est_root_orient_cam[0][t]);
+    const Eigen::Matrix3d Rb = rot::AxisAngleToMatrix<double>(b.est_root_orient_cam[0][t]);
+    const Eigen::Matrix3d Rv = Ra * Rb.transpose();
+    EXPECT_LT((Rv - VirtualCropRotation(b.K_crop[t], b.K_assumed[t])).norm(), 1e-9) << t;
+    const double yaw = std::atan2(Rv(0, 2), Rv(2, 2));
+    min_yaw = std::min(min_yaw, yaw), max_yaw = std::max(max_yaw, yaw);
+    ++checked;
+  }
+  EXPECT_GT(checked, 60);
+  // An 80 px swing at f = 800 looks like the camera panning by about +-5.7 degrees.
+  EXPECT_GT(max_yaw - min_yaw, 2 * 0.8 * std::atan(80.0 / 800.0));
+}
+
 TEST(Synth, MeasuredEstimateNoiseMatchesItsConfiguration) {
   const std::string dir = test::TempDir("synth-noise");
   SynthSpec spec = StandingSpec(dir, 1500);
