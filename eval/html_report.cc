@@ -54,9 +54,9 @@ a.download { margin-left: 8px; }
 // the sign of a rounded zero. Independent of the C++ and C locales' grouping (snprintf uses the
 // "C" numeric locale unless a program changes it; this project does not).
 std::string Fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", std::max(decimals, 0), v);
-  std::string s = buf;
+  const int d = std::max(decimals, 0);
+  std::string s(static_cast<size_t>(std::snprintf(nullptr, 0, "%.*f", d, v)), '\0');
+  std::snprintf(s.data(), s.size() + 1, "%.*f", d, v);
   if (s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
   return s;
 }

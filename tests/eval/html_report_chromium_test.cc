@@ -149,7 +149,7 @@ ChromiumRun RunChromium(const std::string& chromium, const std::string& args, co
                         const std::string& stdout_path, const std::string& profile) {
   ChromiumRun run;
   for (const std::string flag : {"--headless=new", "--headless"}) {
-    const std::string cmd = "{ timeout 60 " + Quote(chromium) + " " + flag +
+    const std::string cmd = "{ timeout -k 10 60 " + Quote(chromium) + " " + flag +
                             " --no-sandbox --disable-gpu --no-first-run --no-default-browser-check"
                             " --disable-extensions --user-data-dir=" +
                             Quote(profile) + " " + args + " " + Quote(url) + " > " + Quote(stdout_path) + "; }";

@@ -108,6 +108,16 @@ TEST(HtmlReport, MalformedTableThrows) {
   EXPECT_NE(test::ErrorOf([&] { RenderHtmlReport(r); }).find("values for 3 columns"), std::string::npos);
 }
 
+TEST(HtmlReport, HugeValuesPrintInFull) {
+  HtmlReport r = SampleReport();
+  r.sections[0].tables[0].rows[1].values[0] = 1e300;  // a diverged method
+  r.sections[0].plots[0].series[1].values[0] = 1e300;
+  const std::string html = RenderHtmlReport(r);
+  const std::string cell = Between(html, "<td>1000000000000000052", "</td>");  // 1e300 as a double
+  EXPECT_EQ(cell.size(), 4 + 301 + 2u) << cell;                             // "<td>", 301 digits, ".0"
+  EXPECT_EQ(cell.substr(cell.size() - 2), ".0");
+}
+
 TEST(HtmlReport, PlotHasOnePathPerSeriesBrokenAtNaN) {
   const std::string html = RenderHtmlReport(SampleReport());
   const std::string fig = Between(html, "<figure class=\"plot\" id=\"plot-0\">", "</figure>");
