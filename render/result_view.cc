@@ -159,51 +159,81 @@ namespace {
 
 cv::Scalar Bgr(const Eigen::Vector3d& rgb) { return cv::Scalar(255 * rgb.z(), 255 * rgb.y(), 255 * rgb.x()); }
 
-double TextScale(const cv::Mat& image) { return std::max(0.4, image.rows / 720.0 * 0.8); }
+double TextScale(int rows) { return std::max(0.4, rows / 720.0 * 0.8); }
 
-// Labelled rows under the caption band: a colour swatch and white text on a darkened box.
-struct Legend {
-  cv::Mat* image;
+// Legend entries: a colour swatch and white text on a darkened box, laid out in rows and
+// columns (column-major) from (x, y), or right-aligned to the image's edge.
+struct LegendItem {
+  std::string text;
+  cv::Scalar swatch;
+};
+struct LegendStyle {
   double scale;
-  int thickness, line_h, x0, y;
-  Legend(cv::Mat* img, int y_start, bool from_bottom, int rows) : image(img) {
-    scale = TextScale(*img) * 0.85;
+  int thickness, text_h, line_h, pad;
+  explicit LegendStyle(int image_rows) {
+    scale = TextScale(image_rows) * 0.85;
     thickness = std::max(1, static_cast<int>(std::lround(scale * 1.5)));
     int baseline = 0;
-    const cv::Size ts = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
-    line_h = ts.height + baseline + std::max(4, ts.height / 2);
-    x0 = std::max(3, ts.height / 3);
-    y = from_bottom ? img->rows - rows * line_h - x0 : y_start;
+    text_h = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline).height;
+    line_h = text_h + baseline + std::max(4, text_h / 2);
+    pad = std::max(3, text_h / 3);
   }
-  void Add(const std::string& text, const cv::Scalar* swatch) {
+  int ItemWidth(const LegendItem& item) const {
     int baseline = 0;
-    const cv::Size ts = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
-    const int sw = swatch ? ts.height + 4 : 0;
-    cv::Rect box(0, y, x0 * 2 + sw + ts.width + (swatch ? x0 : 0), line_h);
-    box &= cv::Rect(0, 0, image->cols, image->rows);
-    if (box.area() > 0) {
-      cv::Mat roi = (*image)(box);
-      roi.convertTo(roi, -1, 0.35, 0);
-    }
-    const int base_y = y + (line_h + ts.height) / 2 - 1;
-    if (swatch) {
-      cv::rectangle(*image, cv::Rect(x0, base_y - ts.height, sw, ts.height + 2), *swatch, cv::FILLED);
-      cv::rectangle(*image, cv::Rect(x0, base_y - ts.height, sw, ts.height + 2), cv::Scalar(255, 255, 255), 1);
-    }
-    cv::putText(*image, text, cv::Point(x0 + sw + (swatch ? x0 : 0), base_y), cv::FONT_HERSHEY_SIMPLEX, scale,
-                cv::Scalar(255, 255, 255), thickness, cv::LINE_AA);
-    y += line_h;
+    const int w = cv::getTextSize(item.text, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline).width;
+    return 3 * pad + (text_h + 4) + w;
   }
 };
 
-int CaptionHeight(const cv::Mat& image) {
+void DrawLegendItem(cv::Mat* image, const LegendStyle& st, int x, int y, int width, const LegendItem& item) {
+  const cv::Rect box = cv::Rect(x, y, width, st.line_h) & cv::Rect(0, 0, image->cols, image->rows);
+  if (box.area() > 0) {
+    cv::Mat roi = (*image)(box);
+    roi.convertTo(roi, -1, 0.35, 0);  // darken rather than cover what is underneath
+  }
+  const int base_y = y + (st.line_h + st.text_h) / 2 - 1;
+  const cv::Rect sw(x + st.pad, base_y - st.text_h, st.text_h + 4, st.text_h + 2);
+  cv::rectangle(*image, sw, item.swatch, cv::FILLED);
+  cv::rectangle(*image, sw, cv::Scalar(255, 255, 255), 1);
+  cv::putText(*image, item.text, cv::Point(x + 2 * st.pad + sw.width, base_y), cv::FONT_HERSHEY_SIMPLEX, st.scale,
+              cv::Scalar(255, 255, 255), st.thickness, cv::LINE_AA);
+}
+
+// `rows` items per column; right_aligned puts the last column at the image's right edge.
+void DrawLegend(cv::Mat* image, const std::vector<LegendItem>& items, int rows, int x, int y, bool right_aligned) {
+  const LegendStyle st(image->rows);
+  std::vector<int> widths;
+  for (size_t i = 0; i < items.size(); ++i) {
+    const size_t c = i / static_cast<size_t>(rows);
+    if (c >= widths.size()) widths.push_back(0);
+    widths[c] = std::max(widths[c], st.ItemWidth(items[i]));
+  }
+  if (right_aligned) {
+    int total = 0;
+    for (int w : widths) total += w;
+    x = image->cols - total;
+  }
+  int cx = x;
+  for (size_t c = 0; c < widths.size(); ++c) {
+    for (int r = 0; r < rows; ++r) {
+      const size_t i = c * static_cast<size_t>(rows) + static_cast<size_t>(r);
+      if (i < items.size()) DrawLegendItem(image, st, cx, y + r * st.line_h, widths[c], items[i]);
+    }
+    cx += widths[c];
+  }
+}
+
+int CaptionHeight(int image_rows) {
   // Mirrors DrawCaption's band (render/video.cc) so that the legend starts below it.
-  const double scale = TextScale(image);
+  const double scale = TextScale(image_rows);
   const int thickness = std::max(1, static_cast<int>(std::lround(scale * 1.5)));
   int baseline = 0;
   const cv::Size ts = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
   return ts.height + baseline + 2 * std::max(3, ts.height / 3);
 }
+
+// The world view's top band (caption and a two-row legend), kept free of the framed content.
+int WorldBandHeight(int image_rows) { return std::max(CaptionHeight(image_rows), 2 * LegendStyle(image_rows).line_h); }
 
 void CheckMotion(const BodyMotion& m, int T, int B, const std::string& what) {
   if (m.trans.rows() != T || m.trans.cols() != 3) throw MakeError(what, ".trans is ", m.trans.rows(), " x ", m.trans.cols(), ", expected ", T, " x 3");
@@ -280,8 +310,12 @@ ResultViewRenderer::ResultViewRenderer(Renderer* renderer, const ResultViewData&
   };
   for (const BodyMotion& m : data.estimate) add_person(m);
   for (const BodyMotion& m : data.ground_truth) add_person(m);
-  world_camera_ = FramingCamera(pts, options.world_width, options.world_height, options.world_fov_deg,
+  // Framed into the image below the top band that the caption and the legend take.
+  const int band = options.labels ? std::min(options.world_height / 3, WorldBandHeight(options.world_height)) : 0;
+  world_camera_ = FramingCamera(pts, options.world_width, options.world_height - band, options.world_fov_deg,
                                 options.world_azimuth_deg, options.world_elevation_deg, options.world_margin);
+  world_camera_.height = options.world_height;
+  world_camera_.K(1, 2) += band;
   Eigen::Vector3d lo = pts[0], hi = pts[0];
   for (const Eigen::Vector3d& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   const double extent = (hi - lo).norm();
@@ -340,21 +374,19 @@ cv::Mat ResultViewRenderer::OverlayPanel(int t, const cv::Mat& frame_bgr) {
   } else {
     overlay_scene_.background_bgr = frame_bgr;
   }
-  renderer_->RenderFrameInto(overlay_scene_, cam, &fb_, ReadbackMask{true, false, false});
+  renderer_->RenderFrameInto(overlay_scene_, cam, &overlay_fb_, ReadbackMask{true, false, false});
   drawn = 0;
   for (int p = 0; p < P; ++p) {
     const bool vis = data_.visible[p][t];
     const bool inf = data_.infilled.empty() ? !vis : static_cast<bool>(data_.infilled[p][t]);
     if (vis || inf) meshes[static_cast<size_t>(drawn++)].vertices_world.swap(est_vertices_[p]);
   }
-  cv::Mat out = fb_.bgr.clone();
+  cv::Mat out = overlay_fb_.bgr.clone();
   if (options_.labels) {
     DrawCaption(&out, "frame " + std::to_string(t) + " / " + std::to_string(num_frames()) + "  result camera");
-    Legend legend(&out, CaptionHeight(out), false, P);
-    for (int p = 0; p < P; ++p) {
-      const cv::Scalar c = Bgr(PersonColor(p));
-      legend.Add("person " + std::to_string(p) + ": " + state[p], &c);
-    }
+    std::vector<LegendItem> items;
+    for (int p = 0; p < P; ++p) items.push_back({"person " + std::to_string(p) + ": " + state[p], Bgr(PersonColor(p))});
+    DrawLegend(&out, items, std::max(1, P), 0, CaptionHeight(out.rows), false);
   }
   return out;
 }
@@ -379,10 +411,10 @@ cv::Mat ResultViewRenderer::WorldPanel(int t) {
     m.color_rgb = PersonColor(p);
     m.instance_id = p;
   }
-  renderer_->RenderFrameInto(world_scene_, world_camera_, &fb_, ReadbackMask{true, false, false});
+  renderer_->RenderFrameInto(world_scene_, world_camera_, &world_fb_, ReadbackMask{true, false, false});
   for (size_t g = 0; g < G; ++g) meshes[g].vertices_world.swap(gt_vertices_[g]);
   for (int p = 0; p < P; ++p) meshes[G + static_cast<size_t>(p)].vertices_world.swap(est_vertices_[p]);
-  cv::Mat out = fb_.bgr.clone();
+  cv::Mat out = world_fb_.bgr.clone();
 
   // Camera paths: the whole path thin, the part travelled so far thick, a frustum at frame t.
   const int thin = 1, thick = std::max(2, static_cast<int>(std::lround(out.rows / 240.0)));
@@ -398,14 +430,12 @@ cv::Mat ResultViewRenderer::WorldPanel(int t) {
 
   if (options_.labels) {
     DrawCaption(&out, "world  frame " + std::to_string(t));
-    const int rows = (G ? 1 : 0) + 1 + 1 + (gt_centres_.empty() ? 0 : 1);
-    Legend legend(&out, 0, true, rows);
-    const cv::Scalar gt = Bgr(options_.gt_color_rgb);
-    if (G) legend.Add("ground truth", &gt);
-    const cv::Scalar est = Bgr(PersonColor(0));
-    legend.Add(P > 1 ? "estimates (person colours)" : "estimate", &est);
-    legend.Add("result camera", &options_.est_camera_bgr);
-    if (!gt_centres_.empty()) legend.Add("ground-truth camera", &options_.gt_camera_bgr);
+    std::vector<LegendItem> items;
+    if (G) items.push_back({"ground truth", Bgr(options_.gt_color_rgb)});
+    items.push_back({P > 1 ? "estimates" : "estimate", Bgr(PersonColor(0))});
+    items.push_back({"result camera", options_.est_camera_bgr});
+    if (!gt_centres_.empty()) items.push_back({"ground-truth camera", options_.gt_camera_bgr});
+    DrawLegend(&out, items, 2, 0, 0, true);
   }
   return out;
 }

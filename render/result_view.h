@@ -126,7 +126,7 @@ class ResultViewRenderer {
   std::vector<Eigen::Vector3d> est_centres_, gt_centres_;
   double frustum_size_m_ = 0.3;
   Scene overlay_scene_, world_scene_;
-  FrameBuffers fb_;
+  FrameBuffers overlay_fb_, world_fb_;  // kept between frames (no reallocation)
 };
 
 // Frames of a benchmark sequence: SEQ/frames/NNNNNN.{jpg,png} when the folder exists,

@@ -10,6 +10,7 @@
 #include "render/video.h"
 #include "src/body/body_model.h"
 #include "src/body/default_body.h"
+#include "src/cli/cli_groups.h"
 #include "src/cli/registry.h"
 #include "src/core/error.h"
 #include "src/core/progress.h"
@@ -153,8 +154,7 @@ void RegisterRenderCommands(CLI::App& app);
 const CommandRegistrar kRegisterRender(70, RegisterRenderCommands);
 
 void RegisterRenderCommands(CLI::App& app) {
-  CLI::App* render = app.add_subcommand("render", "Off-screen rendering of motions (MP4/PNG)");
-  render->require_subcommand(1);
+  CLI::App* render = GetOrAddGroup(app, "render", "Off-screen rendering of motions and results (MP4/PNG)");
 
   auto a = std::make_shared<RenderMotionArgs>();
   CLI::App* m = render->add_subcommand("motion", "The default body driven by a clip, a following camera, a ground grid");
