@@ -46,55 +46,6 @@ std::vector<std::string> InfillerEvalMethods(int num_samples) {
           "linear interpolation (slerp)", "last pose"};
 }
 
-Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible) {
-  const int T = static_cast<int>(pose_body.rows());
-  if (static_cast<int>(visible.size()) != T) throw MakeError("SlerpInfill: visible has ", visible.size(), " entries for ", T, " frames");
-  Eigen::MatrixXd out = pose_body;
-  const int joints = static_cast<int>(pose_body.cols() / 3);
-  int prev = -1;
-  for (int t = 0; t < T; ++t) {
-    if (visible[t]) {
-      prev = t;
-      continue;
-    }
-    int next = t;
-    while (next < T && !visible[next]) ++next;
-    for (int u = t; u < next; ++u) {
-      if (prev < 0 && next >= T) {
-        out.row(u).setZero();
-      } else if (prev < 0 || next >= T) {
-        out.row(u) = pose_body.row(prev < 0 ? next : prev);
-      } else {
-        const double a = static_cast<double>(u - prev) / (next - prev);
-        for (int j = 0; j < joints; ++j) {
-          const Quat qa = rot::AxisAngleToQuat<double>(pose_body.block<1, 3>(prev, 3 * j).transpose());
-          const Quat qb = rot::AxisAngleToQuat<double>(pose_body.block<1, 3>(next, 3 * j).transpose());
-          out.block<1, 3>(u, 3 * j) = rot::QuatToAxisAngle<double>(rot::Slerp<double>(qa, qb, a)).transpose();
-        }
-      }
-    }
-    t = next - 1;
-  }
-  return out;
-}
-
-Eigen::MatrixXd LastPoseInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible) {
-  const int T = static_cast<int>(pose_body.rows());
-  if (static_cast<int>(visible.size()) != T) throw MakeError("LastPoseInfill: visible has ", visible.size(), " entries for ", T, " frames");
-  Eigen::MatrixXd out = pose_body;
-  int first = 0;
-  while (first < T && !visible[first]) ++first;
-  int last = first < T ? first : -1;
-  for (int t = 0; t < T; ++t) {
-    if (visible[t]) last = t;
-    if (!visible[t]) {
-      if (last < 0) out.row(t).setZero();
-      else out.row(t) = pose_body.row(last);
-    }
-  }
-  return out;
-}
-
 InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vector<MotionClip>& clips,
                                     const InfillerEvalOptions& o) {
   if (o.min_gap < 1 || o.max_gap < o.min_gap) throw MakeError("eval infiller: gap lengths [", o.min_gap, ", ", o.max_gap, "] are invalid");

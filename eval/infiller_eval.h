@@ -10,6 +10,7 @@
 
 #include "eval/report_table.h"
 #include "src/motion/clip.h"
+#include "src/motion/resample.h"
 #include "src/nn/infiller.h"
 
 namespace glamr::eval {
@@ -49,11 +50,7 @@ std::vector<std::string> InfillerEvalMethods(int num_samples);
 InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vector<MotionClip>& clips,
                                     const InfillerEvalOptions& options);
 
-// The baselines on one sequence (T x 69 body pose, visible mask): slerp between the nearest
-// visible frames on each side (holding at the ends), and holding the last visible pose (the
-// next one before the first visible frame). Frames with no visible frame at all stay zero.
-Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible);
-Eigen::MatrixXd LastPoseInfill(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible);
+// The baselines (slerp, last pose) are glamr::SlerpInfill / LastPoseInfill (src/motion/resample.h).
 
 // The table of one result (sequence label `label`), columns PA-MPJPE, Accel, FID.
 MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerEvalResult>>& labelled,

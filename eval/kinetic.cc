@@ -1,5 +1,7 @@
 #include "eval/kinetic.h"
 
+#include <algorithm>
+
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <complex>
@@ -144,8 +146,20 @@ double Fid(const Eigen::MatrixXd& pred_features, const Eigen::MatrixXd& gt_featu
   const Eigen::RowVectorXd mean = gt_features.colwise().mean();
   const Eigen::MatrixXd centred = gt_features.rowwise() - mean;
   Eigen::RowVectorXd std_dev = (centred.colwise().squaredNorm() / static_cast<double>(gt_features.rows())).cwiseSqrt();
+  // A column that barely varies in the ground truth (e.g. the vertical speed of the hips in
+  // upright walking) would turn tiny prediction differences into huge normalised ones: the
+  // std is floored at 1e-3 of the median std of the varying columns.
+  std::vector<double> varying;
+  for (Eigen::Index c = 0; c < std_dev.size(); ++c)
+    if (std_dev[c] > 1e-12) varying.push_back(std_dev[c]);
+  double floor_std = 0.0;
+  if (!varying.empty()) {
+    std::nth_element(varying.begin(), varying.begin() + varying.size() / 2, varying.end());
+    floor_std = 1e-3 * varying[varying.size() / 2];
+  }
   for (Eigen::Index c = 0; c < std_dev.size(); ++c) {
     if (!(std_dev[c] > 1e-12)) std_dev[c] = 1.0;  // constant column: centre only
+    else std_dev[c] = std::max(std_dev[c], floor_std);
   }
   const Eigen::MatrixXd pred_n = (pred_features.rowwise() - mean).array().rowwise() / std_dev.array();
   const Eigen::MatrixXd gt_n = centred.array().rowwise() / std_dev.array();

@@ -28,7 +28,9 @@ Eigen::VectorXd KineticFeatures(const std::vector<Eigen::MatrixX3d>& joints, con
 
 // Frechet distance between the Gaussians fitted to two feature sets (rows = motions,
 // columns = features). Both sets are first normalised with the ground truth's per-column mean
-// and standard deviation (population std; a column with zero std is only centred). Then
+// and standard deviation (population std; a column with zero std is only centred, and the std
+// of the others is floored at 1e-3 of their median, so that a column that barely varies in the
+// ground truth cannot dominate). Then
 // FID = ||mu_p - mu_g||^2 + Tr(S_p + S_g - 2 sqrt(S_p S_g)) with sample covariances (n - 1);
 // when the matrix square root is not finite, 1e-5 is added to both diagonals and it is
 // retried (NaN when still not finite); the imaginary part of the trace is dropped. Throws glamr::Error when the column

@@ -8,6 +8,7 @@ models:
 samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
 seed: 0
 prior_mean: true    # the main result uses the priors' means
+use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (static level camera, no E_reg)
 cleanup:
   max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations
 stage4:
@@ -25,9 +26,9 @@ stage4:
     reg_z: 1.0e+2          # E_reg root height
     reg_eta: 5.0e+3        # E_reg tilt (6D)
     reg_dphi: 3.0e+3       # E_reg heading change
-    root_smooth: 0.0       # world root-orientation smoothness: the implementation's 1e3, not in the paper
+    root_smooth: 1.0e+2    # world root-orientation smoothness across occluded frames; ours (docs/pipeline.md)
     cam_rot_smooth: 1.0e+1     # E_cam rotation smoothness
-    cam_centre_smooth: 1.0e+3  # E_cam centre smoothness
+    cam_centre_smooth: 1.0e+1  # E_cam centre smoothness; ours: the paper's 1e3 holds the camera still (docs/pipeline.md)
     cam_up: 1.0e+6             # E_cam up-vector term
     pen: 0.0               # E_pen sphere-proxy penetration, off by default as in the implementation
     pen_radius_m: 0.12

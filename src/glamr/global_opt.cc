@@ -488,9 +488,12 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
       }
     }
     if (W.root_smooth > 0 && T > 1) {
+      // Only across occluded frames: where the person is seen, E_traj fixes the orientation
+      // and a smoothness term would only damp real turns.
       const double w = std::sqrt(W.root_smooth / (P * (T - 1.0))) * fs;
+      const std::vector<bool>& vis = input.people[i].visible;
       for (int t = 1; t < T; ++t)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotSmoothCost, 3, 4, 4>(new RotSmoothCost{w}), nullptr,
+        if (!vis[t - 1] || !vis[t]) problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotSmoothCost, 3, 4, 4>(new RotSmoothCost{w}), nullptr,
                                  &q_root[i][4 * (t - 1)], &q_root[i][4 * t]);
     }
   }

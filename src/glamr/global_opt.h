@@ -44,9 +44,9 @@ struct GlobalOptWeights {
   double reg_z = 1e2;            // ego root height
   double reg_eta = 5e3;          // ego tilt (6D)
   double reg_dphi = 3e3;         // ego heading change (cos, sin; per (rad/s)^2 after fps scaling)
-  double root_smooth = 0.0;      // world root-orientation smoothness (the implementation's 1e3; not in the paper)
+  double root_smooth = 1e2;      // world root-orientation smoothness across occluded frames (ours; the implementation has 1e3 everywhere)
   double cam_rot_smooth = 1e1;   // camera rotation smoothness
-  double cam_centre_smooth = 1e3;  // camera centre smoothness
+  double cam_centre_smooth = 1e1;  // camera centre smoothness (ours; the paper's 1e3 holds the camera still, docs/pipeline.md)
   double cam_up = 1e6;           // camera up-vector term
   double pen = 0.0;              // inter-person penetration (off by default, as in the implementation)
   double pen_radius_m = 0.12;    // sphere proxy radius around each joint

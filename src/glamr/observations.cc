@@ -108,16 +108,20 @@ Observations LoadObservations(const std::string& path) {
 }
 
 std::vector<bool> DropOrientationFlips(const Eigen::MatrixXd& orient_cam_aa, const std::vector<bool>& visible,
-                                       double max_jump_rad, std::vector<bool>* dropped, int reanchor_after) {
+                                       double max_jump_rad, std::vector<bool>* dropped, int reanchor_after,
+                                       int max_hidden_frames) {
   const int T = static_cast<int>(visible.size());
   if (orient_cam_aa.rows() != T || orient_cam_aa.cols() != 3)
     throw MakeError("DropOrientationFlips: orientations are ", orient_cam_aa.rows(), " x ", orient_cam_aa.cols(),
                     ", expected ", T, " x 3");
   std::vector<bool> kept = visible, drop(T, false);
-  int last = -1, run = 0;
+  int last = -1, run = 0, hidden = 0;
   for (int t = 0; t < T; ++t) {
-    if (!visible[t]) continue;
-    if (last >= 0 && run < reanchor_after) {
+    if (!visible[t]) {
+      ++hidden;
+      continue;
+    }
+    if (last >= 0 && run < reanchor_after && hidden <= max_hidden_frames) {
       const double a = rot::GeodesicAngle<double>(rot::AxisAngleToMatrix<double>(orient_cam_aa.row(last).transpose()),
                                                   rot::AxisAngleToMatrix<double>(orient_cam_aa.row(t).transpose()));
       if (a > max_jump_rad) {
@@ -129,6 +133,7 @@ std::vector<bool> DropOrientationFlips(const Eigen::MatrixXd& orient_cam_aa, con
     }
     last = t;
     run = 0;
+    hidden = 0;
   }
   if (dropped) *dropped = drop;
   return kept;

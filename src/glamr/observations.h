@@ -29,9 +29,12 @@ Observations LoadObservations(const std::string& obs_npz_path);
 // Clean-up of the camera-frame estimates: a visible frame whose root orientation is more than
 // `max_jump_rad` from the last kept visible frame is dropped (a flipped estimate). After
 // `reanchor_after` consecutive drops the estimate is trusted again (a real change of view).
+// Across an occlusion of more than `max_hidden_frames` frames nothing is compared (the person
+// may really have turned meanwhile): the first frame after it starts afresh.
 // Returns the kept visibility; `dropped` (may be null) receives the dropped frames.
 std::vector<bool> DropOrientationFlips(const Eigen::MatrixXd& orient_cam_aa, const std::vector<bool>& visible,
-                                       double max_jump_rad, std::vector<bool>* dropped = nullptr, int reanchor_after = 10);
+                                       double max_jump_rad, std::vector<bool>* dropped = nullptr, int reanchor_after = 10,
+                                       int max_hidden_frames = 5);
 
 // Linear interpolation of the rows where `valid` holds into the others (held constant before
 // the first and after the last valid row). Throws when no row is valid or sizes disagree.

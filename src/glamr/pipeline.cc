@@ -1,6 +1,7 @@
 #include "src/glamr/pipeline.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -9,6 +10,7 @@
 #include "src/core/npy.h"
 #include "src/core/rotation.h"
 #include "src/motion/ego_trajectory.h"
+#include "src/motion/resample.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
 
@@ -52,7 +54,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   PipelineConfig c;
   if (!root || root.IsNull()) return c;
-  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "cleanup", "stage4"}, path, "");
+  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "use_trajpred", "cleanup", "stage4"}, path, "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
     c.infiller_path = YamlGet<std::string>(m, "infiller", c.infiller_path, path, "models");
@@ -62,6 +64,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   if (c.num_samples < 1) throw MakeError(YamlWhere(path, root["samples"], "samples"), ": must be >= 1");
   c.seed = YamlGet<uint64_t>(root, "seed", c.seed, path, "");
   c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
+  c.use_trajpred = YamlGet<bool>(root, "use_trajpred", c.use_trajpred, path, "");
   if (const YAML::Node cl = root["cleanup"]) {
     CheckYamlKeys(cl, {"max_orientation_jump_rad"}, path, "cleanup");
     c.flip_threshold_rad = YamlGet<double>(cl, "max_orientation_jump_rad", c.flip_threshold_rad, path, "cleanup");
@@ -211,30 +214,46 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   // Stage III: each person's global trajectory, in its own frame (start at the origin).
   t0 = Clock::now();
   std::vector<Eigen::MatrixXd> ego(P);
-  for (int i = 0; i < P; ++i) {
-    nn::TrajPredictOptions to;
-    to.prior_mean = config.prior_mean;
-    to.seed = config.seed + 1000 * static_cast<uint64_t>(i);
-    const nn::TrajSample s = nn::PredictTrajectory(predictor, res.people[i].pose_body, to).at(0);
-    ego[i] = s.ego;
-    res.people[i].init_root_world = s.trans;
-    res.people[i].init_root_orient = s.root_orient;
-  }
-  res.timings_s.emplace_back("trajpred", Seconds(t0));
-
-  // Cameras from the anchor person (the one seen longest; person 0 on ties), then everyone
-  // else placed where the cameras see them.
-  t0 = Clock::now();
   int anchor = 0, best = -1;
   for (int i = 0; i < P; ++i) {
     const int n = static_cast<int>(std::count(res.people[i].visible_used.begin(), res.people[i].visible_used.end(), true));
     if (n > best) best = n, anchor = i;
   }
   res.anchor_person = anchor;
+  if (config.use_trajpred) {
+    for (int i = 0; i < P; ++i) {
+      nn::TrajPredictOptions to;
+      to.prior_mean = config.prior_mean;
+      to.seed = config.seed + 1000 * static_cast<uint64_t>(i);
+      const nn::TrajSample s = nn::PredictTrajectory(predictor, res.people[i].pose_body, to).at(0);
+      ego[i] = s.ego;
+      res.people[i].init_root_world = s.trans;
+      res.people[i].init_root_orient = s.root_orient;
+    }
+  } else {
+    // Ablation: a level static camera from the anchor's estimates sees everyone.
+    const PersonResult& a = res.people[anchor];
+    const Eigen::Matrix4d C = LevelStaticCamera(body, obs.est_root_cam[anchor], obs.est_orient_cam[anchor], a.pose_body, a.betas,
+                                                a.visible_used);
+    for (int i = 0; i < P; ++i) {
+      PersonResult& pr = res.people[i];
+      StaticCameraTrajectory(C, obs.est_root_cam[i], obs.est_orient_cam[i], pr.visible_used, false, &pr.init_root_world,
+                             &pr.init_root_orient);
+      ego[i] = GlobalToEgo(pr.init_root_world, pr.init_root_orient);
+    }
+    res.init_cam_from_world.assign(T, C);
+  }
+  res.timings_s.emplace_back("trajpred", Seconds(t0));
+
+  // Cameras from the anchor person (the one seen longest; person 0 on ties), then everyone
+  // else placed where the cameras see them.
+  t0 = Clock::now();
   const PersonResult& a = res.people[anchor];
-  res.init_cam_from_world = InitialCameras(a.init_root_world, a.init_root_orient, obs.est_root_cam[anchor], obs.est_orient_cam[anchor],
-                                           a.visible_used);
-  for (int i = 0; i < P; ++i) {
+  if (config.use_trajpred) {
+    res.init_cam_from_world = InitialCameras(a.init_root_world, a.init_root_orient, obs.est_root_cam[anchor],
+                                             obs.est_orient_cam[anchor], a.visible_used);
+  }
+  for (int i = 0; i < P && config.use_trajpred; ++i) {
     if (i == anchor) continue;
     PersonResult& pr = res.people[i];
     int f = -1;
@@ -275,7 +294,12 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     gp.keypoints_px = obs.keypoints_px[i];
     in.people.push_back(std::move(gp));
   }
-  const GlobalOptResult opt = OptimizeGlobal(body, in, config.stage4);
+  GlobalOptOptions stage4 = config.stage4;
+  if (!config.use_trajpred) {
+    GlobalOptWeights& W = stage4.weights;
+    W.reg_dxy = W.reg_z = W.reg_eta = W.reg_dphi = 0.0;
+  }
+  const GlobalOptResult opt = OptimizeGlobal(body, in, stage4);
   res.cam_from_world = opt.cam_from_world;
   res.stage4_initial_cost = opt.initial_cost;
   res.stage4_final_cost = opt.final_cost;
@@ -289,25 +313,76 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
 
   // SMPL translation and world joints of the result.
   t0 = Clock::now();
-  for (PersonResult& pr : res.people) {
-    pr.trans.resize(T, 3);
-    pr.joints_world.resize(T, 3 * kNumJoints);
-    JointMat rest;
-    Eigen::VectorXd last_betas;
-    for (int t = 0; t < T; ++t) {
-      const Eigen::VectorXd b = pr.betas.row(t).transpose();
-      if (t == 0 || b != last_betas) rest = RestJoints(body, b), last_betas = b;
-      JointMat pose = JointMat::Zero();
-      pose.row(0) = pr.root_orient.row(t);
-      for (int j = 1; j < kNumJoints; ++j) pose.row(j) = pr.pose_body.row(t).segment<3>(3 * (j - 1));
-      const Eigen::Vector3d trans = pr.root_world.row(t).transpose() - rest.row(0).transpose();
-      const JointMat X = ForwardKinematics(rest, body.parents, pose, trans);
-      pr.trans.row(t) = trans.transpose();
-      for (int j = 0; j < kNumJoints; ++j) pr.joints_world.row(t).segment<3>(3 * j) = X.row(j);
-    }
-  }
+  for (PersonResult& pr : res.people)
+    pr.joints_world = WorldJoints(body, pr.root_world, pr.root_orient, pr.pose_body, pr.betas, &pr.trans);
   res.timings_s.emplace_back("output", Seconds(t0));
   return res;
+}
+
+Eigen::MatrixXd WorldJoints(const BodyModel& body, const Eigen::MatrixXd& root_world, const Eigen::MatrixXd& orient_world,
+                            const Eigen::MatrixXd& pose_body, const Eigen::MatrixXd& betas, Eigen::MatrixXd* smpl_trans) {
+  const int T = static_cast<int>(root_world.rows());
+  if (orient_world.rows() != T || pose_body.rows() != T || betas.rows() != T || pose_body.cols() != 3 * (kNumJoints - 1))
+    throw MakeError("WorldJoints: inconsistent rows (root ", T, ", orientation ", orient_world.rows(), ", pose ", pose_body.rows(),
+                    " x ", pose_body.cols(), ", betas ", betas.rows(), ")");
+  Eigen::MatrixXd joints(T, 3 * kNumJoints);
+  if (smpl_trans) smpl_trans->resize(T, 3);
+  JointMat rest;
+  Eigen::VectorXd last_betas;
+  for (int t = 0; t < T; ++t) {
+    const Eigen::VectorXd b = betas.row(t).transpose();
+    if (t == 0 || b != last_betas) rest = RestJoints(body, b), last_betas = b;
+    JointMat pose = JointMat::Zero();
+    pose.row(0) = orient_world.row(t);
+    for (int j = 1; j < kNumJoints; ++j) pose.row(j) = pose_body.row(t).segment<3>(3 * (j - 1));
+    const Eigen::Vector3d trans = root_world.row(t).transpose() - rest.row(0).transpose();
+    const JointMat X = ForwardKinematics(rest, body.parents, pose, trans);
+    if (smpl_trans) smpl_trans->row(t) = trans.transpose();
+    for (int j = 0; j < kNumJoints; ++j) joints.row(t).segment<3>(3 * j) = X.row(j);
+  }
+  return joints;
+}
+
+Eigen::Matrix4d LevelStaticCamera(const BodyModel& body, const Eigen::MatrixXd& est_root_cam, const Eigen::MatrixXd& est_orient_cam,
+                                  const Eigen::MatrixXd& pose_body, const Eigen::MatrixXd& betas, const std::vector<bool>& visible) {
+  std::vector<int> idx;
+  for (int t = 0; t < static_cast<int>(visible.size()); ++t)
+    if (visible[t]) idx.push_back(t);
+  if (idx.empty()) throw Error("LevelStaticCamera: no visible frame");
+  const int n = std::min<int>(60, static_cast<int>(idx.size()));
+  std::vector<double> lowest;  // camera y (down) of the lowest joint
+  for (int k = 0; k < n; ++k) {
+    const int t = idx[static_cast<size_t>(k) * idx.size() / n];
+    const JointMat off = PelvisRelativeJoints(body, betas.row(t).transpose(), pose_body.row(t).transpose());
+    const Mat3 R = rot::AxisAngleToMatrix<double>(est_orient_cam.row(t).transpose());
+    double y = -1e30;
+    for (int j = 0; j < kNumJoints; ++j) y = std::max(y, (R * off.row(j).transpose() + est_root_cam.row(t).transpose()).y());
+    lowest.push_back(y);
+  }
+  std::nth_element(lowest.begin(), lowest.begin() + lowest.size() / 2, lowest.end());
+  const double h = lowest[lowest.size() / 2];
+  Eigen::Matrix4d C = Eigen::Matrix4d::Identity();
+  C.topLeftCorner<3, 3>() << 0, -1, 0, 0, 0, -1, 1, 0, 0;  // rows: camera x, y, z in world coordinates
+  C.topRightCorner<3, 1>() = -C.topLeftCorner<3, 3>() * Eigen::Vector3d(0, 0, h);
+  return C;
+}
+
+void StaticCameraTrajectory(const Eigen::Matrix4d& cam_from_world, const Eigen::MatrixXd& est_root_cam,
+                            const Eigen::MatrixXd& est_orient_cam, const std::vector<bool>& visible, bool hold_last,
+                            Eigen::MatrixXd* root_world, Eigen::MatrixXd* orient_world) {
+  const int T = static_cast<int>(visible.size());
+  if (est_root_cam.rows() != T || est_orient_cam.rows() != T)
+    throw MakeError("StaticCameraTrajectory: ", est_root_cam.rows(), " / ", est_orient_cam.rows(), " estimate rows for ", T, " frames");
+  const Mat3 Rt = cam_from_world.topLeftCorner<3, 3>().transpose();
+  const Eigen::Vector3d tcw = cam_from_world.topRightCorner<3, 1>();
+  Eigen::MatrixXd p = Eigen::MatrixXd::Zero(T, 3), q = Eigen::MatrixXd::Zero(T, 3);
+  for (int t = 0; t < T; ++t) {
+    if (!visible[t]) continue;
+    p.row(t) = (Rt * (est_root_cam.row(t).transpose() - tcw)).transpose();
+    q.row(t) = rot::MatrixToAxisAngle<double>(Rt * rot::AxisAngleToMatrix<double>(est_orient_cam.row(t).transpose())).transpose();
+  }
+  *root_world = hold_last ? LastPoseInfill(p, visible) : InterpolateRows(p, visible);
+  *orient_world = hold_last ? LastPoseInfill(q, visible) : SlerpInfill(q, visible);
 }
 
 void WriteResultNpz(const std::string& path, const PipelineResult& r) {

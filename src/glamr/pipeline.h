@@ -25,6 +25,10 @@ struct PipelineConfig {
   int num_samples = 1;     // Stage II samples; sample 0 goes on through Stages III and IV
   uint64_t seed = 0;
   bool prior_mean = true;  // sample 0 uses the priors' means (deterministic best guess)
+  // false: the ablation "GLAMR w/o trajectory predictor" (paper Table 5): Stage III is
+  // skipped; trajectories come from the camera-frame estimates seen by a level static camera
+  // (LevelStaticCamera), interpolated over occlusions, and Stage IV runs without E_reg.
+  bool use_trajpred = true;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   GlobalOptOptions stage4;
 };
@@ -72,6 +76,26 @@ std::vector<Eigen::Matrix4d> InitialCameras(const Eigen::MatrixXd& root_world, c
 // and yaw that put frame f on (xy_target, heading_target); z and tilt are kept.
 void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_target, Eigen::MatrixXd* root_world,
                      Eigen::MatrixXd* orient_world);
+
+// A level, static camera for sequences whose camera motion is unknown: optical axis along
+// world +x, horizontal, centre at (0, 0, h) with h chosen so that the person's lowest joint
+// lies on the ground z = 0 (median over up to 60 evenly spaced visible frames of the
+// camera-frame estimates with the given body pose and shape, T x 69 and T x B).
+// Throws when no frame is visible.
+Eigen::Matrix4d LevelStaticCamera(const BodyModel& body, const Eigen::MatrixXd& est_root_cam, const Eigen::MatrixXd& est_orient_cam,
+                                  const Eigen::MatrixXd& pose_body, const Eigen::MatrixXd& betas, const std::vector<bool>& visible);
+
+// World root trajectory of a person seen by a static camera: visible frames map the camera-
+// frame estimates through cam_from_world; the others interpolate positions linearly and
+// orientations by slerp (hold_last: both hold the last visible frame instead), holding at the
+// ends. Output T x 3 pelvis positions and axis-angle orientations.
+void StaticCameraTrajectory(const Eigen::Matrix4d& cam_from_world, const Eigen::MatrixXd& est_root_cam,
+                            const Eigen::MatrixXd& est_orient_cam, const std::vector<bool>& visible, bool hold_last,
+                            Eigen::MatrixXd* root_world, Eigen::MatrixXd* orient_world);
+
+// World joints (T x 72) of a trajectory with body pose and per-frame shape (FK).
+Eigen::MatrixXd WorldJoints(const BodyModel& body, const Eigen::MatrixXd& root_world, const Eigen::MatrixXd& orient_world,
+                            const Eigen::MatrixXd& pose_body, const Eigen::MatrixXd& betas, Eigen::MatrixXd* smpl_trans = nullptr);
 
 // Writes result.npz (docs/pipeline.md lists the arrays) atomically.
 void WriteResultNpz(const std::string& path, const PipelineResult& result);

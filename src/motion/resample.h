@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "src/motion/clip.h"
 
@@ -23,5 +24,13 @@ Eigen::MatrixXd ResampleQuaternions(const Eigen::MatrixXd& quat_rows, double fps
 
 // The whole clip at fps_out (the same clip when the rates agree to 1e-9).
 MotionClip ResampleClip(const MotionClip& clip, double fps_out = 30.0);
+
+// Infilling of the rows where `visible` is false, for T x 3k rows of axis-angle triples (body
+// pose, root orientation): SlerpInfill slerps each triple between the nearest visible frames
+// on each side (holding at the ends); LastPoseInfill holds the last visible row (the next one
+// before the first visible frame). With no visible frame at all the rows are zero. Throws
+// when visible has the wrong length.
+Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& aa_rows, const std::vector<bool>& visible);
+Eigen::MatrixXd LastPoseInfill(const Eigen::MatrixXd& rows, const std::vector<bool>& visible);
 
 }  // namespace glamr

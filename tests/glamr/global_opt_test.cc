@@ -66,7 +66,10 @@ TEST(GlobalOpt, PaperCameraPriorSlowsADollyShot) {
   test::SceneOptions so;
   so.cam_speed_m_s = 0.6;
   const test::Scene s = MakeScene(so);
-  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), MakeOptInput(s));
+  GlobalOptOptions paper;
+  paper.weights.cam_centre_smooth = 1e3;
+  paper.weights.root_smooth = 0.0;
+  const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), MakeOptInput(s), paper);
   auto centre = [](const Eigen::Matrix4d& C) -> Eigen::Vector3d {
     return -C.topLeftCorner<3, 3>().transpose() * C.topRightCorner<3, 1>();
   };

@@ -88,6 +88,23 @@ TEST(Cleanup, DropsFlippedOrientations) {
   EXPECT_EQ(n, 2);
 }
 
+TEST(Cleanup, AcceptsATurnMadeWhileOccluded) {
+  // The person turns by 90 degrees during a 40-frame occlusion: not a flip.
+  const int T = 60;
+  Eigen::MatrixXd aa(T, 3);
+  for (int t = 0; t < T; ++t) aa.row(t) << 0.0, 0.0, t < 30 ? 0.0 : M_PI / 2;
+  std::vector<bool> vis(T, true);
+  for (int t = 10; t < 50; ++t) vis[t] = false;
+  std::vector<bool> dropped;
+  const std::vector<bool> kept = DropOrientationFlips(aa, vis, M_PI / 3, &dropped);
+  for (int t = 50; t < T; ++t) EXPECT_TRUE(kept[t]) << t;
+  // A short occlusion (3 frames) still compares across it.
+  for (int t = 10; t < 50; ++t) vis[t] = t >= 27 && t < 30 ? false : true;
+  aa.row(30) << 0.0, M_PI, 0.0;
+  const std::vector<bool> k2 = DropOrientationFlips(aa, vis, M_PI / 3);
+  EXPECT_FALSE(k2[30]);
+}
+
 TEST(Cleanup, InterpolatesShapes) {
   Eigen::MatrixXd b(5, 2);
   b << 0, 0, 9, 9, 2, 4, 9, 9, 9, 9;
@@ -173,7 +190,8 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
 
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   const PipelineConfig c = LoadPipelineConfig(std::string(GLAMR_SOURCE_DIR) + "/scenes/glamr-run.yaml");
-  // The shipped file and the built-in defaults agree, and both hold the paper's numbers.
+  // The shipped file and the built-in defaults agree, and both hold the paper's numbers (camera centre
+  // and root smoothness are ours).
   const GlobalOptWeights d, &w = c.stage4.weights;
   EXPECT_EQ(w.kp2d, d.kp2d);
   EXPECT_EQ(w.kp2d_sigma_px, 100);
@@ -184,9 +202,9 @@ TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   EXPECT_EQ(w.reg_z, 1e2);
   EXPECT_EQ(w.reg_eta, 5e3);
   EXPECT_EQ(w.reg_dphi, 3e3);
-  EXPECT_EQ(w.root_smooth, d.root_smooth);
+  EXPECT_EQ(w.root_smooth, 1e2);
   EXPECT_EQ(w.cam_rot_smooth, 1e1);
-  EXPECT_EQ(w.cam_centre_smooth, 1e3);
+  EXPECT_EQ(w.cam_centre_smooth, 1e1);
   EXPECT_EQ(w.cam_up, 1e6);
   EXPECT_EQ(w.pen, 0.0);
   EXPECT_EQ(w.pen_radius_m, d.pen_radius_m);

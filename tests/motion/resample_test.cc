@@ -79,3 +79,34 @@ TEST(Resample, ClipKeepsMetadata) {
 
 }  // namespace
 }  // namespace glamr
+
+namespace glamr {
+namespace {
+
+TEST(Infill, SlerpAndLastPoseByHand) {
+  // One joint turning about z: 0, ?, ?, 0.9 rad; then a gap at the end.
+  Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(6, 3);
+  rows(0, 2) = 0.0;
+  rows(3, 2) = 0.9;
+  rows(4, 2) = 1.2;
+  rows(1, 2) = rows(2, 2) = rows(5, 2) = 7.0;  // garbage in the hidden frames
+  const std::vector<bool> vis = {true, false, false, true, true, false};
+  const Eigen::MatrixXd s = SlerpInfill(rows, vis);
+  EXPECT_NEAR(s(1, 2), 0.3, 1e-12);
+  EXPECT_NEAR(s(2, 2), 0.6, 1e-12);
+  EXPECT_NEAR(s(5, 2), 1.2, 1e-12);  // held after the last visible frame
+  EXPECT_NEAR(s(3, 2), 0.9, 0.0);    // visible rows untouched
+  const Eigen::MatrixXd l = LastPoseInfill(rows, vis);
+  EXPECT_EQ(l(1, 2), 0.0);
+  EXPECT_EQ(l(2, 2), 0.0);
+  EXPECT_EQ(l(5, 2), 1.2);
+  // Before the first visible frame the next visible pose is used; no visible frame gives zeros.
+  const std::vector<bool> late = {false, false, false, true, false, false};
+  EXPECT_NEAR(SlerpInfill(rows, late)(0, 2), 0.9, 1e-12);
+  EXPECT_EQ(LastPoseInfill(rows, late)(1, 2), 0.9);
+  EXPECT_EQ(SlerpInfill(rows, std::vector<bool>(6, false)).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_THROW(SlerpInfill(rows, std::vector<bool>(5, true)), Error);
+}
+
+}  // namespace
+}  // namespace glamr

@@ -1,0 +1,92 @@
+// `glamr eval RES_DIR... --gt BENCH_DIR [--out DIR]`: the paper's metrics of GLAMR results and
+// of the tool's own baselines on a benchmark, as markdown, CSV and JSON (docs/evaluation.md).
+#include <cstdio>
+#include <filesystem>
+
+#include "src/cli/cli_groups.h"
+#include "src/cli/registry.h"
+#include "src/cli/steps.h"
+#include "src/core/error.h"
+
+namespace glamr::cli {
+namespace {
+
+struct EvalArgs {
+  std::vector<std::string> results, names;
+  std::string gt, out = "eval", baselines = "linear,last-pose,no-trajpred";
+  std::string config;
+  double window_s = 10.0;
+  bool quiet = false;
+};
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == ',') {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else if (c != ' ') {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+void RunEval(const EvalArgs& a) {
+  if (!a.names.empty() && a.names.size() != a.results.size())
+    throw MakeError("glamr eval: --names has ", a.names.size(), " names for ", a.results.size(), " result folders");
+  EvalRequest req;
+  req.bench_dir = a.gt;
+  for (size_t k = 0; k < a.results.size(); ++k) {
+    std::string name = a.names.empty() ? std::filesystem::path(a.results[k]).lexically_normal().filename().string() : a.names[k];
+    if (name.empty() || name == ".") name = "result " + std::to_string(k);
+    req.results.emplace_back(name, a.results[k]);
+  }
+  req.baselines = a.baselines == "none" ? std::vector<std::string>{} : SplitComma(a.baselines);
+  req.no_trajpred_run.config = a.config;
+  req.options.window_s = a.window_s;
+  req.quiet = a.quiet;
+  if (req.results.empty() && req.baselines.empty()) throw Error("glamr eval: nothing to evaluate (no RES_DIR and --baselines none)");
+  const eval::BenchEvaluation e = EvaluateBenchmark(req);
+  WriteEvaluation(e, a.out);
+  eval::MetricTable t1 = e.table1, w = e.world;
+  auto overall_only = [](eval::MetricTable& t) {
+    std::vector<eval::MetricRow> rows;
+    for (const eval::MetricRow& r : t.rows)
+      if (r.sequence == "overall") rows.push_back(r);
+    t.rows = rows;
+  };
+  overall_only(t1);
+  overall_only(w);
+  std::printf("%s\n%s", eval::TableToMarkdown(t1).c_str(), eval::TableToMarkdown(w).c_str());
+  std::printf("\nwrote %s/table1.{md,csv,json}, world.{md,csv,json}, per_frame.json (per sequence and overall)\n", a.out.c_str());
+}
+
+}  // namespace
+
+void RegisterEvalCommands(CLI::App& app);
+const CommandRegistrar kRegisterEval(69, RegisterEvalCommands);
+
+void RegisterEvalCommands(CLI::App& app) {
+  CLI::App* ev = GetOrAddGroup(app, "eval", "Evaluate results on a benchmark, or a stage (eval infiller, eval trajpred)");
+  ev->require_subcommand(0, 1);
+  auto a = std::make_shared<EvalArgs>();
+  ev->add_option("RES_DIR", a->results, "Result folders (RES/<seq>/result.npz, as `glamr run` writes them); one method each");
+  ev->add_option("--gt", a->gt, "Benchmark folder (seq_*/gt.npz, obs.npz) or one sequence folder");
+  ev->add_option("--out", a->out, "Output folder for the tables")->capture_default_str();
+  ev->add_option("--names", a->names, "Method names for the RES_DIRs (default: their folder names)")->delimiter(',');
+  ev->add_option("--baselines", a->baselines, "Baselines to compute: linear, last-pose, no-trajpred (comma-separated) or none")
+      ->capture_default_str();
+  ev->add_option("--config", a->config, "Pipeline config of the no-trajpred baseline (default: built-in)");
+  ev->add_option("--window-s", a->window_s, "G-MPJPE / G-PVE window in seconds")->capture_default_str()->check(CLI::PositiveNumber);
+  ev->add_flag("--quiet", a->quiet, "No progress bar");
+  ev->callback([a, ev] {
+    if (!ev->get_subcommands().empty()) return;  // `glamr eval infiller` / `trajpred` ran instead
+    if (a->gt.empty()) throw CLI::RequiredError("--gt");
+    RunEval(*a);
+  });
+}
+
+}  // namespace glamr::cli

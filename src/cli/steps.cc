@@ -1,0 +1,173 @@
+#include "src/cli/steps.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "src/body/default_body.h"
+#include "src/core/error.h"
+#include "src/core/fs.h"
+#include "src/core/progress.h"
+#include "src/nn/infiller.h"
+#include "src/nn/trajpred.h"
+
+namespace glamr::cli {
+namespace fs = std::filesystem;
+namespace {
+
+void ResolveModel(std::string& path, const char* key, const std::string& who) {
+  const fs::path p(path);
+  if (!fs::exists(p) && p.is_relative()) {
+    const fs::path in_tree = fs::path(GLAMR_SOURCE_DIR) / p;
+    if (fs::exists(in_tree)) path = in_tree.string();
+  }
+  if (!fs::exists(path))
+    throw MakeError(who, ": weights file '", path, "' (models.", key,
+                    ") does not exist; train the network or set models.", key, " in --config to a checkpoint");
+}
+
+// Weights stay loaded between sequences of one process.
+const nn::Infiller& CachedInfiller(const std::string& path) {
+  static std::map<std::string, std::unique_ptr<nn::Infiller>> cache;
+  auto& slot = cache[path];
+  if (!slot) slot = std::make_unique<nn::Infiller>(nn::Infiller::Load(path));
+  return *slot;
+}
+const nn::TrajPredictor& CachedPredictor(const std::string& path) {
+  static std::map<std::string, std::unique_ptr<nn::TrajPredictor>> cache;
+  auto& slot = cache[path];
+  if (!slot) slot = std::make_unique<nn::TrajPredictor>(path.empty() ? nn::TrajPredictor() : nn::TrajPredictor::Load(path));
+  return *slot;
+}
+
+std::string ResultPath(const std::string& res_dir, const std::string& seq_name, bool single) {
+  const fs::path per_seq = fs::path(res_dir) / seq_name / "result.npz";
+  if (fs::exists(per_seq) || !single) return per_seq.string();
+  return (fs::path(res_dir) / "result.npz").string();
+}
+
+}  // namespace
+
+PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
+  PipelineConfig config;
+  if (!o.config.empty()) config = LoadPipelineConfig(o.config);
+  if (o.samples > 0) config.num_samples = o.samples;
+  if (o.threads > 0) config.stage4.num_threads = o.threads;
+  if (o.verbose) config.stage4.verbose = true;
+  if (o.no_trajpred) config.use_trajpred = false;
+  ResolveModel(config.infiller_path, "infiller", who);
+  if (config.use_trajpred) ResolveModel(config.trajpred_path, "trajpred", who);
+  else config.trajpred_path.clear();
+  return config;
+}
+
+PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_dir, const PipelineConfig& config,
+                           bool print_summary) {
+  const auto t_start = std::chrono::steady_clock::now();
+  std::string obs_path = seq_dir;
+  if (fs::is_directory(obs_path)) obs_path = (fs::path(seq_dir) / "obs.npz").string();
+  if (!fs::exists(obs_path)) throw MakeError("glamr run: '", obs_path, "' does not exist (expected SEQ_DIR/obs.npz)");
+  const auto t_load = std::chrono::steady_clock::now();
+  const Observations obs = LoadObservations(obs_path);
+  const nn::Infiller& infiller = CachedInfiller(config.infiller_path);
+  const nn::TrajPredictor& predictor = CachedPredictor(config.trajpred_path);
+  const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
+
+  PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
+  r.timings_s.insert(r.timings_s.begin(), {"load", load_s});
+  r.timings_s.emplace_back("total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
+  fs::create_directories(out_dir);
+  const std::string out = (fs::path(out_dir) / "result.npz").string();
+  WriteResultNpz(out, r);
+  if (print_summary) {
+    std::printf("glamr run: %d people, %d frames at %.0f fps -> %s\n", obs.num_people, obs.num_frames, obs.fps, out.c_str());
+    for (const auto& [name, s] : r.timings_s) std::printf("  %-12s %8.3f s\n", name.c_str(), s);
+    std::printf("  stage IV cost %.6g -> %.6g in %d iterations\n", r.stage4_initial_cost, r.stage4_final_cost, r.stage4_iterations);
+  }
+  return r;
+}
+
+eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
+  const std::vector<std::string> seqs = eval::BenchmarkSequences(req.bench_dir);
+  const bool single = seqs.size() == 1;
+  for (const std::string& b : req.baselines)
+    if (b != "linear" && b != "last-pose" && b != "no-trajpred")
+      throw MakeError("glamr eval: unknown baseline '", b, "' (linear, last-pose, no-trajpred)");
+  const bool want = [&] {
+    for (const std::string& b : req.baselines)
+      if (b == "no-trajpred") return true;
+    return false;
+  }();
+  PipelineConfig no_traj;
+  if (want) {
+    RunOverrides o = req.no_trajpred_run;
+    o.no_trajpred = true;
+    no_traj = ResolveRunConfig(o, "glamr eval (baseline 'no-trajpred')");
+  }
+  // Every result file must exist before the (slow) scoring starts.
+  for (const auto& [name, dir] : req.results) {
+    if (!fs::is_directory(dir)) throw MakeError("glamr eval: result folder '", dir, "' (method '", name, "') does not exist");
+    for (const std::string& s : seqs) {
+      const std::string p = ResultPath(dir, fs::path(s).filename().string(), single);
+      if (!fs::exists(p)) throw MakeError("glamr eval: '", p, "' does not exist: method '", name, "' has no result for ", s);
+    }
+  }
+  const BodyModel& body = DefaultBodyModel();
+  eval::BenchEvaluator ev(body, req.options);
+  Progress progress("eval", static_cast<int64_t>(seqs.size()), req.quiet);
+  for (const std::string& s : seqs) {
+    const eval::SequenceTruth truth = eval::LoadSequenceTruth(s);
+    std::vector<std::pair<std::string, std::vector<eval::WorldMotion>>> methods;
+    for (const auto& [name, dir] : req.results)
+      methods.emplace_back(name, eval::LoadResultMotion(ResultPath(dir, truth.name, single), truth.num_people, truth.num_frames));
+    for (const std::string& b : req.baselines) {
+      if (b == "linear") methods.emplace_back(eval::kBaselineLinear, eval::StaticCameraBaseline(body, truth.obs, false));
+      if (b == "last-pose") methods.emplace_back(eval::kBaselineLastPose, eval::StaticCameraBaseline(body, truth.obs, true));
+      if (b == "no-trajpred") {
+        const PipelineResult r = RunPipeline(body, truth.obs, CachedInfiller(no_traj.infiller_path), CachedPredictor(""), no_traj);
+        std::vector<eval::WorldMotion> m(r.people.size());
+        for (size_t i = 0; i < r.people.size(); ++i) {
+          m[i].root_world = r.people[i].root_world;
+          m[i].root_orient = r.people[i].root_orient;
+          m[i].pose_body = r.people[i].pose_body;
+          m[i].betas = r.people[i].betas;
+        }
+        methods.emplace_back(eval::kBaselineNoTrajPred, std::move(m));
+      }
+    }
+    ev.AddSequence(truth, methods);
+    progress.Advance();
+  }
+  progress.Finish();
+  return ev.Finish();
+}
+
+void WriteEvaluation(const eval::BenchEvaluation& e, const std::string& out_dir) {
+  fs::create_directories(out_dir);
+  eval::WriteTable(e.table1, (fs::path(out_dir) / "table1").string());
+  eval::WriteTable(e.world, (fs::path(out_dir) / "world").string());
+  nlohmann::ordered_json j;
+  j["methods"] = e.methods;
+  nlohmann::ordered_json seqs = nlohmann::ordered_json::object();
+  for (const auto& [seq, ranges] : e.invisible_ranges) {
+    nlohmann::ordered_json r = nlohmann::ordered_json::array();
+    for (const auto& [a, b] : ranges) r.push_back({a, b});
+    seqs[seq]["invisible_ranges"] = r;
+  }
+  auto finite = [](const std::vector<double>& v) {
+    nlohmann::ordered_json a = nlohmann::ordered_json::array();
+    for (double x : v) a.push_back(std::isfinite(x) ? nlohmann::ordered_json(std::round(x * 100) / 100) : nlohmann::ordered_json());
+    return a;
+  };
+  for (const eval::FrameSeries& s : e.series) {
+    seqs[s.sequence]["methods"][s.method]["g_mpjpe_mm"] = finite(s.g_mpjpe_mm);
+    seqs[s.sequence]["methods"][s.method]["pa_mpjpe_mm"] = finite(s.pa_mpjpe_mm);
+  }
+  j["sequences"] = seqs;
+  AtomicWriteFile((fs::path(out_dir) / "per_frame.json").string(), j.dump(1) + "\n");
+}
+
+}  // namespace glamr::cli

@@ -1,0 +1,50 @@
+// Steps shared by `glamr run`, `glamr eval` and `glamr bench`: resolving the pipeline config
+// and weights, running the pipeline on a sequence, evaluating a benchmark and writing the
+// evaluation's files.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "eval/bench_eval.h"
+#include "src/glamr/pipeline.h"
+
+namespace glamr::cli {
+
+struct RunOverrides {
+  std::string config;  // YAML; "" = built-in defaults (the same as scenes/glamr-run.yaml)
+  int samples = 0;     // 0: the config's
+  int threads = 0;     // 0: the config's
+  bool verbose = false;
+  bool no_trajpred = false;
+};
+
+// The config with overrides applied and model paths resolved: a relative path is looked up in
+// the working directory, then in the source tree (so the committed weights are found from
+// anywhere). A missing weights file is an error naming it and its config key; the trajectory
+// predictor is only required when use_trajpred is on.
+PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who);
+
+// Runs the pipeline on SEQ_DIR/obs.npz (or an obs.npz path) and writes OUT_DIR/result.npz.
+// Loads the weights named in `config` (cached between calls with the same paths).
+PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_dir, const PipelineConfig& config,
+                           bool print_summary);
+
+struct EvalRequest {
+  std::vector<std::pair<std::string, std::string>> results;  // (method name, result folder)
+  std::string bench_dir;
+  std::vector<std::string> baselines = {"linear", "last-pose", "no-trajpred"};
+  RunOverrides no_trajpred_run;  // pipeline settings of the "GLAMR w/o trajectory predictor" baseline
+  eval::BenchEvalOptions options;
+  bool quiet = false;
+};
+
+// Scores every sequence of the benchmark: the result folders (RES/<seq>/result.npz, or
+// RES/result.npz for a one-sequence benchmark) and the baselines asked for.
+eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& request);
+
+// Writes OUT/table1.{md,csv,json}, OUT/world.{md,csv,json} and OUT/per_frame.json.
+void WriteEvaluation(const eval::BenchEvaluation& e, const std::string& out_dir);
+
+}  // namespace glamr::cli
