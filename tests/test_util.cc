@@ -4,9 +4,11 @@
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <vector>
 
 #include "src/core/error.h"
 
@@ -69,6 +71,45 @@ std::string PythonWithNumpy() {
     if (RunCommand(std::string(py) + " -c 'import numpy'", nullptr) == 0) return py;
   }
   return {};
+}
+
+
+std::string FindProgram(const char* env_var, const std::vector<std::string>& names) {
+  const char* env = env_var ? std::getenv(env_var) : nullptr;
+  if (env && *env) return env;
+  for (const std::string& n : names) {
+    std::string out;
+    if (RunCommand("command -v " + n, &out) == 0 && !out.empty()) {
+      while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
+      return out;
+    }
+  }
+  return {};
+}
+
+std::string ShellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs chromium headless on `url` with `args`; stdout goes to `stdout_path`. Tries
+// --headless=new first, then the old --headless for builds that do not know "new".
+ChromiumRun RunHeadlessChromium(const std::string& chromium, const std::string& args, const std::string& url,
+                        const std::string& stdout_path, const std::string& profile) {
+  ChromiumRun run;
+  for (const std::string flag : {"--headless=new", "--headless"}) {
+    const std::string cmd = "{ timeout -k 10 60 " + ShellQuote(chromium) + " " + flag +
+                            " --no-sandbox --disable-gpu --no-first-run --no-default-browser-check"
+                            " --disable-extensions --user-data-dir=" +
+                            ShellQuote(profile) + " " + args + " " + ShellQuote(url) + " > " + ShellQuote(stdout_path) + "; }";
+    const auto t0 = std::chrono::steady_clock::now();
+    run.rc = RunCommand(cmd, &run.log);
+    run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    run.headless_flag = flag;
+    if (run.rc == 0) break;
+  }
+  return run;
 }
 
 }  // namespace glamr::test

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace glamr::test {
 
@@ -35,5 +36,32 @@ std::string ErrorOf(const std::function<void()>& fn);
 
 // Debian's python3 with numpy (the setup installs python3-numpy), or empty when absent.
 std::string PythonWithNumpy();
+
+
+// A program: $env_var when set, else the first of `names` on PATH; empty when none is found.
+std::string FindProgram(const char* env_var, const std::vector<std::string>& names);
+// `s` in single quotes for /bin/sh.
+std::string ShellQuote(const std::string& s);
+
+struct ChromiumRun {
+  int rc = -1;
+  double seconds = 0;
+  std::string log;
+  std::string headless_flag;
+};
+
+// Runs chromium headless (--headless=new, then the old --headless) on `url` with `args`, with a
+// 60 s timeout and a private profile folder; its stdout goes to stdout_path.
+ChromiumRun RunHeadlessChromium(const std::string& chromium, const std::string& args, const std::string& url,
+                                const std::string& stdout_path, const std::string& profile);
+
+// Skips (or, with GLAMR_REQUIRE_SHARED=1, fails) the test when `tool` is empty.
+#define GLAMR_REQUIRE_TOOL(tool, name)                                                                   \
+  do {                                                                                                   \
+    if ((tool).empty()) {                                                                                \
+      if (::glamr::test::SharedRequired()) FAIL() << name << " is not installed but GLAMR_REQUIRE_SHARED=1"; \
+      GTEST_SKIP() << name << " is not installed (apt-get install " << name << "; see scripts/packages.txt)"; \
+    }                                                                                                    \
+  } while (0)
 
 }  // namespace glamr::test

@@ -27,34 +27,6 @@ namespace fs = std::filesystem;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Skips (or, with GLAMR_REQUIRE_SHARED=1, fails) the test when `tool` is empty.
-#define GLAMR_REQUIRE_TOOL(tool, name)                                                                   \
-  do {                                                                                                   \
-    if ((tool).empty()) {                                                                                \
-      if (::glamr::test::SharedRequired()) FAIL() << name << " is not installed but GLAMR_REQUIRE_SHARED=1"; \
-      GTEST_SKIP() << name << " is not installed (apt-get install " << name << "; see scripts/packages.txt)"; \
-    }                                                                                                    \
-  } while (0)
-
-std::string FindProgram(const char* env_var, const std::vector<std::string>& names) {
-  const char* env = env_var ? std::getenv(env_var) : nullptr;
-  if (env && *env) return env;
-  for (const std::string& n : names) {
-    std::string out;
-    if (test::RunCommand("command -v " + n, &out) == 0 && !out.empty()) {
-      while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-      return out;
-    }
-  }
-  return {};
-}
-
-std::string Quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 size_t Count(const std::string& haystack, const std::string& needle) {
   size_t n = 0;
   for (size_t p = haystack.find(needle); p != std::string::npos; p = haystack.find(needle, p + needle.size())) ++n;
@@ -109,10 +81,10 @@ std::string WriteSampleReport(const std::string& dir, const std::string& ffmpeg)
   fs::create_directories(dir + "/videos");
   std::string log;
   const std::string mp4 = dir + "/videos/seq_0000.mp4";
-  const int rc = test::RunCommand(Quote(ffmpeg) +
+  const int rc = test::RunCommand(test::ShellQuote(ffmpeg) +
                                       " -nostdin -loglevel error -y -f lavfi -i testsrc=duration=1:size=160x120:rate=10"
                                       " -pix_fmt yuv420p " +
-                                      Quote(mp4),
+                                      test::ShellQuote(mp4),
                                   &log);
   EXPECT_EQ(rc, 0) << log;
   cv::Mat poster(120, 160, CV_8UC3, cv::Scalar(40, 160, 230));
@@ -136,37 +108,11 @@ std::string WriteSampleReport(const std::string& dir, const std::string& ffmpeg)
   return path;
 }
 
-struct ChromiumRun {
-  int rc = -1;
-  double seconds = 0;
-  std::string log;
-  std::string headless_flag;
-};
-
-// Runs chromium headless on `url` with `args`; stdout goes to `stdout_path`. Tries
-// --headless=new first, then the old --headless for builds that do not know "new".
-ChromiumRun RunChromium(const std::string& chromium, const std::string& args, const std::string& url,
-                        const std::string& stdout_path, const std::string& profile) {
-  ChromiumRun run;
-  for (const std::string flag : {"--headless=new", "--headless"}) {
-    const std::string cmd = "{ timeout -k 10 60 " + Quote(chromium) + " " + flag +
-                            " --no-sandbox --disable-gpu --no-first-run --no-default-browser-check"
-                            " --disable-extensions --user-data-dir=" +
-                            Quote(profile) + " " + args + " " + Quote(url) + " > " + Quote(stdout_path) + "; }";
-    const auto t0 = std::chrono::steady_clock::now();
-    run.rc = test::RunCommand(cmd, &run.log);
-    run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    run.headless_flag = flag;
-    if (run.rc == 0) break;
-  }
-  return run;
-}
-
 class HtmlReportChromium : public ::testing::Test {
  protected:
   void SetUp() override {
-    chromium_ = FindProgram("GLAMR_CHROMIUM", {"chromium", "chromium-browser", "google-chrome"});
-    ffmpeg_ = FindProgram("GLAMR_FFMPEG", {"ffmpeg"});
+    chromium_ = test::FindProgram("GLAMR_CHROMIUM", {"chromium", "chromium-browser", "google-chrome"});
+    ffmpeg_ = test::FindProgram("GLAMR_FFMPEG", {"ffmpeg"});
     dir_ = test::TempDir("html-report-chromium");
   }
   void TearDown() override {
@@ -185,7 +131,7 @@ TEST_F(HtmlReportChromium, DumpedDomHasTablesPlotsAndVideo) {
   GLAMR_REQUIRE_TOOL(ffmpeg_, "ffmpeg");
   const std::string report = WriteSampleReport(dir_, ffmpeg_);
   const std::string dom_path = dir_ + "/dom.html";
-  const ChromiumRun run = RunChromium(chromium_, "--dump-dom", "file://" + report, dom_path, dir_ + "/profile");
+  const test::ChromiumRun run = test::RunHeadlessChromium(chromium_, "--dump-dom", "file://" + report, dom_path, dir_ + "/profile");
   std::cout << "[ chromium ] " << run.headless_flag << " --dump-dom took " << run.seconds << " s\n";
   RecordProperty("chromium_dump_dom_seconds", std::to_string(run.seconds));
   ASSERT_EQ(run.rc, 0) << run.log;
@@ -239,7 +185,7 @@ TEST_F(HtmlReportChromium, ScreenshotIsNotBlank) {
   GLAMR_REQUIRE_TOOL(ffmpeg_, "ffmpeg");
   const std::string report = WriteSampleReport(dir_, ffmpeg_);
   const std::string png = dir_ + "/screenshot.png";
-  const ChromiumRun run = RunChromium(chromium_, "--hide-scrollbars --window-size=1200,2000 --screenshot=" + Quote(png),
+  const test::ChromiumRun run = test::RunHeadlessChromium(chromium_, "--hide-scrollbars --window-size=1200,2000 --screenshot=" + test::ShellQuote(png),
                                       "file://" + report, dir_ + "/screenshot.stdout", dir_ + "/profile");
   std::cout << "[ chromium ] " << run.headless_flag << " --screenshot took " << run.seconds << " s\n";
   RecordProperty("chromium_screenshot_seconds", std::to_string(run.seconds));
