@@ -45,8 +45,9 @@ void Progress::Draw(bool force) {
   } else {
     const int decile = static_cast<int>(frac * 10.0);
     if (!force && decile == last_decile_) return;
-    if (force && decile == last_decile_ && done_ != total_) return;
+    if (force && done_ == last_printed_) return;  // this state was printed already
     last_decile_ = decile;
+    last_printed_ = done_;
     std::fprintf(stderr, "%s: %lld/%lld (%.0f%%), %.1fs elapsed\n", label_.c_str(), static_cast<long long>(done_),
                  static_cast<long long>(total_), 100.0 * frac, elapsed);
   }

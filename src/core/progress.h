@@ -22,6 +22,7 @@ class Progress {
   int64_t total_, done_ = 0;
   bool quiet_, tty_, finished_ = false;
   int last_decile_ = -1;
+  int64_t last_printed_ = -1;
   std::chrono::steady_clock::time_point start_, last_draw_;
 };
 

@@ -298,6 +298,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   if (!config.use_trajpred) {
     GlobalOptWeights& W = stage4.weights;
     W.reg_dxy = W.reg_z = W.reg_eta = W.reg_dphi = 0.0;
+    stage4.optimize_cameras = false;  // the given (static) cameras, as the paper's SLAM cameras
   }
   const GlobalOptResult opt = OptimizeGlobal(body, in, stage4);
   res.cam_from_world = opt.cam_from_world;

@@ -27,7 +27,7 @@ struct PipelineConfig {
   bool prior_mean = true;  // sample 0 uses the priors' means (deterministic best guess)
   // false: the ablation "GLAMR w/o trajectory predictor" (paper Table 5): Stage III is
   // skipped; trajectories come from the camera-frame estimates seen by a level static camera
-  // (LevelStaticCamera), interpolated over occlusions, and Stage IV runs without E_reg.
+  // (LevelStaticCamera), interpolated over occlusions, and Stage IV runs without E_reg with the cameras held.
   bool use_trajpred = true;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   GlobalOptOptions stage4;
