@@ -91,7 +91,9 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
   c->add_option("--steps", o.max_steps, "Training steps")->capture_default_str();
   c->add_option("--time-limit-min", a->time_limit_min, "Stop after this many minutes of training in total (0: none)");
   c->add_option("--batch", o.batch_size, "Windows per step")->capture_default_str();
-  c->add_option("--lr", o.lr, "Adam learning rate")->capture_default_str();
+  c->add_option("--lr", o.lr, "Adam learning rate (peak, after the warm-up)")->capture_default_str();
+  c->add_option("--lr-final", o.lr_final, "Learning rate at the last step (cosine decay; = --lr for a constant rate)")
+      ->capture_default_str();
   c->add_option("--warmup", o.warmup_steps, "Linear learning-rate warm-up steps")->capture_default_str();
   c->add_option("--kl-weight", o.kl_weight, "Weight of KL(q || p)")->capture_default_str();
   c->add_option("--grad-clip", o.grad_clip, "Gradient-norm clipping")->capture_default_str();

@@ -265,6 +265,15 @@ Eigen::MatrixXd MirrorPoseBody(const Eigen::MatrixXd& pose_body) {
   return out;
 }
 
+
+double InfillerLearningRate(const InfillerTrainOptions& o, int step) {
+  const int warm = std::max(1, o.warmup_steps);
+  if (step + 1 < warm) return o.lr * (step + 1.0) / warm;
+  if (o.max_steps <= warm) return o.lr;
+  const double u = std::min(1.0, static_cast<double>(step + 1 - warm) / (o.max_steps - warm));
+  return o.lr_final + 0.5 * (o.lr - o.lr_final) * (1.0 + std::cos(M_PI * u));
+}
+
 InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const std::vector<MotionClip>& val,
                                   const InfillerTrainOptions& o, const std::function<void(const std::string&)>& log) {
   CheckInfillerConfig(o.model);
@@ -337,6 +346,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                         {"seed", o.seed},
                         {"batch_size", o.batch_size},
                         {"lr", o.lr},
+                        {"lr_final", o.lr_final},
                         {"kl_weight", o.kl_weight},
                         {"grad_clip", o.grad_clip},
                         {"occlusion", {o.min_occlusion, o.max_occlusion}},
@@ -388,7 +398,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   bool validated_last = false;
   while (step < o.max_steps && (o.time_limit_s <= 0 || elapsed < o.time_limit_s)) {
     const auto t0 = std::chrono::steady_clock::now();
-    const double lr = o.lr * std::min(1.0, (step + 1.0) / std::max(1, o.warmup_steps));
+    const double lr = InfillerLearningRate(o, step);
     for (auto& g : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
     torch::manual_seed(Mix(o.seed, static_cast<uint64_t>(step) + 1));
     const Batch b = MakeBatch(train_src, o, o.batch_size, Mix(o.seed, static_cast<uint64_t>(step)));
@@ -418,7 +428,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     }
   }
   if (!validated_last && step > 0) {
-    const double lr = o.lr * std::min(1.0, static_cast<double>(step) / std::max(1, o.warmup_steps));
+    const double lr = InfillerLearningRate(o, step - 1);
     LogRow r{step, elapsed, lr, acc_n ? acc_loss / acc_n : rep.last_train_loss, acc_n ? acc_rec / acc_n : NAN,
              acc_n ? acc_kl / acc_n : NAN};
     validate(r);

@@ -19,6 +19,7 @@ struct InfillerTrainOptions {
   int max_steps = 20000;
   double time_limit_s = 0.0;  // stop after this much training time in total (0: no limit)
   double lr = 1e-3;
+  double lr_final = 1e-4;  // cosine decay from lr after the warm-up to this at max_steps (= lr: constant)
   int warmup_steps = 200;  // linear learning-rate warm-up (post-norm Transformers need it)
   double kl_weight = 1e-3;
   double grad_clip = 5.0;
@@ -58,5 +59,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
 // Left-right mirror of a T x 69 body pose (swap left/right joints, reflect across the
 // body's sagittal plane x = 0: (ax, ay, az) -> (ax, -ay, -az)).
 Eigen::MatrixXd MirrorPoseBody(const Eigen::MatrixXd& pose_body);
+
+// The learning rate of step `step` (0-based): linear warm-up, then cosine decay to lr_final.
+double InfillerLearningRate(const InfillerTrainOptions& o, int step);
 
 }  // namespace glamr::nn

@@ -245,3 +245,23 @@ TEST(InfillerTrain, LossFallsResumesAndReproducesVisibleFrames) {
 
 }  // namespace
 }  // namespace glamr::nn
+
+namespace glamr::nn {
+namespace {
+
+TEST(InfillerTraining, WarmUpThenCosineDecay) {
+  InfillerTrainOptions o;
+  o.lr = 1e-3;
+  o.lr_final = 1e-4;
+  o.warmup_steps = 10;
+  o.max_steps = 110;
+  EXPECT_NEAR(InfillerLearningRate(o, 0), 1e-4, 1e-12);   // 1/10 of the peak
+  EXPECT_NEAR(InfillerLearningRate(o, 9), 1e-3, 1e-12);   // end of the warm-up
+  EXPECT_NEAR(InfillerLearningRate(o, 59), 5.5e-4, 1e-12);  // half way: the mean of peak and final
+  EXPECT_NEAR(InfillerLearningRate(o, 109), 1e-4, 1e-12);  // last step
+  o.lr_final = o.lr;
+  EXPECT_NEAR(InfillerLearningRate(o, 80), 1e-3, 1e-12);  // constant when lr_final = lr
+}
+
+}  // namespace
+}  // namespace glamr::nn
