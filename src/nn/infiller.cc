@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "src/core/error.h"
+#include "src/core/rotation.h"
 #include "src/nn/infiller_net.h"
 #include "src/nn/nn_common.h"
 #include "src/nn/nn_common_torch.h"
@@ -58,6 +59,43 @@ Infiller Infiller::Load(const std::string& path) {
   return inf;
 }
 
+Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible) {
+  const int T = static_cast<int>(visible.size());
+  if (net.rows() != T || kept.rows() != T || net.cols() != kept.cols() || net.cols() % 3 != 0)
+    throw MakeError("CorrectGapBoundaries: net ", net.rows(), " x ", net.cols(), ", kept ", kept.rows(), " x ", kept.cols(), ", ", T,
+                    " visibility flags");
+  const int J = static_cast<int>(net.cols() / 3);
+  Eigen::MatrixXd out = net;
+  auto delta = [&](int t, int j) {
+    const Mat3 Rk = rot::AxisAngleToMatrix<double>(kept.block<1, 3>(t, 3 * j).transpose());
+    const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
+    return rot::MatrixToQuat<double>(Mat3(Rk * Rn.transpose()));
+  };
+  for (int a = 0; a < T;) {
+    if (visible[a]) {
+      ++a;
+      continue;
+    }
+    int b = a;
+    while (b < T && !visible[b]) ++b;  // invisible run [a, b)
+    const int L = a - 1, R = b < T ? b : -1;
+    if (L >= 0 || R >= 0) {
+      for (int j = 0; j < J; ++j) {
+        const Quat qL = L >= 0 ? delta(L, j) : delta(R, j);
+        const Quat qR = R >= 0 ? delta(R, j) : qL;
+        for (int t = a; t < b; ++t) {
+          const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : 0.0;
+          const Mat3 D = rot::QuatToMatrix<double>(rot::Slerp<double>(qL, qR, u));
+          const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
+          out.block<1, 3>(t, 3 * j) = rot::MatrixToAxisAngle<double>(Mat3(D * Rn)).transpose();
+        }
+      }
+    }
+    a = b;
+  }
+  return out;
+}
+
 InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
                     const InfillOptions& options) {
   const InfillerConfig& c = infiller.config();
@@ -89,6 +127,7 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
   for (int t = 0; t < T; ++t)
     if (visible[t]) known.narrow(1, t, 1).fill_(true);
   std::vector<bool> done(visible.begin(), visible.end());
+  torch::Tensor recon = torch::zeros({T, N, kPose6D});  // network output at visible frames beside gaps
 
   std::vector<NormalStream> noise;
   for (int i = 0; i < N; ++i) noise.emplace_back(options.seed + static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ULL);
@@ -124,6 +163,13 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
         if (options.keep_visible && visible[t]) continue;
         filled[t].copy_(out[t - w0]);
       }
+      // The reconstruction of the visible frames next to the gap frames this window wrote.
+      for (int t = w0; t < std::min(T, w0 + W); ++t) {
+        if (!visible[t]) continue;
+        const bool next_to = (t + 1 < T && !visible[t + 1] && t + 1 >= lo && t + 1 < hi) ||
+                             (t > 0 && !visible[t - 1] && t - 1 >= lo && t - 1 < hi);
+        if (next_to) recon[t].copy_(out[t - w0]);
+      }
       ++result.windows_run;
     }
     for (int t = lo; t < hi; ++t) done[t] = true;
@@ -131,8 +177,15 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
     if (last) break;
   }
 
+  const bool correct = options.boundary_correction && options.keep_visible;
   for (int i = 0; i < N; ++i) {
     Eigen::MatrixXd pose = SixDRowsToAxisAngle(ToEigen(filled.narrow(0, 0, T).select(1, i)));
+    if (correct) {
+      const Eigen::MatrixXd rec = SixDRowsToAxisAngle(ToEigen(recon.select(1, i)));
+      for (int t = 0; t < T; ++t)
+        if (visible[t]) pose.row(t) = rec.row(t);
+      pose = CorrectGapBoundaries(pose, pose_body, visible);
+    }
     for (int t = 0; t < T; ++t)
       if (visible[t] && options.keep_visible) pose.row(t) = pose_body.row(t);
     result.samples.push_back(std::move(pose));

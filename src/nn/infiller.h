@@ -65,7 +65,18 @@ struct InfillOptions {
   bool prior_mean = false;  // use z = prior mean instead (one result, no randomness)
   uint64_t seed = 0;
   bool keep_visible = true;  // visible frames are copied from the input (the paper's choice)
+  // Rotate each gap's infilled frames so that they meet the kept visible frames on both sides
+  // (CorrectGapBoundaries): the network's reconstruction of a visible frame is never exact,
+  // and keeping the visible frames would otherwise leave a jump at each end of the gap.
+  bool boundary_correction = true;
 };
+
+// For every run of invisible frames, the per-joint correction D = R_kept * R_net^T at the visible
+// frame on each side (net: the network's output there) is slerped across the run and applied
+// to the network's infilled rows: R(t) = D(t) R_net(t). A run with a visible frame on one side
+// only gets that side's correction; one with none is left as it is. T x 69 axis-angle in and
+// out; rows of `net` at visible frames that are not next to a run are not read.
+Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible);
 
 struct InfillResult {
   std::vector<Eigen::MatrixXd> samples;  // each T x 69 axis-angle body pose

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "src/core/error.h"
+#include "src/core/rotation.h"
 #include "src/nn/infiller_train.h"
 #include "src/nn/nn_common.h"
 #include "tests/test_util.h"
@@ -261,6 +262,37 @@ TEST(InfillerTraining, WarmUpThenCosineDecay) {
   EXPECT_NEAR(InfillerLearningRate(o, 109), 1e-4, 1e-12);  // last step
   o.lr_final = o.lr;
   EXPECT_NEAR(InfillerLearningRate(o, 80), 1e-3, 1e-12);  // constant when lr_final = lr
+}
+
+}  // namespace
+}  // namespace glamr::nn
+
+namespace glamr::nn {
+namespace {
+
+TEST(InfillerBoundaries, GapsAreRotatedOntoTheVisibleFramesOnBothSides) {
+  // Two joints; the network is off by a constant 0.3 rad about x on joint 0 at the left visible
+  // frame and 0.5 rad at the right one; joint 1 exact.
+  const int T = 6;
+  Eigen::MatrixXd net = Eigen::MatrixXd::Zero(T, 6), kept = Eigen::MatrixXd::Zero(T, 6);
+  for (int t = 0; t < T; ++t) net(t, 2) = 0.1 * t;  // joint 0 turns about z in the network output
+  kept = net;
+  kept.block<1, 3>(0, 0) = Vec3(0.3, 0, 0).transpose();  // visible frame 0: net is the identity there
+  kept.block<1, 3>(4, 0) = rot::MatrixToAxisAngle<double>(
+                               Mat3(rot::AxisAngleToMatrix<double>(Vec3(0.5, 0, 0)) * rot::AxisAngleToMatrix<double>(Vec3(0, 0, 0.4))))
+                               .transpose();
+  const std::vector<bool> vis = {true, false, false, false, true, false};
+  const Eigen::MatrixXd out = CorrectGapBoundaries(net, kept, vis);
+  // Frame 2 is half way between frames 0 and 4: the correction is 0.4 rad about x.
+  const Mat3 expect2 = rot::AxisAngleToMatrix<double>(Vec3(0.4, 0, 0)) * rot::AxisAngleToMatrix<double>(Vec3(0, 0, 0.2));
+  EXPECT_LT((rot::AxisAngleToMatrix<double>(out.block<1, 3>(2, 0).transpose()) - expect2).norm(), 1e-9);
+  // The trailing run (frame 5) only has a left side: frame 4's correction.
+  const Mat3 expect5 = rot::AxisAngleToMatrix<double>(Vec3(0.5, 0, 0)) * rot::AxisAngleToMatrix<double>(Vec3(0, 0, 0.5));
+  EXPECT_LT((rot::AxisAngleToMatrix<double>(out.block<1, 3>(5, 0).transpose()) - expect5).norm(), 1e-9);
+  // Joint 1 was exact: untouched. Visible rows come back as the network's (the caller keeps its own).
+  EXPECT_LT((out.rightCols<3>() - net.rightCols<3>()).norm(), 1e-12);
+  EXPECT_LT((out.row(0) - net.row(0)).norm(), 1e-12);
+  EXPECT_THROW(CorrectGapBoundaries(net, kept, std::vector<bool>(5, true)), Error);
 }
 
 }  // namespace
