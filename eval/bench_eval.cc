@@ -85,6 +85,26 @@ std::vector<std::pair<int, int>> FalseRuns(const std::vector<bool>& v, int min_l
   return runs;
 }
 
+}  // namespace
+
+std::vector<std::pair<int, int>> FidSegments(const std::vector<bool>& visible, const BenchEvalOptions& o) {
+  const int T = static_cast<int>(visible.size());
+  std::vector<std::pair<int, int>> out;
+  for (const auto& [a, b] : FalseRuns(visible, o.min_fid_segment)) {
+    const int f0 = std::max(0, a - 1), f1 = std::min(T, b + 1);
+    if (f1 - f0 <= o.fid_window) {
+      out.emplace_back(f0, f1);
+      continue;
+    }
+    int s = f0;
+    for (; s + o.fid_window <= f1; s += o.fid_stride) out.emplace_back(s, s + o.fid_window);
+    if (out.back().second < f1) out.emplace_back(f1 - o.fid_window, f1);  // the run's end is covered too
+  }
+  return out;
+}
+
+namespace {
+
 struct Acc {
   double sum = 0;
   double count = 0;
@@ -147,10 +167,8 @@ void BenchEvaluator::AddSequence(const SequenceTruth& truth,
     gt_verts[i] = Vertices(I.body, g);
     gt_root[i] = RootTrackFromAxisAngle(g.root_world, g.root_orient);
     for (int t = 0; t < T; ++t) all_visible[t] = all_visible[t] && truth.visible[i][t];
-    for (const auto& [a, b] : FalseRuns(truth.visible[i], I.options.min_fid_segment)) {
-      const int f0 = std::max(0, a - 1), f1 = std::min(T, b + 1);
+    for (const auto& [f0, f1] : FidSegments(truth.visible[i], I.options))
       I.fid_gt.push_back(KineticFeatures(Slice(gt_joints[i], f0, f1), ko));
-    }
   }
   I.invisible_ranges.emplace_back(truth.name, FalseRuns(all_visible, 1));
 
@@ -198,10 +216,8 @@ void BenchEvaluator::AddSequence(const SequenceTruth& truth,
         fsr.g_mpjpe_mm[t] += g.per_frame[t] / P;
         fsr.pa_mpjpe_mm[t] += pa.per_frame[t] / P;
       }
-      for (const auto& [a, b] : FalseRuns(truth.visible[i], I.options.min_fid_segment)) {
-        const int f0 = std::max(0, a - 1), f1 = std::min(T, b + 1);
+      for (const auto& [f0, f1] : FidSegments(truth.visible[i], I.options))
         I.fid_pred[name].push_back(KineticFeatures(Slice(pj, f0, f1), ko));
-      }
     }
     I.series.push_back(std::move(fsr));
   }

@@ -59,7 +59,16 @@ extern const char* const kBaselineNoTrajPred; // "GLAMR w/o trajectory predictor
 struct BenchEvalOptions {
   double window_s = 10.0;     // G-MPJPE / G-PVE windows
   int min_fid_segment = 8;    // invisible runs shorter than this give no kinetic feature
+  int fid_window = 30;        // longer runs are cut into windows of this many frames ...
+  int fid_stride = 15;        // ... starting every fid_stride frames (FidSegments)
 };
+
+// The frame ranges [begin, end) whose kinetic features enter FID: every invisible run of at
+// least min_fid_segment frames with one visible frame on each side; a range longer than
+// fid_window frames is cut into windows of fid_window frames every fid_stride frames (the last
+// one ending at the range's end). More, shorter motions make the covariance of 72 features
+// estimable on a benchmark of a few sequences.
+std::vector<std::pair<int, int>> FidSegments(const std::vector<bool>& visible, const BenchEvalOptions& options);
 
 // Per-frame curves of one (sequence, method), mean over the people in the frame.
 struct FrameSeries {
@@ -79,8 +88,7 @@ struct BenchEvaluation {
 // Accumulates sequences, then computes the tables: one row per (sequence, method) and an
 // "overall" row per method. Overall values are means over all frames of all sequences and
 // people (invisible PA-MPJPE over invisible frames; RTE over people); FID pools the kinetic
-// features of every invisible run of at least min_fid_segment frames (+- 1 frame) over the
-// whole benchmark and is only reported overall.
+// features of the FidSegments of the whole benchmark and is only reported overall.
 class BenchEvaluator {
  public:
   explicit BenchEvaluator(const BodyModel& body, const BenchEvalOptions& options = {});

@@ -129,6 +129,16 @@ TEST(BenchEval, ExactRaisedAndLastPoseByHand) {
   EXPECT_EQ(e.invisible_ranges[0].second, (std::vector<std::pair<int, int>>{{30, 60}}));
 }
 
+TEST(BenchEval, FidSegmentsCoverLongRunsWithWindows) {
+  std::vector<bool> vis(200, true);
+  for (int t = 10; t < 15; ++t) vis[t] = false;   // 5 frames: too short
+  for (int t = 20; t < 40; ++t) vis[t] = false;   // 20 frames: one segment with a frame each side
+  for (int t = 100; t < 170; ++t) vis[t] = false; // 70 frames (+2): windows of 30 every 15
+  const std::vector<std::pair<int, int>> seg = FidSegments(vis, {});
+  const std::vector<std::pair<int, int>> expect = {{19, 41}, {99, 129}, {114, 144}, {129, 159}, {141, 171}};
+  EXPECT_EQ(seg, expect);
+}
+
 TEST(BenchEval, MismatchedMethodsAreErrors) {
   const SequenceTruth a = Walker("a", 40, 10, 20);
   BenchEvaluator ev(DefaultBodyModel());
