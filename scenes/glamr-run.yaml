@@ -9,6 +9,7 @@ samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes
 seed: 0
 prior_mean: true    # the main result uses the priors' means
 use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (static level camera, no E_reg)
+trajpred_candidates: 1  # >1: also Stage III samples, each through Stage IV; the lowest energy wins
 cleanup:
   max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations
 stage4:

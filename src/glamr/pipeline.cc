@@ -54,7 +54,8 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   PipelineConfig c;
   if (!root || root.IsNull()) return c;
-  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "use_trajpred", "cleanup", "stage4"}, path, "");
+  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "use_trajpred", "trajpred_candidates", "cleanup", "stage4"}, path,
+                "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
     c.infiller_path = YamlGet<std::string>(m, "infiller", c.infiller_path, path, "models");
@@ -65,6 +66,9 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.seed = YamlGet<uint64_t>(root, "seed", c.seed, path, "");
   c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
   c.use_trajpred = YamlGet<bool>(root, "use_trajpred", c.use_trajpred, path, "");
+  c.trajpred_candidates = YamlGet<int>(root, "trajpred_candidates", c.trajpred_candidates, path, "");
+  if (c.trajpred_candidates < 1)
+    throw MakeError(YamlWhere(path, root["trajpred_candidates"], "trajpred_candidates"), ": must be >= 1");
   if (const YAML::Node cl = root["cleanup"]) {
     CheckYamlKeys(cl, {"max_orientation_jump_rad"}, path, "cleanup");
     c.flip_threshold_rad = YamlGet<double>(cl, "max_orientation_jump_rad", c.flip_threshold_rad, path, "cleanup");
@@ -212,23 +216,32 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   res.timings_s.emplace_back("infill", Seconds(t0));
 
   // Stage III: each person's global trajectory, in its own frame (start at the origin).
+  // Candidate 0 is the prior mean (or the first sample); with trajpred_candidates K > 1,
+  // candidates 1..K-1 are samples, every person taking the same candidate index, and the
+  // candidate whose Stage IV optimum has the lowest energy is kept.
   t0 = Clock::now();
-  std::vector<Eigen::MatrixXd> ego(P);
   int anchor = 0, best = -1;
   for (int i = 0; i < P; ++i) {
     const int n = static_cast<int>(std::count(res.people[i].visible_used.begin(), res.people[i].visible_used.end(), true));
     if (n > best) best = n, anchor = i;
   }
   res.anchor_person = anchor;
+  const int K = config.use_trajpred ? std::max(1, config.trajpred_candidates) : 1;
+  std::vector<std::vector<nn::TrajSample>> cand(K, std::vector<nn::TrajSample>(P));  // [candidate][person]
+  std::vector<Eigen::Matrix4d> static_cams;
   if (config.use_trajpred) {
     for (int i = 0; i < P; ++i) {
       nn::TrajPredictOptions to;
       to.prior_mean = config.prior_mean;
       to.seed = config.seed + 1000 * static_cast<uint64_t>(i);
-      const nn::TrajSample s = nn::PredictTrajectory(predictor, res.people[i].pose_body, to).at(0);
-      ego[i] = s.ego;
-      res.people[i].init_root_world = s.trans;
-      res.people[i].init_root_orient = s.root_orient;
+      cand[0][i] = nn::PredictTrajectory(predictor, res.people[i].pose_body, to).at(0);
+      if (K > 1) {
+        nn::TrajPredictOptions so;
+        so.num_samples = K - 1;
+        so.seed = config.seed + 1000 * static_cast<uint64_t>(i) + 500;
+        const std::vector<nn::TrajSample> samples = nn::PredictTrajectory(predictor, res.people[i].pose_body, so);
+        for (int k = 1; k < K; ++k) cand[k][i] = samples.at(k - 1);
+      }
     }
   } else {
     // Ablation: a level static camera from the anchor's estimates sees everyone.
@@ -236,81 +249,106 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     const Eigen::Matrix4d C = LevelStaticCamera(body, obs.est_root_cam[anchor], obs.est_orient_cam[anchor], a.pose_body, a.betas,
                                                 a.visible_used);
     for (int i = 0; i < P; ++i) {
-      PersonResult& pr = res.people[i];
-      StaticCameraTrajectory(C, obs.est_root_cam[i], obs.est_orient_cam[i], pr.visible_used, false, &pr.init_root_world,
-                             &pr.init_root_orient);
-      ego[i] = GlobalToEgo(pr.init_root_world, pr.init_root_orient);
+      nn::TrajSample& ts = cand[0][i];
+      StaticCameraTrajectory(C, obs.est_root_cam[i], obs.est_orient_cam[i], res.people[i].visible_used, false, &ts.trans,
+                             &ts.root_orient);
+      ts.ego = GlobalToEgo(ts.trans, ts.root_orient);
     }
-    res.init_cam_from_world.assign(T, C);
+    static_cams.assign(T, C);
   }
   res.timings_s.emplace_back("trajpred", Seconds(t0));
 
-  // Cameras from the anchor person (the one seen longest; person 0 on ties), then everyone
-  // else placed where the cameras see them.
-  t0 = Clock::now();
-  const PersonResult& a = res.people[anchor];
-  if (config.use_trajpred) {
-    res.init_cam_from_world = InitialCameras(a.init_root_world, a.init_root_orient, obs.est_root_cam[anchor],
-                                             obs.est_orient_cam[anchor], a.visible_used);
-  }
-  for (int i = 0; i < P && config.use_trajpred; ++i) {
-    if (i == anchor) continue;
-    PersonResult& pr = res.people[i];
-    int f = -1;
-    for (int t = 0; t < T && f < 0; ++t)
-      if (pr.visible_used[t] && a.visible_used[t]) f = t;
-    for (int t = 0; t < T && f < 0; ++t)
-      if (pr.visible_used[t]) f = t;
-    const Eigen::Matrix4d& C = res.init_cam_from_world[f];
-    const Mat3 Rt = C.topLeftCorner<3, 3>().transpose();
-    const Eigen::Vector3d p_world = Rt * (obs.est_root_cam[i].row(f).transpose() - C.topRightCorner<3, 1>());
-    const Mat3 R_world = Rt * rot::AxisAngleToMatrix<double>(obs.est_orient_cam[i].row(f).transpose());
-    PlaceTrajectory(f, p_world.head<2>(), RootHeading(rot::MatrixToQuat<double>(R_world)), &pr.init_root_world,
-                    &pr.init_root_orient);
-  }
-  res.timings_s.emplace_back("camera_init", Seconds(t0));
-
-  // Stage IV.
-  t0 = Clock::now();
-  GlobalOptInput in;
-  in.fps = obs.fps;
-  in.K = obs.K;
-  in.init_cam_from_world = res.init_cam_from_world;
-  // Person order: the anchor first, so that the gauge sits on the person the cameras came from.
-  std::vector<int> order = {anchor};
-  for (int i = 0; i < P; ++i)
-    if (i != anchor) order.push_back(i);
-  for (int i : order) {
-    const PersonResult& pr = res.people[i];
-    GlobalOptPerson gp;
-    gp.pose_body = pr.pose_body;
-    gp.betas = pr.betas;
-    gp.init_root_world = pr.init_root_world;
-    gp.init_orient_world = pr.init_root_orient;
-    gp.ego_pred = ego[i];
-    gp.visible = pr.visible_used;
-    gp.est_root_cam = obs.est_root_cam[i];
-    gp.est_orient_cam = obs.est_orient_cam[i];
-    gp.keypoints_px = obs.keypoints_px[i];
-    in.people.push_back(std::move(gp));
-  }
   GlobalOptOptions stage4 = config.stage4;
   if (!config.use_trajpred) {
     GlobalOptWeights& W = stage4.weights;
     W.reg_dxy = W.reg_z = W.reg_eta = W.reg_dphi = 0.0;
     stage4.optimize_cameras = false;  // the given (static) cameras, as the paper's SLAM cameras
   }
-  const GlobalOptResult opt = OptimizeGlobal(body, in, stage4);
-  res.cam_from_world = opt.cam_from_world;
-  res.stage4_initial_cost = opt.initial_cost;
-  res.stage4_final_cost = opt.final_cost;
-  res.stage4_iterations = opt.iterations;
+  // Person order in Stage IV: the anchor first, so that the gauge sits on the person the
+  // cameras came from.
+  std::vector<int> order = {anchor};
+  for (int i = 0; i < P; ++i)
+    if (i != anchor) order.push_back(i);
+
+  double t_cam = 0, t_opt = 0;
+  int chosen = -1;
+  GlobalOptResult best_opt;
+  std::vector<Eigen::Matrix4d> best_init_cams;
+  std::vector<Eigen::MatrixXd> best_init_root(P), best_init_orient(P);
+  for (int k = 0; k < K; ++k) {
+    // Cameras from the anchor person, then everyone else placed where the cameras see them.
+    auto tc = Clock::now();
+    std::vector<Eigen::MatrixXd> init_root(P), init_orient(P);
+    for (int i = 0; i < P; ++i) init_root[i] = cand[k][i].trans, init_orient[i] = cand[k][i].root_orient;
+    const PersonResult& a = res.people[anchor];
+    std::vector<Eigen::Matrix4d> init_cams =
+        config.use_trajpred ? InitialCameras(init_root[anchor], init_orient[anchor], obs.est_root_cam[anchor],
+                                             obs.est_orient_cam[anchor], a.visible_used)
+                            : static_cams;
+    for (int i = 0; i < P && config.use_trajpred; ++i) {
+      if (i == anchor) continue;
+      const PersonResult& pr = res.people[i];
+      int f = -1;
+      for (int t = 0; t < T && f < 0; ++t)
+        if (pr.visible_used[t] && a.visible_used[t]) f = t;
+      for (int t = 0; t < T && f < 0; ++t)
+        if (pr.visible_used[t]) f = t;
+      const Eigen::Matrix4d& C = init_cams[f];
+      const Mat3 Rt = C.topLeftCorner<3, 3>().transpose();
+      const Eigen::Vector3d p_world = Rt * (obs.est_root_cam[i].row(f).transpose() - C.topRightCorner<3, 1>());
+      const Mat3 R_world = Rt * rot::AxisAngleToMatrix<double>(obs.est_orient_cam[i].row(f).transpose());
+      PlaceTrajectory(f, p_world.head<2>(), RootHeading(rot::MatrixToQuat<double>(R_world)), &init_root[i], &init_orient[i]);
+    }
+    t_cam += Seconds(tc);
+
+    // Stage IV.
+    tc = Clock::now();
+    GlobalOptInput in;
+    in.fps = obs.fps;
+    in.K = obs.K;
+    in.init_cam_from_world = init_cams;
+    for (int i : order) {
+      const PersonResult& pr = res.people[i];
+      GlobalOptPerson gp;
+      gp.pose_body = pr.pose_body;
+      gp.betas = pr.betas;
+      gp.init_root_world = init_root[i];
+      gp.init_orient_world = init_orient[i];
+      gp.ego_pred = cand[k][i].ego;
+      gp.visible = pr.visible_used;
+      gp.est_root_cam = obs.est_root_cam[i];
+      gp.est_orient_cam = obs.est_orient_cam[i];
+      gp.keypoints_px = obs.keypoints_px[i];
+      in.people.push_back(std::move(gp));
+    }
+    GlobalOptResult opt = OptimizeGlobal(body, in, stage4);
+    t_opt += Seconds(tc);
+    res.stage4_candidate_costs.push_back(opt.final_cost);
+    if (chosen < 0 || opt.final_cost < best_opt.final_cost) {
+      chosen = k;
+      best_opt = std::move(opt);
+      best_init_cams = init_cams;
+      best_init_root = init_root;
+      best_init_orient = init_orient;
+    }
+  }
+  res.timings_s.emplace_back("camera_init", t_cam);
+  res.stage4_candidate = chosen;
+  res.init_cam_from_world = best_init_cams;
+  res.cam_from_world = best_opt.cam_from_world;
+  res.stage4_initial_cost = best_opt.initial_cost;
+  res.stage4_final_cost = best_opt.final_cost;
+  res.stage4_iterations = best_opt.iterations;
+  for (int i = 0; i < P; ++i) {
+    res.people[i].init_root_world = best_init_root[i];
+    res.people[i].init_root_orient = best_init_orient[i];
+  }
   for (size_t k = 0; k < order.size(); ++k) {
     PersonResult& pr = res.people[order[k]];
-    pr.root_world = opt.root_world[k];
-    pr.root_orient = opt.orient_world[k];
+    pr.root_world = best_opt.root_world[k];
+    pr.root_orient = best_opt.orient_world[k];
   }
-  res.timings_s.emplace_back("optimize", Seconds(t0));
+  res.timings_s.emplace_back("optimize", t_opt);
 
   // SMPL translation and world joints of the result.
   t0 = Clock::now();
@@ -435,6 +473,8 @@ void WriteResultNpz(const std::string& path, const PipelineResult& r) {
   m["stage4_initial_cost"] = Scalar(r.stage4_initial_cost);
   m["stage4_final_cost"] = Scalar(r.stage4_final_cost);
   m["stage4_iterations"] = NdArray::From<int32_t>({}, {r.stage4_iterations});
+  m["stage4_candidate"] = NdArray::From<int32_t>({}, {r.stage4_candidate});
+  m["stage4_candidate_costs"] = NdArray::From<double>({static_cast<int64_t>(r.stage4_candidate_costs.size())}, r.stage4_candidate_costs);
   std::string names;
   std::vector<double> secs;
   for (const auto& [name, s] : r.timings_s) {

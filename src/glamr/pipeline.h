@@ -29,6 +29,9 @@ struct PipelineConfig {
   // skipped; trajectories come from the camera-frame estimates seen by a level static camera
   // (LevelStaticCamera), interpolated over occlusions, and Stage IV runs without E_reg with the cameras held.
   bool use_trajpred = true;
+  // Stage III candidates: the prior mean (or first sample) plus trajpred_candidates - 1
+  // samples; Stage IV runs from each and the lowest final energy wins (1: the prior mean only).
+  int trajpred_candidates = 1;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   GlobalOptOptions stage4;
 };
@@ -58,6 +61,8 @@ struct PipelineResult {
   int anchor_person = 0;  // the person whose trajectory initialised the cameras
   double stage4_initial_cost = 0, stage4_final_cost = 0;
   int stage4_iterations = 0;
+  int stage4_candidate = 0;                    // the Stage III candidate kept
+  std::vector<double> stage4_candidate_costs;  // final Stage IV cost of each candidate
   std::vector<std::pair<std::string, double>> timings_s;  // (stage, seconds) in order
 };
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -171,6 +173,16 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
     const Eigen::Vector3d pc = C.topLeftCorner<3, 3>() * r.people[i].root_world.row(10).transpose() + C.topRightCorner<3, 1>();
     EXPECT_LT((pc - s.est_root_cam[i].row(10).transpose()).norm(), 0.3) << "person " << i;
   }
+
+  // Three Stage III candidates: each goes through Stage IV and the lowest final energy is kept.
+  PipelineConfig three = config;
+  three.trajpred_candidates = 3;
+  const PipelineResult r3 = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, three);
+  ASSERT_EQ(r3.stage4_candidate_costs.size(), 3u);
+  EXPECT_EQ(r3.stage4_candidate_costs[0], r.stage4_final_cost);  // candidate 0 is the single-candidate run
+  const double lowest = *std::min_element(r3.stage4_candidate_costs.begin(), r3.stage4_candidate_costs.end());
+  EXPECT_EQ(r3.stage4_final_cost, lowest);
+  EXPECT_EQ(r3.stage4_candidate_costs[r3.stage4_candidate], lowest);
 
   WriteResultNpz(dir + "/res/result.npz", r);
   const NpzMap m = ReadNpz(dir + "/res/result.npz");
