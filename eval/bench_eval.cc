@@ -32,13 +32,7 @@ std::vector<Eigen::MatrixXd> PerPerson(const NpzReader& r, const std::string& na
   const NdArray a = r.Get(name);
   if (a.ndim() < 3 || a.shape[0] != P || a.shape[1] != T)
     throw MakeError(r.path(), ": field '", name, "' has shape ", a.ShapeString(), ", expected (", P, ", ", T, ", ...)");
-  const std::vector<double> v = a.As<double>();
-  const size_t C = v.size() / (static_cast<size_t>(P) * T);
-  std::vector<Eigen::MatrixXd> out(P, Eigen::MatrixXd(T, C));
-  for (int i = 0; i < P; ++i)
-    for (int t = 0; t < T; ++t)
-      for (size_t c = 0; c < C; ++c) out[i](t, c) = v[(static_cast<size_t>(i) * T + t) * C + c];
-  return out;
+  return a.ToMatricesXd();
 }
 
 PointSeq JointsSeq(const Eigen::MatrixXd& joints72) {

@@ -52,6 +52,14 @@ std::string CsvNumber(double v) {
 
 }  // namespace
 
+MetricTable MetricTable::RowsOf(const std::string& sequence) const {
+  MetricTable out = *this;
+  out.rows.clear();
+  for (const MetricRow& r : rows)
+    if (r.sequence == sequence) out.rows.push_back(r);
+  return out;
+}
+
 int MetricTable::ColumnIndex(const std::string& key) const {
   for (size_t c = 0; c < columns.size(); ++c) {
     if (columns[c].key == key) return static_cast<int>(c);

@@ -28,6 +28,8 @@ struct MetricTable {
 
   // Index of the column with this key, or -1.
   int ColumnIndex(const std::string& key) const;
+  // The same table with only the rows of one sequence (e.g. "overall").
+  MetricTable RowsOf(const std::string& sequence) const;
   // The row of (sequence, method), or nullptr.
   const MetricRow* FindRow(const std::string& sequence, const std::string& method) const;
 };

@@ -1,9 +1,6 @@
 // `glamr bench [SPEC] --out DIR [--compare OLD_DIR]`: synth, run, eval and render in one
 // command, writing DIR/report.html (docs/bench.md). With --compare the overall metrics are
 // compared with OLD_DIR's and the command fails when one got worse beyond the tolerance.
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,8 +17,6 @@
 #include "src/core/progress.h"
 #include "synth/spec.h"
 #include "synth/synth.h"
-
-extern char** environ;
 
 namespace glamr::cli {
 namespace {
@@ -46,21 +41,6 @@ std::string ResolveSpec(const std::string& spec) {
   return fs::exists(in_tree) ? in_tree.string() : spec;
 }
 
-// Runs this executable with `args` and waits; returns its exit status.
-int RunSelf(const std::vector<std::string>& args) {
-  const std::string self = fs::read_symlink("/proc/self/exe").string();
-  std::vector<char*> argv;
-  argv.push_back(const_cast<char*>(self.c_str()));
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, self.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-    throw MakeError("glamr bench: could not start '", self, "'");
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0) throw Error("glamr bench: waitpid failed");
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
-}
-
 std::string GitCommit() {
   FILE* p = popen(("git -C '" + std::string(GLAMR_SOURCE_DIR) + "' rev-parse --short HEAD 2>/dev/null").c_str(), "r");
   if (!p) return "";
@@ -70,14 +50,6 @@ std::string GitCommit() {
   std::string s = ok ? buf : "";
   while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
   return s;
-}
-
-eval::MetricTable RowsOf(const eval::MetricTable& t, const std::string& sequence) {
-  eval::MetricTable out = t;
-  out.rows.clear();
-  for (const eval::MetricRow& r : t.rows)
-    if (r.sequence == sequence) out.rows.push_back(r);
-  return out;
 }
 
 std::string Fixed(double x, int decimals) {
@@ -146,17 +118,18 @@ void RunBench(const BenchArgs& a) {
 
   // 4. render
   t0 = Clock::now();
-  std::vector<std::string> video_dirs;
   if (!a.no_render) {
     std::printf("glamr bench [4/5] render overlays -> %s\n", (out / "videos").c_str());
     std::fflush(stdout);
     Progress progress("render", static_cast<int64_t>(seqs.size()), a.quiet);
     for (const std::string& s : seqs) {
       const std::string name = fs::path(s).filename().string();
-      const std::string vdir = (out / "videos" / name).string();
-      const int rc = RunSelf({"render", "result", (fs::path(res_root) / name).string(), "--seq", s, "--out", vdir, "--quiet"});
-      if (rc != 0) throw MakeError("glamr bench: `glamr render result` failed on ", s, " (exit ", rc, ")");
-      video_dirs.push_back(vdir);
+      RenderResultArgs ra;
+      ra.res_dir = (fs::path(res_root) / name).string();
+      ra.seq_dir = s;
+      ra.out_dir = (out / "videos" / name).string();
+      ra.quiet = true;
+      RenderResult(ra);
       progress.Advance();
     }
   } else {
@@ -200,7 +173,7 @@ void RunBench(const BenchArgs& a) {
       "Means over all frames of all sequences and people (docs/evaluation.md). FID pools the invisible runs of the whole "
       "benchmark. Baselines use the benchmark's per-frame estimates with a level static camera; **GLAMR w/o trajectory "
       "predictor** is the pipeline with Stage III off.";
-  overall.tables = {RowsOf(ev.table1, "overall"), RowsOf(ev.world, "overall")};
+  overall.tables = {ev.table1.RowsOf("overall"), ev.world.RowsOf("overall")};
   rep.sections.push_back(overall);
   if (!a.compare.empty()) {
     eval::ReportSection cmp;
@@ -216,7 +189,7 @@ void RunBench(const BenchArgs& a) {
     const std::string name = fs::path(seqs[k]).filename().string();
     eval::ReportSection sec;
     sec.heading = name;
-    sec.tables = {RowsOf(ev.table1, name), RowsOf(ev.world, name)};
+    sec.tables = {ev.table1.RowsOf(name), ev.world.RowsOf(name)};
     std::vector<std::pair<int, int>> shaded;
     for (const auto& [s, r] : ev.invisible_ranges)
       if (s == name) shaded = r;
@@ -239,8 +212,8 @@ void RunBench(const BenchArgs& a) {
   }
   eval::WriteHtmlReport(rep, (out / "report.html").string());
 
-  std::printf("\n%s\n", eval::TableToMarkdown(RowsOf(ev.table1, "overall")).c_str());
-  std::printf("%s\n", eval::TableToMarkdown(RowsOf(ev.world, "overall")).c_str());
+  std::printf("\n%s\n", eval::TableToMarkdown(ev.table1.RowsOf("overall")).c_str());
+  std::printf("%s\n", eval::TableToMarkdown(ev.world.RowsOf("overall")).c_str());
   for (const auto& [k, s] : timings) std::printf("  %-8s %7.1f s\n", k.c_str(), s);
   std::printf("report: %s\n", (out / "report.html").c_str());
   if (!a.compare.empty()) {

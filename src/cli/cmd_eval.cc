@@ -13,26 +13,12 @@ namespace {
 
 struct EvalArgs {
   std::vector<std::string> results, names;
-  std::string gt, out = "eval", baselines = "linear,last-pose,no-trajpred";
+  std::string gt, out = "eval";
+  std::vector<std::string> baselines = {"linear", "last-pose", "no-trajpred"};
   std::string config;
   double window_s = 10.0;
   bool quiet = false;
 };
-
-std::vector<std::string> SplitComma(const std::string& s) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : s) {
-    if (c == ',') {
-      if (!cur.empty()) out.push_back(cur);
-      cur.clear();
-    } else if (c != ' ') {
-      cur += c;
-    }
-  }
-  if (!cur.empty()) out.push_back(cur);
-  return out;
-}
 
 void RunEval(const EvalArgs& a) {
   if (!a.names.empty() && a.names.size() != a.results.size())
@@ -44,23 +30,15 @@ void RunEval(const EvalArgs& a) {
     if (name.empty() || name == ".") name = "result " + std::to_string(k);
     req.results.emplace_back(name, a.results[k]);
   }
-  req.baselines = a.baselines == "none" ? std::vector<std::string>{} : SplitComma(a.baselines);
+  req.baselines = a.baselines == std::vector<std::string>{"none"} ? std::vector<std::string>{} : a.baselines;
   req.no_trajpred_run.config = a.config;
   req.options.window_s = a.window_s;
   req.quiet = a.quiet;
   if (req.results.empty() && req.baselines.empty()) throw Error("glamr eval: nothing to evaluate (no RES_DIR and --baselines none)");
   const eval::BenchEvaluation e = EvaluateBenchmark(req);
   WriteEvaluation(e, a.out);
-  eval::MetricTable t1 = e.table1, w = e.world;
-  auto overall_only = [](eval::MetricTable& t) {
-    std::vector<eval::MetricRow> rows;
-    for (const eval::MetricRow& r : t.rows)
-      if (r.sequence == "overall") rows.push_back(r);
-    t.rows = rows;
-  };
-  overall_only(t1);
-  overall_only(w);
-  std::printf("%s\n%s", eval::TableToMarkdown(t1).c_str(), eval::TableToMarkdown(w).c_str());
+  std::printf("%s\n%s", eval::TableToMarkdown(e.table1.RowsOf("overall")).c_str(),
+              eval::TableToMarkdown(e.world.RowsOf("overall")).c_str());
   std::printf("\nwrote %s/table1.{md,csv,json}, world.{md,csv,json}, per_frame.json (per sequence and overall)\n", a.out.c_str());
 }
 
@@ -78,6 +56,7 @@ void RegisterEvalCommands(CLI::App& app) {
   ev->add_option("--out", a->out, "Output folder for the tables")->capture_default_str();
   ev->add_option("--names", a->names, "Method names for the RES_DIRs (default: their folder names)")->delimiter(',');
   ev->add_option("--baselines", a->baselines, "Baselines to compute: linear, last-pose, no-trajpred (comma-separated) or none")
+      ->delimiter(',')
       ->capture_default_str();
   ev->add_option("--config", a->config, "Pipeline config of the no-trajpred baseline (default: built-in)");
   ev->add_option("--window-s", a->window_s, "G-MPJPE / G-PVE window in seconds")->capture_default_str()->check(CLI::PositiveNumber);

@@ -12,6 +12,7 @@
 #include "render/video.h"
 #include "src/cli/cli_groups.h"
 #include "src/cli/registry.h"
+#include "src/cli/steps.h"
 #include "src/core/error.h"
 #include "src/core/npy.h"
 #include "src/core/progress.h"
@@ -19,13 +20,6 @@
 namespace glamr::cli {
 namespace {
 namespace fs = std::filesystem;
-
-struct RenderResultArgs {
-  std::string res_dir, seq_dir, out_dir, world_size = "640x480", backend = "auto";
-  double infilled_alpha = 0.45;
-  int png_every = 0, max_frames = 0;
-  bool no_labels = false, quiet = false;
-};
 
 // An npz archive whose missing members and wrong shapes are errors naming the file and field.
 class Archive {
@@ -89,7 +83,9 @@ void ParseSize(const std::string& text, int* w, int* h) {
     throw MakeError("--world-size '", text, "': expected WIDTHxHEIGHT, e.g. 640x480");
 }
 
-int RunRenderResult(const RenderResultArgs& a) {
+}  // namespace
+
+void RenderResult(const RenderResultArgs& a) {
   int world_w = 0, world_h = 0;
   ParseSize(a.world_size, &world_w, &world_h);
   if (!(a.infilled_alpha >= 0 && a.infilled_alpha <= 1))
@@ -222,10 +218,7 @@ int RunRenderResult(const RenderResultArgs& a) {
     std::printf("wrote %zu overlay PNGs and poster.png (frame %d) to %s\n", png_frames.size(), mid, a.out_dir.c_str());
     std::printf("render time %.2f s (%.1f ms/frame)\n", secs, 1000.0 * secs / N);
   }
-  return 0;
 }
-
-}  // namespace
 
 void RegisterRenderResultCommands(CLI::App& app);
 const CommandRegistrar kRegisterRenderResult(71, RegisterRenderResultCommands);
@@ -246,9 +239,7 @@ void RegisterRenderResultCommands(CLI::App& app) {
   r->add_option("--backend", a->backend, "GL backend: auto, osmesa or egl ($GLAMR_GL_BACKEND when auto)")->capture_default_str();
   r->add_flag("--no-labels", a->no_labels, "No frame index, visibility or legend text");
   r->add_flag("--quiet", a->quiet, "No progress bar or summary");
-  r->callback([a] {
-    if (RunRenderResult(*a) != 0) throw CLI::RuntimeError(1);
-  });
+  r->callback([a] { RenderResult(*a); });
 }
 
 }  // namespace glamr::cli

@@ -1,15 +1,12 @@
 // `glamr train infiller`: trains the Stage II motion infiller on a motion library's train
 // split, selecting weights by the loss on its val split.
 #include <cstdio>
-#include <map>
 #include <memory>
-#include <sstream>
 
 #include "src/cli/cli_groups.h"
 #include "src/cli/registry.h"
+#include "src/cli/train_data.h"
 #include "src/core/error.h"
-#include "src/motion/library.h"
-#include "src/motion/procedural.h"
 #include "src/nn/infiller_train.h"
 
 namespace glamr::cli {
@@ -23,48 +20,15 @@ struct TrainInfillerArgs {
   nn::InfillerTrainOptions o;
 };
 
-// "where: N clips, M min; [licence skeleton: clips, min] ..." for the weights' metadata.
-std::string Describe(const std::string& where, const std::vector<MotionClip>& clips) {
-  std::map<std::string, std::pair<int, double>> by;
-  double total = 0;
-  for (const MotionClip& c : clips) {
-    auto& e = by[c.licence + " " + c.skeleton];
-    e.first += 1;
-    e.second += c.duration_s() / 60.0;
-    total += c.duration_s() / 60.0;
-  }
-  std::ostringstream os;
-  os.precision(3);
-  os << where << ": " << clips.size() << " training clips, " << total << " min;";
-  for (const auto& [k, v] : by) os << " [" << k << ": " << v.first << " clips, " << v.second << " min]";
-  return os.str();
-}
-
 int Run(TrainInfillerArgs& a) {
-  std::vector<MotionClip> train, val;
-  std::string where;
-  if (!a.motions.empty() && a.procedural > 0) throw Error("train infiller: give --motions DIR or --procedural N, not both");
-  if (!a.motions.empty()) {
-    train = LoadLibrarySplit(a.motions, "train");
-    val = LoadLibrarySplit(a.motions, "val");
-    where = "motion library " + a.motions + " (train split; val split for selection)";
-  } else if (a.procedural > 0) {
-    for (int i = 0; i < a.procedural + std::max(1, a.procedural / 10); ++i) {
-      ProceduralMotionOptions po;
-      po.seed = static_cast<uint64_t>(i);
-      po.duration_s = 20;
-      po.gait = "mixed";
-      (i < a.procedural ? train : val).push_back(ProceduralMotion(po));
-    }
-    where = "procedural motion (src/motion/procedural.h, CC0)";
-  } else {
-    throw Error("train infiller: give --motions DIR (a motion library with index.json) or --procedural N");
-  }
+  TrainingData data = LoadTrainingData(a.motions, a.procedural, "train infiller");
+  std::vector<MotionClip>& train = data.train;
+  std::vector<MotionClip>& val = data.val;
   a.o.out = a.out;
   a.o.resume = !a.no_resume;
   a.o.mirror = !a.no_mirror;
   a.o.time_limit_s = 60.0 * a.time_limit_min;
-  a.o.sources_note = Describe(where, train);
+  a.o.sources_note = data.description;
   std::fprintf(stderr, "%s\n", a.o.sources_note.c_str());
   const nn::InfillerTrainReport r =
       nn::TrainInfiller(train, val, a.o, [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); });

@@ -1,16 +1,13 @@
 // `glamr train trajpred`: trains the Stage III trajectory predictor (or its no-ego variant) on a
 // motion library's train split, validating on its val split.
 #include <cstdio>
-#include <map>
 #include <memory>
-#include <sstream>
 
 #include "src/cli/cli_groups.h"
 #include "src/cli/registry.h"
+#include "src/cli/train_data.h"
 #include "src/core/error.h"
 #include "src/motion/clip.h"
-#include "src/motion/library.h"
-#include "src/motion/procedural.h"
 #include "src/nn/trajpred_train.h"
 
 namespace glamr::cli {
@@ -23,45 +20,13 @@ struct TrainTrajArgs {
   nn::TrajTrainOptions o;
 };
 
-// "N clips, M min: licence (clips, min), ..." for the model metadata and card.
-std::string DescribeData(const std::string& where, const std::vector<MotionClip>& clips) {
-  std::map<std::string, std::pair<int, double>> by;
-  double total = 0;
-  for (const MotionClip& c : clips) {
-    const std::string key = c.licence + " " + c.skeleton;
-    by[key].first += 1;
-    by[key].second += c.duration_s() / 60.0;
-    total += c.duration_s() / 60.0;
-  }
-  std::ostringstream os;
-  os << where << ": " << clips.size() << " training clips, " << static_cast<int>(total + 0.5) << " min;";
-  for (const auto& [k, v] : by) os << " [" << k << ": " << v.first << " clips, " << static_cast<int>(v.second + 0.5) << " min]";
-  return os.str();
-}
-
 int Run(TrainTrajArgs& a) {
-  std::vector<MotionClip> train, val;
-  std::string where;
-  if (!a.motions.empty() && a.procedural > 0) throw Error("train trajpred: give --motions DIR or --procedural N, not both");
-  if (!a.motions.empty()) {
-    train = LoadLibrarySplit(a.motions, "train");
-    val = LoadLibrarySplit(a.motions, "val");
-    where = "motion library " + a.motions;
-  } else if (a.procedural > 0) {
-    for (int i = 0; i < a.procedural + std::max(1, a.procedural / 10); ++i) {
-      ProceduralMotionOptions po;
-      po.seed = static_cast<uint64_t>(i);
-      po.duration_s = 20;
-      po.gait = "mixed";
-      (i < a.procedural ? train : val).push_back(ProceduralMotion(po));
-    }
-    where = "procedural motion (src/motion/procedural.h, CC0)";
-  } else {
-    throw Error("train trajpred: give --motions DIR (a motion library with index.json) or --procedural N");
-  }
+  TrainingData data = LoadTrainingData(a.motions, a.procedural, "train trajpred");
+  std::vector<MotionClip>& train = data.train;
+  std::vector<MotionClip>& val = data.val;
   a.o.out = a.out;
   a.o.config.ego = !a.no_ego;
-  a.o.data_description = DescribeData(where, train);
+  a.o.data_description = data.description;
   std::fprintf(stderr, "%s\n", a.o.data_description.c_str());
   const nn::TrajTrainResult r = nn::TrainTrajPredictor(train, val, a.o);
   std::printf("%s %s: %d iterations, train loss %.4f, val loss %.4f, val prior-mean root error %.3f m, %.0f s\n",

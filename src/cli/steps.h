@@ -44,6 +44,16 @@ struct EvalRequest {
 // RES/result.npz for a one-sequence benchmark) and the baselines asked for.
 eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& request);
 
+// `glamr render result`: the result's meshes over the sequence's frames beside a world view,
+// written as OUT/overlay.mp4, overlay_NNNN.png and poster.png (docs/rendering.md).
+struct RenderResultArgs {
+  std::string res_dir, seq_dir, out_dir, world_size = "640x480", backend = "auto";
+  double infilled_alpha = 0.45;
+  int png_every = 0, max_frames = 0;  // png_every 0: three frames at 1/4, 1/2, 3/4; max_frames 0: all
+  bool no_labels = false, quiet = false;
+};
+void RenderResult(const RenderResultArgs& args);
+
 // Writes OUT/table1.{md,csv,json}, OUT/world.{md,csv,json} and OUT/per_frame.json.
 void WriteEvaluation(const eval::BenchEvaluation& e, const std::string& out_dir);
 

@@ -148,6 +148,18 @@ Eigen::MatrixXd NdArray::ToMatrixXd() const {
   return m;
 }
 
+std::vector<Eigen::MatrixXd> NdArray::ToMatricesXd() const {
+  if (shape.size() < 2) throw MakeError("NdArray::ToMatricesXd: shape ", ShapeString(), " has fewer than 2 dimensions");
+  const std::vector<double> v = As<double>();
+  const int64_t n = shape[0], rows = shape[1];
+  const int64_t cols = n * rows == 0 ? 0 : static_cast<int64_t>(v.size()) / (n * rows);
+  std::vector<Eigen::MatrixXd> out(static_cast<size_t>(n), Eigen::MatrixXd(rows, cols));
+  for (int64_t i = 0; i < n; ++i)
+    for (int64_t r = 0; r < rows; ++r)
+      for (int64_t c = 0; c < cols; ++c) out[i](r, c) = v[static_cast<size_t>((i * rows + r) * cols + c)];
+  return out;
+}
+
 NdArray NdArray::FromString(const std::string& text) {
   std::vector<uint32_t> cps;
   for (size_t i = 0; i < text.size();) {

@@ -51,6 +51,9 @@ struct NdArray {
   // a column; higher-dimensional arrays read with their leading dimension as rows.
   template <class T = double> static NdArray FromMatrix(const Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>& m);
   Eigen::MatrixXd ToMatrixXd() const;
+  // An (N, R, ...) array as N matrices of R rows, the remaining dimensions flattened into the
+  // columns (e.g. per-person (T x C) matrices of a (P, T, C) array). Throws below 2 dimensions.
+  std::vector<Eigen::MatrixXd> ToMatricesXd() const;
 
   // A 0-d unicode array holding `text` (UTF-8 in, UTF-32 stored), and back.
   static NdArray FromString(const std::string& text);

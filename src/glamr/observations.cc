@@ -24,17 +24,6 @@ NdArray Require(const NpzReader& r, const std::string& name, const std::vector<i
   return a;
 }
 
-// Per person T x C matrices from a (P, T, C...) array.
-std::vector<Eigen::MatrixXd> PerPerson(const NdArray& a, int P, int T) {
-  const std::vector<double> v = a.As<double>();
-  const int C = static_cast<int>(v.size() / (static_cast<size_t>(P) * T));
-  std::vector<Eigen::MatrixXd> out(P, Eigen::MatrixXd(T, C));
-  for (int i = 0; i < P; ++i)
-    for (int t = 0; t < T; ++t)
-      for (int c = 0; c < C; ++c) out[i](t, c) = v[(static_cast<size_t>(i) * T + t) * C + c];
-  return out;
-}
-
 void CheckFinite(const std::string& path, const std::string& field, const std::vector<Eigen::MatrixXd>& m,
                  const std::vector<std::vector<bool>>& visible) {
   for (size_t i = 0; i < m.size(); ++i)
@@ -84,15 +73,15 @@ Observations LoadObservations(const std::string& path) {
     if (!o.K[t].allFinite() || !(o.K[t](0, 0) > 0) || !(o.K[t](1, 1) > 0) || o.K[t](2, 2) != 1.0)
       throw MakeError(path, ": field 'K' frame ", t, " is not an intrinsic matrix (fx, fy > 0, K[2][2] = 1)");
 
-  o.keypoints_px = PerPerson(Require(r, "keypoints_2d", {P, T, 24, 3}), P, T);
-  o.est_root_cam = PerPerson(Require(r, "est_root_cam", {P, T, 3}), P, T);
-  o.est_orient_cam = PerPerson(Require(r, "est_root_orient_cam", {P, T, 3}), P, T);
-  o.est_pose_body = PerPerson(Require(r, "est_pose_body", {P, T, 69}), P, T);
+  o.keypoints_px = Require(r, "keypoints_2d", {P, T, 24, 3}).ToMatricesXd();
+  o.est_root_cam = Require(r, "est_root_cam", {P, T, 3}).ToMatricesXd();
+  o.est_orient_cam = Require(r, "est_root_orient_cam", {P, T, 3}).ToMatricesXd();
+  o.est_pose_body = Require(r, "est_pose_body", {P, T, 69}).ToMatricesXd();
   if (!r.Has("est_betas")) throw MakeError(path, ": field 'est_betas' is missing (see docs/estimates-format.md)");
   const NdArray betas = r.Get("est_betas");
   if (betas.ndim() != 3 || betas.shape[0] != P || betas.shape[1] != T || betas.shape[2] < 1)
     throw MakeError(path, ": field 'est_betas' has shape ", ShapeOf(betas.shape), ", expected (", P, ", ", T, ", B)");
-  o.est_betas = PerPerson(betas, P, T);
+  o.est_betas = betas.ToMatricesXd();
 
   CheckFinite(path, "keypoints_2d", o.keypoints_px, o.visible);
   CheckFinite(path, "est_root_cam", o.est_root_cam, o.visible);

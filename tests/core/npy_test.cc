@@ -185,5 +185,20 @@ print("ok")
   ExpectError([&] { ReadNpy(dir + "/np_f.npy"); }, "Fortran");
 }
 
+TEST(NdArray, ToMatricesXdSplitsTheLeadingDimension) {
+  // (2, 3, 2, 2): two 3 x 4 matrices, element (i, r, c) = 100 i + 10 r + c.
+  std::vector<double> v;
+  for (int i = 0; i < 2; ++i)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) v.push_back(100 * i + 10 * r + c);
+  const std::vector<Eigen::MatrixXd> m = NdArray::From<double>({2, 3, 2, 2}, v).ToMatricesXd();
+  ASSERT_EQ(m.size(), 2u);
+  ASSERT_EQ(m[1].rows(), 3);
+  ASSERT_EQ(m[1].cols(), 4);
+  EXPECT_EQ(m[1](2, 3), 123.0);
+  EXPECT_EQ(m[0](1, 0), 10.0);
+  EXPECT_THROW(NdArray::From<double>({3}, {1, 2, 3}).ToMatricesXd(), Error);
+}
+
 }  // namespace
 }  // namespace glamr

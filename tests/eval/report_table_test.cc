@@ -28,6 +28,15 @@ MetricTable Sample() {
   return t;
 }
 
+TEST(ReportTable, RowsOfKeepsOneSequenceAndTheColumns) {
+  const MetricTable t = Sample().RowsOf("seq_01");
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[1].method, "estimates + last pose");
+  EXPECT_EQ(t.columns.size(), 3u);
+  EXPECT_EQ(t.title, "Dynamic benchmark");
+  EXPECT_TRUE(Sample().RowsOf("nothing").rows.empty());
+}
+
 TEST(ReportTable, MarkdownHasOneTablePerSequenceWithTheBestInBold) {
   const std::string md = TableToMarkdown(Sample());
   EXPECT_NE(md.find("## Dynamic benchmark"), std::string::npos);
