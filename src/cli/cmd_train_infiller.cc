@@ -63,6 +63,11 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
   c->add_option("--grad-clip", o.grad_clip, "Gradient-norm clipping")->capture_default_str();
   c->add_option("--min-occlusion", o.min_occlusion, "Shortest training occlusion, frames")->capture_default_str();
   c->add_option("--max-occlusion", o.max_occlusion, "Longest training occlusion, frames")->capture_default_str();
+  c->add_option("--start-occlusion-prob", o.start_occlusion_prob,
+                "Probability that an occlusion may cover the context frames too")->capture_default_str();
+  c->add_option("--extrapolate-prob", o.extrapolate_prob,
+                "Probability that an occlusion runs to the window's end (no look-ahead), as inside long gaps")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
   c->add_option("--seed", o.seed, "Seed of initialisation, data sampling and dropout")->capture_default_str();
   c->add_option("--threads", o.threads, "Torch threads")->capture_default_str();
   c->add_option("--val-every", o.val_every, "Validation and checkpoint interval, steps")->capture_default_str();

@@ -16,7 +16,7 @@ namespace {
 struct TrainTrajArgs {
   std::string motions, out = "models/trajpred.pt";
   int procedural = 0;
-  bool no_ego = false;
+  bool no_ego = false, no_mirror = false;
   nn::TrajTrainOptions o;
 };
 
@@ -26,6 +26,7 @@ int Run(TrainTrajArgs& a) {
   std::vector<MotionClip>& val = data.val;
   a.o.out = a.out;
   a.o.config.ego = !a.no_ego;
+  a.o.mirror = !a.no_mirror;
   a.o.data_description = data.description;
   std::fprintf(stderr, "%s\n", a.o.data_description.c_str());
   const nn::TrajTrainResult r = nn::TrainTrajPredictor(train, val, a.o);
@@ -49,6 +50,7 @@ void RegisterTrainTrajpredCommands(CLI::App& app) {
   c->add_option("--out", a->out, "Model file; the checkpoint, CSV log and PNG plot go beside it (.ckpt/.csv/.png)")->capture_default_str();
   c->add_flag("--no-ego", a->no_ego, "Train the 'no ego' variant (direct global output, paper Table 4)");
   c->add_flag("--resume", a->o.resume, "Continue from OUT.ckpt when it exists");
+  c->add_flag("--no-mirror", a->no_mirror, "No left-right mirroring augmentation");
   c->add_option("--iterations", a->o.iterations, "Training iterations")->capture_default_str();
   c->add_option("--batch", a->o.batch, "Windows per iteration")->capture_default_str();
   c->add_option("--seq-len", a->o.seq_len, "Frames per training window")->capture_default_str();

@@ -13,6 +13,7 @@
 
 #include "src/core/error.h"
 #include "src/core/fs.h"
+#include "src/motion/mirror.h"
 #include "src/nn/infiller_net.h"
 #include "src/nn/nn_common.h"
 #include "src/nn/nn_common_torch.h"
@@ -21,12 +22,6 @@ namespace glamr::nn {
 namespace {
 
 constexpr const char* kCheckpointFormat = "glamr-infiller-train-v1";
-
-// Body-pose joint (1..23) of the mirrored side.
-int MirrorJoint(int j) {
-  static const int kMirror[24] = {0, 2, 1, 3, 5, 4, 6, 8, 7, 9, 11, 10, 12, 14, 13, 15, 17, 16, 19, 18, 21, 20, 23, 22};
-  return kMirror[j];
-}
 
 uint64_t Mix(uint64_t a, uint64_t b) {
   uint64_t z = a * 0x9E3779B97F4A7C15ULL + b + 0x632BE59BD9B4E019ULL;
@@ -74,6 +69,22 @@ struct Batch {
   torch::Tensor visible;  // (B, W) bool
 };
 
+}  // namespace
+
+std::pair<int, int> SampleOcclusion(const InfillerTrainOptions& o, NormalStream& rng) {
+  const int W = o.model.window(), C = std::min(o.model.context, W - 1);
+  int len = std::min(W, rng.UniformInt(o.min_occlusion, o.max_occlusion));
+  const bool anywhere = rng.Uniform() < o.start_occlusion_prob;
+  if (!anywhere && o.extrapolate_prob > 0 && rng.Uniform() < o.extrapolate_prob) {
+    const int start = rng.UniformInt(C, std::max(C, W - o.min_occlusion));
+    return {start, W - start};
+  }
+  const int first = anywhere ? 0 : std::min(o.model.context, W - len);
+  return {rng.UniformInt(first, W - len), len};
+}
+
+namespace {
+
 Batch MakeBatch(const WindowSource& source, const InfillerTrainOptions& o, int batch, uint64_t seed) {
   const int W = o.model.window();
   NormalStream rng(seed);
@@ -82,10 +93,7 @@ Batch MakeBatch(const WindowSource& source, const InfillerTrainOptions& o, int b
   auto vis = visible.accessor<bool, 2>();
   for (int b = 0; b < batch; ++b) {
     source.Sample(rng, buf.data() + static_cast<size_t>(b) * W * kPose6D);
-    const int len = std::min(W, rng.UniformInt(o.min_occlusion, o.max_occlusion));
-    const bool anywhere = rng.Uniform() < o.start_occlusion_prob;
-    const int first = anywhere ? 0 : std::min(o.model.context, W - len);
-    const int start = rng.UniformInt(first, W - len);
+    const auto [start, len] = SampleOcclusion(o, rng);
     for (int t = start; t < start + len; ++t) vis[b][t] = false;
   }
   // (B, W, 138) -> (W, B, 138)
@@ -252,20 +260,6 @@ void WritePlot(const std::vector<LogRow>& rows, const std::string& path) {
 
 }  // namespace
 
-Eigen::MatrixXd MirrorPoseBody(const Eigen::MatrixXd& pose_body) {
-  if (pose_body.cols() != 3 * kBodyJoints)
-    throw MakeError("MirrorPoseBody: ", pose_body.cols(), " columns, expected ", 3 * kBodyJoints);
-  Eigen::MatrixXd out(pose_body.rows(), pose_body.cols());
-  for (int j = 1; j <= kBodyJoints; ++j) {
-    const int src = MirrorJoint(j) - 1, dst = j - 1;
-    out.col(3 * dst) = pose_body.col(3 * src);
-    out.col(3 * dst + 1) = -pose_body.col(3 * src + 1);
-    out.col(3 * dst + 2) = -pose_body.col(3 * src + 2);
-  }
-  return out;
-}
-
-
 double InfillerLearningRate(const InfillerTrainOptions& o, int step) {
   const int warm = std::max(1, o.warmup_steps);
   if (step + 1 < warm) return o.lr * (step + 1.0) / warm;
@@ -284,6 +278,9 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   if (o.min_occlusion < 1 || o.max_occlusion < o.min_occlusion || o.max_occlusion > W)
     throw MakeError("train infiller: occlusion lengths [", o.min_occlusion, ", ", o.max_occlusion,
                     "] must satisfy 1 <= min <= max <= window ", W);
+  if (!(o.start_occlusion_prob >= 0 && o.start_occlusion_prob <= 1 && o.extrapolate_prob >= 0 && o.extrapolate_prob <= 1))
+    throw MakeError("train infiller: start_occlusion_prob ", o.start_occlusion_prob, " and extrapolate_prob ",
+                    o.extrapolate_prob, " must lie in [0, 1]");
   if (o.threads > 0) torch::set_num_threads(o.threads);
   auto say = [&](const std::string& s) {
     if (log) log(s);
@@ -318,6 +315,10 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   int best_step = 0;
   std::vector<LogRow> rows;
   const std::string config_json = InfillerConfigToJson(o.model);
+  // The occlusion distribution of training and validation; when a resumed run changes it, the
+  // validation losses are no longer comparable, so selection of the best weights starts over.
+  const nlohmann::json occlusion_key = {{"min", o.min_occlusion}, {"max", o.max_occlusion},
+                                        {"start_prob", o.start_occlusion_prob}, {"extrapolate_prob", o.extrapolate_prob}};
 
   if (o.resume && std::filesystem::exists(rep.checkpoint)) {
     torch::serialize::InputArchive a;
@@ -338,6 +339,16 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     best_step = st.at("best_step").get<int>();
     rows = ParseCsv(ReadArchiveString(a, "log_csv", rep.checkpoint), rep.checkpoint);
     say("resumed from " + rep.checkpoint + " at step " + std::to_string(step));
+    // Checkpoints from before extrapolate_prob existed were trained without it.
+    const nlohmann::json old_key =
+        st.value("occlusion", nlohmann::json{{"min", o.min_occlusion}, {"max", o.max_occlusion},
+                                             {"start_prob", o.start_occlusion_prob}, {"extrapolate_prob", 0.0}});
+    if (old_key != occlusion_key) {
+      say("occlusion settings changed (" + old_key.dump() + " -> " + occlusion_key.dump() +
+          "): the best-validation selection starts over at step " + std::to_string(step));
+      best_val = std::numeric_limits<double>::infinity();
+      best_step = step;
+    }
   }
 
   auto metadata = [&](int at_step, double val_loss) {
@@ -350,6 +361,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                         {"kl_weight", o.kl_weight},
                         {"grad_clip", o.grad_clip},
                         {"occlusion", {o.min_occlusion, o.max_occlusion}},
+                        {"extrapolate_prob", o.extrapolate_prob},
                         {"mirror", o.mirror},
                         {"val_loss", val_loss},
                         {"train_clips", train_src.num_clips()},
@@ -366,7 +378,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     torch::serialize::OutputArchive opt;
     adam.save(opt);
     a.write("optimizer", opt);
-    nlohmann::json st = {{"step", step}, {"seconds", elapsed}, {"best_val_loss", best_val}, {"best_step", best_step}};
+    nlohmann::json st = {{"step", step}, {"seconds", elapsed}, {"best_val_loss", best_val}, {"best_step", best_step},
+                         {"occlusion", occlusion_key}};
     a.write("state", c10::IValue(st.dump()));
     a.write("log_csv", c10::IValue(CsvText(rows)));
     SaveArchive(a, rep.checkpoint);

@@ -6,10 +6,13 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "src/motion/clip.h"
+#include "src/motion/mirror.h"  // MirrorPoseBody (the augmentation)
 #include "src/nn/infiller.h"
+#include "src/nn/nn_common.h"  // NormalStream
 
 namespace glamr::nn {
 
@@ -27,6 +30,10 @@ struct InfillerTrainOptions {
   // Probability that the occlusion may also cover the context frames, so the first window of
   // a sequence that starts occluded is in the training distribution.
   double start_occlusion_prob = 0.1;
+  // Probability that the occlusion runs from a random frame after the context to the window's
+  // end (no look-ahead). Inside a long gap every window of the sliding inference is like this,
+  // while the length-limited occlusions above leave visible look-ahead frames almost always.
+  double extrapolate_prob = 0.25;
   bool mirror = true;  // left-right mirroring augmentation
   uint64_t seed = 1;
   int threads = 1;
@@ -49,6 +56,10 @@ struct InfillerTrainReport {
   std::string log_csv, plot_png, checkpoint;
 };
 
+// One training occlusion (first frame, length) inside a window of o.model.window() frames,
+// drawn from the distribution the options describe.
+std::pair<int, int> SampleOcclusion(const InfillerTrainOptions& o, NormalStream& rng);
+
 // Trains on `train`, selects by the validation loss on `val` (a fixed seeded set of windows),
 // writes options.out. Clips shorter than one window are skipped; throws when none is left.
 // `log` receives one line per validation.
@@ -56,9 +67,6 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                                   const InfillerTrainOptions& options,
                                   const std::function<void(const std::string&)>& log = {});
 
-// Left-right mirror of a T x 69 body pose (swap left/right joints, reflect across the
-// body's sagittal plane x = 0: (ax, ay, az) -> (ax, -ay, -az)).
-Eigen::MatrixXd MirrorPoseBody(const Eigen::MatrixXd& pose_body);
 
 // The learning rate of step `step` (0-based): linear warm-up, then cosine decay to lr_final.
 double InfillerLearningRate(const InfillerTrainOptions& o, int step);

@@ -18,6 +18,7 @@
 #include "src/core/fs.h"
 #include "src/core/rotation.h"
 #include "src/motion/ego_trajectory.h"
+#include "src/motion/mirror.h"
 #include "src/nn/nn_common.h"
 #include "src/nn/nn_common_torch.h"
 #include "src/nn/trajpred_net.h"
@@ -35,20 +36,26 @@ struct ClipData {
   Eigen::MatrixXd quat;      // T x 4
 };
 
-std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min_frames) {
+ClipData PrepareClip(const MotionClip& c) {
+  ClipData d;
+  d.name = c.name;
+  d.features = TrajInputFeatures(c.pose_body);
+  d.trans = c.trans;
+  d.quat.resize(c.num_frames(), 4);
+  for (int t = 0; t < c.num_frames(); ++t) d.quat.row(t) = rot::AxisAngleToQuat<double>(c.root_orient.row(t).transpose()).transpose();
+  return d;
+}
+
+// Clips of at least min_frames; with mirror, each is followed by its left-right mirror.
+std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min_frames, bool mirror) {
   std::vector<ClipData> out;
   for (const MotionClip& c : clips) {
     if (std::abs(c.fps - 30.0) > 1e-6) throw MakeError("train trajpred: clip '", c.name, "' is at ", c.fps, " fps, expected 30");
     if (c.num_frames() < min_frames) continue;
     if (c.pose_body.rows() != c.num_frames() || c.pose_body.cols() != 69 || c.root_orient.rows() != c.num_frames())
       throw MakeError("train trajpred: clip '", c.name, "' has inconsistent trans/root_orient/pose_body sizes");
-    ClipData d;
-    d.name = c.name;
-    d.features = TrajInputFeatures(c.pose_body);
-    d.trans = c.trans;
-    d.quat.resize(c.num_frames(), 4);
-    for (int t = 0; t < c.num_frames(); ++t) d.quat.row(t) = rot::AxisAngleToQuat<double>(c.root_orient.row(t).transpose()).transpose();
-    out.push_back(std::move(d));
+    out.push_back(PrepareClip(c));
+    if (mirror) out.push_back(PrepareClip(MirrorClip(c)));
   }
   return out;
 }
@@ -167,7 +174,8 @@ double LearningRate(const TrajTrainOptions& o, int it) {
 }
 
 std::string RunKey(const TrajTrainOptions& o) {
-  const nlohmann::json j = {{"config", TrajPredConfigToJson(o.config)}, {"seed", o.seed}, {"batch", o.batch}, {"seq_len", o.seq_len}};
+  nlohmann::json j = {{"config", TrajPredConfigToJson(o.config)}, {"seed", o.seed}, {"batch", o.batch}, {"seq_len", o.seq_len}};
+  if (o.mirror) j["mirror"] = true;  // absent when off, so checkpoints from before the option still resume
   return j.dump();
 }
 
@@ -243,13 +251,14 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
   const auto wall0 = std::chrono::steady_clock::now();
   torch::set_num_threads(std::max(1, o.threads));
   const int L = o.seq_len;
-  const std::vector<ClipData> train = PrepareClips(train_clips, L);
-  const std::vector<ClipData> val = PrepareClips(val_clips, L);
+  const std::vector<ClipData> train = PrepareClips(train_clips, L, o.mirror);
+  const std::vector<ClipData> val = PrepareClips(val_clips, L, false);
   if (train.empty()) throw MakeError("train trajpred: no training clip has at least ", L, " frames (", train_clips.size(), " clips given)");
   int64_t train_frames = 0;
   for (const ClipData& c : train) train_frames += c.features.rows();
   if (!o.quiet)
-    std::fprintf(stderr, "train trajpred: %zu training clips (%.1f min), %zu validation clips, variant %s\n", train.size(),
+    std::fprintf(stderr, "train trajpred: %zu training clips%s (%.1f min), %zu validation clips, variant %s\n", train.size(),
+                 o.mirror ? " with their mirrors" : "",
                  train_frames / 30.0 / 60.0, val.size(), o.config.ego ? "ego" : "no-ego");
 
   // Fixed validation windows: consecutive windows of every validation clip, at most 128.
@@ -297,6 +306,7 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
                         {"iterations_planned", o.iterations},
                         {"batch", o.batch},
                         {"seq_len", o.seq_len},
+                        {"mirror", o.mirror},
                         {"lr", o.lr},
                         {"lr_final", o.lr_final},
                         {"kl_weight", o.kl_weight},

@@ -37,6 +37,7 @@ struct TrajTrainOptions {
   int log_every = 25;
   int val_every = 250;
   int checkpoint_every = 250;
+  bool mirror = true;       // also train on the left-right mirror of every clip (src/motion/mirror.h)
   bool resume = false;      // continue from out + ".ckpt" when it exists
   double max_minutes = 0;   // > 0: checkpoint and stop after this much wall time (resume later)
   std::string data_description;  // free text stored in the model's metadata (sources, licences)

@@ -171,6 +171,35 @@ TEST(Infiller, MirrorIsAnInvolution) {
   EXPECT_DOUBLE_EQ(m(3, 1), -clip.pose_body(3, 4));
 }
 
+// Training occlusions: length-limited ones leave the look-ahead visible unless they are the
+// longest; with extrapolate_prob = 1 every occlusion starts after the context and runs to the
+// window's end, the situation of every window inside a long gap.
+TEST(Infiller, TrainingOcclusionsCoverTheEndOfTheWindow) {
+  InfillerTrainOptions o;
+  const int W = o.model.window(), C = o.model.context;
+  auto count_to_end = [&](double extrapolate_prob, double start_prob) {
+    o.extrapolate_prob = extrapolate_prob;
+    o.start_occlusion_prob = start_prob;
+    NormalStream rng(5);
+    int to_end = 0;
+    for (int i = 0; i < 2000; ++i) {
+      const auto [start, len] = SampleOcclusion(o, rng);
+      EXPECT_GE(start, start_prob > 0 ? 0 : C);
+      EXPECT_GE(len, o.min_occlusion);
+      EXPECT_LE(start + len, W);
+      if (extrapolate_prob == 0) {
+        EXPECT_LE(len, o.max_occlusion);
+      }
+      to_end += start + len == W;
+    }
+    return to_end;
+  };
+  EXPECT_EQ(count_to_end(1.0, 0.0), 2000);
+  const int none = count_to_end(0.0, 0.0), quarter = count_to_end(0.25, 0.0);
+  EXPECT_LT(none, 2000 * 0.15);  // only occlusions that happen to reach the end
+  EXPECT_GT(quarter, none + 2000 * 0.15);  // expected: 0.25 * 2000 + 0.75 * none
+}
+
 // Mean squared axis-angle error on the selected frames.
 double FrameError(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const std::vector<bool>& vis, bool on_visible) {
   double e = 0;
