@@ -74,7 +74,9 @@ void RunBench(const BenchArgs& a) {
     old_t1 = eval::ReadTableJson((fs::path(a.compare) / "eval" / "table1.json").string());
     old_world = eval::ReadTableJson((fs::path(a.compare) / "eval" / "world.json").string());
   }
-  const PipelineConfig config = ResolveRunConfig(RunOverrides{a.config}, "glamr bench");
+  RunOverrides run_overrides;
+  run_overrides.config = a.config;
+  const PipelineConfig config = ResolveRunConfig(run_overrides, "glamr bench");
 
   // 1. synth
   auto t0 = Clock::now();

@@ -27,6 +27,9 @@ void RegisterRunCommands(CLI::App& app) {
   run->add_flag("--verbose", a->o.verbose, "Print Ceres' iterations");
   run->add_flag("--no-trajpred", a->o.no_trajpred,
                 "Ablation 'GLAMR w/o trajectory predictor': static level camera, trajectories from the estimates, no E_reg");
+  run->add_option("--oracle-trajectory", a->o.oracle_trajectory,
+                  "Diagnostic: a glamr synth gt.npz whose true trajectories replace Stage III's (an upper bound)")
+      ->check(CLI::ExistingFile);
   run->callback([a] { RunSequence(a->seq_dir, a->out_dir, ResolveRunConfig(a->o, "glamr run"), true); });
 }
 

@@ -58,6 +58,7 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   if (o.threads > 0) config.stage4.num_threads = o.threads;
   if (o.verbose) config.stage4.verbose = true;
   if (o.no_trajpred) config.use_trajpred = false;
+  if (!o.oracle_trajectory.empty()) config.oracle_trajectory = o.oracle_trajectory;
   ResolveModel(config.infiller_path, "infiller", who);
   if (config.use_trajpred) ResolveModel(config.trajpred_path, "trajpred", who);
   else config.trajpred_path.clear();

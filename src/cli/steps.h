@@ -18,6 +18,7 @@ struct RunOverrides {
   int threads = 0;     // 0: the config's
   bool verbose = false;
   bool no_trajpred = false;
+  std::string oracle_trajectory;  // diagnostic: true trajectories (gt.npz) instead of Stage III
 };
 
 // The config with overrides applied and model paths resolved: a relative path is looked up in

@@ -54,7 +54,8 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   PipelineConfig c;
   if (!root || root.IsNull()) return c;
-  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "use_trajpred", "trajpred_candidates", "cleanup", "stage4"}, path,
+  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "use_trajpred", "trajpred_candidates", "oracle_trajectory", "cleanup",
+                       "stage4"}, path,
                 "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
@@ -67,6 +68,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
   c.use_trajpred = YamlGet<bool>(root, "use_trajpred", c.use_trajpred, path, "");
   c.trajpred_candidates = YamlGet<int>(root, "trajpred_candidates", c.trajpred_candidates, path, "");
+  c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
   if (c.trajpred_candidates < 1)
     throw MakeError(YamlWhere(path, root["trajpred_candidates"], "trajpred_candidates"), ": must be >= 1");
   if (const YAML::Node cl = root["cleanup"]) {
@@ -226,10 +228,27 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     if (n > best) best = n, anchor = i;
   }
   res.anchor_person = anchor;
-  const int K = config.use_trajpred ? std::max(1, config.trajpred_candidates) : 1;
+  const int K = config.use_trajpred && config.oracle_trajectory.empty() ? std::max(1, config.trajpred_candidates) : 1;
   std::vector<std::vector<nn::TrajSample>> cand(K, std::vector<nn::TrajSample>(P));  // [candidate][person]
   std::vector<Eigen::Matrix4d> static_cams;
-  if (config.use_trajpred) {
+  if (config.use_trajpred && !config.oracle_trajectory.empty()) {
+    const NpzMap gt = ReadNpz(config.oracle_trajectory);
+    auto get = [&](const char* key) {
+      const auto it = gt.find(key);
+      if (it == gt.end()) throw MakeError(config.oracle_trajectory, ": oracle trajectory has no '", key, "' array");
+      const std::vector<Eigen::MatrixXd> m = it->second.ToMatricesXd();
+      if (static_cast<int>(m.size()) != P || m[0].rows() != T || m[0].cols() != 3)
+        throw MakeError(config.oracle_trajectory, ": '", key, "' is ", it->second.ShapeString(), ", expected (", P, ", ", T, ", 3)");
+      return m;
+    };
+    const std::vector<Eigen::MatrixXd> trans = get("trans"), orient = get("root_orient");
+    for (int i = 0; i < P; ++i) {
+      nn::TrajSample& ts = cand[0][i];
+      ts.trans = trans[i];
+      ts.root_orient = orient[i];
+      ts.ego = GlobalToEgo(ts.trans, ts.root_orient);
+    }
+  } else if (config.use_trajpred) {
     for (int i = 0; i < P; ++i) {
       nn::TrajPredictOptions to;
       to.prior_mean = config.prior_mean;

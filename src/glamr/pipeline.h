@@ -32,6 +32,10 @@ struct PipelineConfig {
   // Stage III candidates: the prior mean (or first sample) plus trajpred_candidates - 1
   // samples; Stage IV runs from each and the lowest final energy wins (1: the prior mean only).
   int trajpred_candidates = 1;
+  // Diagnostic ablation "oracle Stage III": a glamr synth gt.npz (trans and root_orient,
+  // P x T x 3) whose true trajectories replace the predictor's in the initialisation and in
+  // E_reg, bounding what a perfect predictor would give. Empty: the predictor.
+  std::string oracle_trajectory;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   GlobalOptOptions stage4;
 };

@@ -200,6 +200,52 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   EXPECT_NE(m.at("timing_stages").AsString().find("optimize"), std::string::npos);
 }
 
+// The diagnostic "oracle Stage III": the true trajectories replace the (here untrained)
+// predictor, so a moving camera and a 20-frame occlusion are recovered to a few centimetres.
+TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
+  test::SceneOptions so;
+  so.frames = 60;
+  so.cam_speed_m_s = 0.5;
+  const test::Scene s = test::MakeScene(so);
+  const std::string dir = test::TempDir("pipeline-oracle");
+  std::vector<std::vector<bool>> vis(1, std::vector<bool>(s.T, true));
+  for (int t = 25; t < 45; ++t) vis[0][t] = false;
+  test::WriteObsNpz(s, dir + "/obs.npz", vis);
+  const Observations obs = LoadObservations(dir + "/obs.npz");
+  const nn::Infiller infiller(nn::InfillerConfig{}, 3);
+  const nn::TrajPredictor predictor(nn::TrajPredConfig{}, 4);
+  NpzMap gt;
+  gt["trans"] = NdArray::FromMatrix<double>(s.truth[0].trans);
+  gt["trans"].shape = {1, s.T, 3};
+  gt["root_orient"] = NdArray::FromMatrix<double>(s.truth[0].root_orient);
+  gt["root_orient"].shape = {1, s.T, 3};
+  WriteNpz(dir + "/gt.npz", gt);
+  PipelineConfig config;
+  config.oracle_trajectory = dir + "/gt.npz";
+  const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
+  const PipelineResult u = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, PipelineConfig{});
+  // Displacements from frame 0 (the gauge puts frame 0 anywhere) in the true heading frame.
+  auto error = [&](const PipelineResult& res) {
+    double worst = 0;
+    for (int t = 0; t < s.T; ++t) {
+      const Eigen::Vector3d d = res.people[0].root_world.row(t) - res.people[0].root_world.row(0);
+      const Eigen::Vector3d g = s.truth[0].trans.row(t) - s.truth[0].trans.row(0);
+      worst = std::max(worst, (d.head<2>().norm() - g.head<2>().norm()) * (d.head<2>().norm() - g.head<2>().norm()));
+    }
+    return std::sqrt(worst);
+  };
+  EXPECT_LT(error(r), 0.05);
+  EXPECT_GT(error(u), 3 * error(r));  // the untrained predictor is far off
+  // Wrong shape: the file and the array are named.
+  gt["trans"] = NdArray::FromMatrix<double>(Eigen::MatrixXd(s.truth[0].trans.topRows(s.T - 1)));
+  gt["trans"].shape = {1, s.T - 1, 3};
+  WriteNpz(dir + "/bad.npz", gt);
+  config.oracle_trajectory = dir + "/bad.npz";
+  const std::string e = ErrorOf([&] { RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config); });
+  EXPECT_NE(e.find("bad.npz"), std::string::npos) << e;
+  EXPECT_NE(e.find("'trans'"), std::string::npos) << e;
+}
+
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   const PipelineConfig c = LoadPipelineConfig(std::string(GLAMR_SOURCE_DIR) + "/scenes/glamr-run.yaml");
   // The shipped file and the built-in defaults agree, and both hold the paper's numbers (camera centre
