@@ -4,7 +4,7 @@
 # camera and root smoothness) are multiplied by fps, so the weights are per second.
 models:
   infiller: models/infiller.pt   # Stage II checkpoint (relative to the working directory)
-  trajpred: models/trajpred.pt   # Stage III checkpoint
+  trajpred: models/trajpred_run.pt   # Stage III checkpoint chosen for the pipeline (models/trajpred.md)
 samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
 seed: 0
 prior_mean: true    # the main result uses the priors' means

@@ -21,7 +21,7 @@ class TrajPredictor;
 
 struct PipelineConfig {
   std::string infiller_path = "models/infiller.pt";
-  std::string trajpred_path = "models/trajpred.pt";
+  std::string trajpred_path = "models/trajpred_run.pt";  // Stage III weights chosen for the pipeline (models/trajpred.md)
   int num_samples = 1;     // Stage II samples; sample 0 goes on through Stages III and IV
   uint64_t seed = 0;
   bool prior_mean = true;  // sample 0 uses the priors' means (deterministic best guess)
