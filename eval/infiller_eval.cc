@@ -51,6 +51,8 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
   if (o.min_gap < 1 || o.max_gap < o.min_gap) throw MakeError("eval infiller: gap lengths [", o.min_gap, ", ", o.max_gap, "] are invalid");
   if (o.num_samples < 1) throw MakeError("eval infiller: num_samples ", o.num_samples, " must be at least 1");
   if (o.margin < 1) throw MakeError("eval infiller: margin ", o.margin, " must be at least 1");
+  if (o.occlusions_per_window < 1)
+    throw MakeError("eval infiller: occlusions_per_window ", o.occlusions_per_window, " must be at least 1");
   const BodyPoser poser(DefaultBodyModel(), Eigen::VectorXd::Zero(0));
   KineticOptions ko;
   ko.fps = o.fps;
@@ -66,8 +68,9 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
     if (clip.pose_body.cols() != 69) throw MakeError("clip '", clip.name, "': pose_body has ", clip.pose_body.cols(), " columns");
     bool used = false;
     for (int w0 = 0; w0 + window <= clip.num_frames(); w0 += window) {
+     for (int r = 0; r < o.occlusions_per_window; ++r) {
       if (o.max_windows > 0 && res.windows >= o.max_windows) break;
-      nn::NormalStream rng(o.seed * 0x100000001B3ULL + c * 7919 + static_cast<uint64_t>(w0));
+      nn::NormalStream rng(o.seed * 0x100000001B3ULL + c * 7919 + static_cast<uint64_t>(w0) + static_cast<uint64_t>(r) * 104729);
       const int gap = rng.UniformInt(o.min_gap, max_gap);
       const int start = rng.UniformInt(o.margin, window - o.margin - gap);
       const Eigen::MatrixXd gt_pose = clip.pose_body.middleRows(w0, window);
@@ -112,6 +115,7 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
       ++res.windows;
       res.infilled_frames += gap;
       used = true;
+     }
     }
     res.clips_used += used ? 1 : 0;
   }

@@ -23,7 +23,10 @@ struct InfillerEvalOptions {
   int margin = 10;
   int num_samples = 5;
   uint64_t seed = 0;
-  int max_windows = 0;  // 0: every window of every clip
+  int max_windows = 0;  // 0: every window of every clip (counts window-occlusion pairs)
+  // Each window is scored this many times, each with its own seeded occlusion (1: the
+  // protocol's one occlusion a window; more lowers the variance of a small test split).
+  int occlusions_per_window = 1;
   double fps = 30.0;
 };
 
@@ -37,7 +40,7 @@ struct InfillerMethodScore {
 
 struct InfillerEvalResult {
   std::vector<InfillerMethodScore> methods;  // GLAMR best-of-N, GLAMR prior mean, slerp, last pose
-  int windows = 0;
+  int windows = 0;  // window-occlusion pairs scored
   int infilled_frames = 0;
   int clips_used = 0;
   double infill_seconds = 0;  // wall time in Infill (all samples and the prior mean)

@@ -21,9 +21,10 @@ struct EvalInfillerArgs {
   eval::InfillerEvalOptions o;
 };
 
-void Print(const eval::InfillerEvalResult& r, const std::string& label) {
-  std::printf("%s: %d windows from %d clips, %d infilled frames, infilling %.1f s\n", label.c_str(), r.windows,
-              r.clips_used, r.infilled_frames, r.infill_seconds);
+void Print(const eval::InfillerEvalResult& r, const std::string& label, int occlusions) {
+  std::printf("%s: %d windows%s from %d clips, %d infilled frames, infilling %.1f s\n", label.c_str(), r.windows,
+              occlusions > 1 ? (" (" + std::to_string(occlusions) + " occlusions each)").c_str() : "", r.clips_used,
+              r.infilled_frames, r.infill_seconds);
   for (const eval::InfillerMethodScore& m : r.methods)
     std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f\n", m.method.c_str(), m.pa_mpjpe_mm, m.accel_mm, m.fid);
 }
@@ -37,7 +38,7 @@ int Run(EvalInfillerArgs& a) {
   if (!a.sweep) {
     const eval::InfillerEvalResult r = eval::EvaluateInfiller(inf, clips, a.o);
     const std::string label = "gap " + std::to_string(a.o.min_gap) + "-" + std::to_string(a.o.max_gap);
-    Print(r, label);
+    Print(r, label, a.o.occlusions_per_window);
     rows.emplace_back(label, r);
   } else {
     std::vector<std::pair<int, eval::InfillerEvalResult>> sweep;
@@ -46,7 +47,7 @@ int Run(EvalInfillerArgs& a) {
       o.min_gap = o.max_gap = gap;
       const eval::InfillerEvalResult r = eval::EvaluateInfiller(inf, clips, o);
       const std::string label = "gap " + std::to_string(gap);
-      Print(r, label);
+      Print(r, label, a.o.occlusions_per_window);
       rows.emplace_back(label, r);
       sweep.emplace_back(gap, r);
     }
@@ -78,6 +79,9 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
   c->add_option("--max-gap", a->o.max_gap, "Longest occlusion, frames")->capture_default_str();
   c->add_option("--samples", a->o.num_samples, "Samples for best-of-N")->capture_default_str();
   c->add_option("--seed", a->o.seed, "Seed of occlusions and samples")->capture_default_str();
+  c->add_option("--occlusions", a->o.occlusions_per_window,
+                "Occlusions per window, each seeded and scored separately (1: the protocol)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   c->add_option("--max-windows", a->o.max_windows, "Stop after this many windows (0: all)")->capture_default_str();
   c->add_option("--threads", a->threads, "Torch threads")->capture_default_str();
   c->add_flag("--sweep", a->sweep, "Repeat for gap lengths 5, 15, 30, 60, 120, 200, 300 and plot");

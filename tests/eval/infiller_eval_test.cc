@@ -1,0 +1,74 @@
+#include "eval/infiller_eval.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "src/core/error.h"
+
+namespace glamr::eval {
+namespace {
+
+// One body-pose joint angle (left knee flexion) changing linearly in time, the rest still:
+// slerp of the axis-angle rows recovers it exactly, holding the last pose does not.
+MotionClip LinearClip(int T, const std::string& name) {
+  MotionClip c;
+  c.name = name;
+  c.trans = Eigen::MatrixXd::Zero(T, 3);
+  c.root_orient = Eigen::MatrixXd::Zero(T, 3);
+  c.pose_body = Eigen::MatrixXd::Zero(T, 69);
+  for (int t = 0; t < T; ++t) c.pose_body(t, 3 * 3) = 1.2 * t / (T - 1);  // joint 4 (L_knee), x axis
+  c.betas = Eigen::VectorXd::Zero(10);
+  return c;
+}
+
+TEST(InfillerEval, BaselinesOnALinearMotionAndOcclusionCounts) {
+  const nn::Infiller untrained(nn::InfillerConfig{}, 3);
+  const std::vector<MotionClip> clips = {LinearClip(300, "a"), LinearClip(650, "b"), LinearClip(120, "short")};
+  InfillerEvalOptions o;
+  o.min_gap = 20;
+  o.max_gap = 60;
+  o.num_samples = 2;
+  const InfillerEvalResult r = EvaluateInfiller(untrained, clips, o);
+  EXPECT_EQ(r.windows, 3);  // 1 + 2 windows of 300 frames; the short clip has none
+  EXPECT_EQ(r.clips_used, 2);
+  EXPECT_GE(r.infilled_frames, 3 * 20);
+  EXPECT_LE(r.infilled_frames, 3 * 60);
+  ASSERT_EQ(r.methods.size(), 4u);
+  EXPECT_LT(r.methods[2].pa_mpjpe_mm, 1e-6) << r.methods[2].method;  // slerp
+  EXPECT_GT(r.methods[3].pa_mpjpe_mm, 1.0) << r.methods[3].method;   // last pose
+  EXPECT_TRUE(std::isfinite(r.methods[0].pa_mpjpe_mm));
+
+  // More occlusions a window: each window scored that many times with its own gap; the first
+  // occlusion of each window is the single-occlusion protocol's.
+  o.occlusions_per_window = 4;
+  const InfillerEvalResult r4 = EvaluateInfiller(untrained, clips, o);
+  EXPECT_EQ(r4.windows, 12);
+  EXPECT_EQ(r4.clips_used, 2);
+  EXPECT_LT(r4.methods[2].pa_mpjpe_mm, 1e-6);
+  o.occlusions_per_window = 1;
+  o.max_windows = 1;
+  const InfillerEvalResult first = EvaluateInfiller(untrained, clips, o);
+  o.occlusions_per_window = 4;
+  o.max_windows = 1;
+  const InfillerEvalResult first4 = EvaluateInfiller(untrained, clips, o);
+  EXPECT_EQ(first.infilled_frames, first4.infilled_frames);
+  EXPECT_DOUBLE_EQ(first.methods[3].pa_mpjpe_mm, first4.methods[3].pa_mpjpe_mm);
+}
+
+TEST(InfillerEval, BadOptionsAreErrors) {
+  const nn::Infiller untrained(nn::InfillerConfig{}, 3);
+  const std::vector<MotionClip> clips = {LinearClip(300, "a")};
+  InfillerEvalOptions o;
+  o.occlusions_per_window = 0;
+  EXPECT_THROW(EvaluateInfiller(untrained, clips, o), Error);
+  o = {};
+  o.min_gap = 50;
+  o.max_gap = 40;
+  EXPECT_THROW(EvaluateInfiller(untrained, clips, o), Error);
+  o = {};
+  EXPECT_THROW(EvaluateInfiller(untrained, {LinearClip(100, "short")}, o), Error);
+}
+
+}  // namespace
+}  // namespace glamr::eval
