@@ -33,7 +33,8 @@ struct InfillerTrainOptions {
   // Probability that the occlusion runs from a random frame after the context to the window's
   // end (no look-ahead). Inside a long gap every window of the sliding inference is like this,
   // while the length-limited occlusions above leave visible look-ahead frames almost always.
-  double extrapolate_prob = 0.25;
+  // Off by default: 0.25 for 5222 more steps made long gaps worse (models/infiller.md).
+  double extrapolate_prob = 0.0;
   bool mirror = true;  // left-right mirroring augmentation
   uint64_t seed = 1;
   int threads = 1;
