@@ -80,6 +80,7 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
       const auto t0 = std::chrono::steady_clock::now();
       nn::InfillOptions io;
       io.num_samples = o.num_samples;
+      io.temperature = o.temperature;
       io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
       const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
       io.prior_mean = true;

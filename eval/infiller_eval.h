@@ -22,6 +22,7 @@ struct InfillerEvalOptions {
   // frames when the gap does not fit otherwise (the 300-frame sweep point).
   int margin = 10;
   int num_samples = 5;
+  double temperature = 1.0;  // of the samples (nn::InfillOptions::temperature)
   uint64_t seed = 0;
   int max_windows = 0;  // 0: every window of every clip (counts window-occlusion pairs)
   // Each window is scored this many times, each with its own seeded occlusion (1: the

@@ -79,6 +79,8 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
   c->add_option("--max-gap", a->o.max_gap, "Longest occlusion, frames")->capture_default_str();
   c->add_option("--samples", a->o.num_samples, "Samples for best-of-N")->capture_default_str();
   c->add_option("--seed", a->o.seed, "Seed of occlusions and samples")->capture_default_str();
+  c->add_option("--temperature", a->o.temperature, "Scale of the prior's standard deviation when sampling")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   c->add_option("--occlusions", a->o.occlusions_per_window,
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
       ->capture_default_str()->check(CLI::PositiveNumber);

@@ -104,6 +104,7 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
     throw MakeError("Infill: pose_body has ", pose_body.cols(), " columns, expected ", 3 * kBodyJoints);
   if (static_cast<int>(visible.size()) != T)
     throw MakeError("Infill: visible has ", visible.size(), " entries for ", T, " frames");
+  if (!(options.temperature >= 0)) throw MakeError("Infill: temperature ", options.temperature, " must be >= 0");
   if (options.num_samples < 1 && !options.prior_mean)
     throw MakeError("Infill: num_samples ", options.num_samples, " must be at least 1");
   const int N = options.prior_mean ? 1 : options.num_samples;
@@ -156,7 +157,7 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
         float* e = eps.data_ptr<float>();
         for (int i = 0; i < N; ++i)
           for (int k = 0; k < c.latent; ++k) e[i * c.latent + k] = static_cast<float>(noise[i].Next());
-        z = prior.mu + torch::exp(0.5 * prior.logvar) * eps;
+        z = prior.mu + static_cast<float>(options.temperature) * torch::exp(0.5 * prior.logvar) * eps;
       }
       const torch::Tensor out = net.Decode(z, memory, mask);  // (W, N, 138)
       for (int t = lo; t < hi; ++t) {

@@ -64,6 +64,7 @@ struct InfillOptions {
   int num_samples = 1;      // samples drawn from the prior, sample i with seed + i
   bool prior_mean = false;  // use z = prior mean instead (one result, no randomness)
   uint64_t seed = 0;
+  double temperature = 1.0;  // samples: z = mu + temperature * sigma * eps (0 gives the prior mean)
   bool keep_visible = true;  // visible frames are copied from the input (the paper's choice)
   // Rotate each gap's infilled frames so that they meet the kept visible frames on both sides
   // (CorrectGapBoundaries): the network's reconstruction of a visible frame is never exact,

@@ -141,6 +141,27 @@ TEST(Infiller, StartEndAndFullOcclusionExtrapolate) {
   EXPECT_THROW(Infill(inf, Eigen::MatrixXd::Zero(5, 68), std::vector<bool>(5, true), {}), Error);
 }
 
+// Temperature 0 collapses every sample onto the prior mean; other temperatures spread them, and
+// a negative one is an error.
+TEST(Infiller, SampleTemperature) {
+  const Infiller inf(TinyConfig(), 4);
+  const MotionClip clip = SyntheticClip(70, 7);
+  const std::vector<bool> vis = GapMask(70, 12, 30);
+  InfillOptions mean;
+  mean.prior_mean = true;
+  const Eigen::MatrixXd mu = Infill(inf, clip.pose_body, vis, mean).samples.at(0);
+  InfillOptions o;
+  o.num_samples = 2;
+  o.temperature = 0.0;
+  const InfillResult cold = Infill(inf, clip.pose_body, vis, o);
+  for (const Eigen::MatrixXd& s : cold.samples) EXPECT_LT((s - mu).cwiseAbs().maxCoeff(), 1e-5);
+  o.temperature = 1.0;
+  const InfillResult warm = Infill(inf, clip.pose_body, vis, o);
+  EXPECT_GT((warm.samples[0] - warm.samples[1]).norm(), 1e-4);
+  o.temperature = -1.0;
+  EXPECT_THROW(Infill(inf, clip.pose_body, vis, o), Error);
+}
+
 TEST(Infiller, SaveLoadRoundTrip) {
   const std::string dir = test::TempDir("infiller_io");
   const Infiller inf(TinyConfig(), 4);
