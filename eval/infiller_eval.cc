@@ -68,55 +68,55 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
     if (clip.pose_body.cols() != 69) throw MakeError("clip '", clip.name, "': pose_body has ", clip.pose_body.cols(), " columns");
     bool used = false;
     for (int w0 = 0; w0 + window <= clip.num_frames(); w0 += window) {
-     for (int r = 0; r < o.occlusions_per_window; ++r) {
-      if (o.max_windows > 0 && res.windows >= o.max_windows) break;
-      nn::NormalStream rng(o.seed * 0x100000001B3ULL + c * 7919 + static_cast<uint64_t>(w0) + static_cast<uint64_t>(r) * 104729);
-      const int gap = rng.UniformInt(o.min_gap, max_gap);
-      const int start = rng.UniformInt(o.margin, window - o.margin - gap);
-      const Eigen::MatrixXd gt_pose = clip.pose_body.middleRows(w0, window);
-      std::vector<bool> vis(window, true);
-      for (int t = start; t < start + gap; ++t) vis[t] = false;
+      for (int r = 0; r < o.occlusions_per_window; ++r) {
+        if (o.max_windows > 0 && res.windows >= o.max_windows) break;
+        nn::NormalStream rng(o.seed * 0x100000001B3ULL + c * 7919 + static_cast<uint64_t>(w0) + static_cast<uint64_t>(r) * 104729);
+        const int gap = rng.UniformInt(o.min_gap, max_gap);
+        const int start = rng.UniformInt(o.margin, window - o.margin - gap);
+        const Eigen::MatrixXd gt_pose = clip.pose_body.middleRows(w0, window);
+        std::vector<bool> vis(window, true);
+        for (int t = start; t < start + gap; ++t) vis[t] = false;
 
-      const auto t0 = std::chrono::steady_clock::now();
-      nn::InfillOptions io;
-      io.num_samples = o.num_samples;
-      io.temperature = o.temperature;
-      io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
-      const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
-      io.prior_mean = true;
-      const nn::InfillResult mean = nn::Infill(infiller, gt_pose, vis, io);
-      res.infill_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const auto t0 = std::chrono::steady_clock::now();
+        nn::InfillOptions io;
+        io.num_samples = o.num_samples;
+        io.temperature = o.temperature;
+        io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
+        const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
+        io.prior_mean = true;
+        const nn::InfillResult mean = nn::Infill(infiller, gt_pose, vis, io);
+        res.infill_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-      const PointSeq gt = BodyJoints(poser, gt_pose);
-      std::vector<PointSeq> sample_joints;
-      for (const Eigen::MatrixXd& s : samples.samples) sample_joints.push_back(BodyJoints(poser, s));
-      const std::vector<PointSeq> preds = {sample_joints[0], BodyJoints(poser, mean.samples[0]),
-                                           BodyJoints(poser, SlerpInfill(gt_pose, vis)),
-                                           BodyJoints(poser, LastPoseInfill(gt_pose, vis))};
-      const int f0 = start - 1, f1 = start + gap + 1;  // gap plus one frame each side
-      for (int m = 0; m < 4; ++m) {
-        const bool best_of = m == 0;
-        const PaMpjpeResult pa = PaMpjpe(preds[m], gt, vis, best_of ? sample_joints : std::vector<PointSeq>{});
-        acc[m].pa_sum += pa.invisible * pa.num_invisible;
-        acc[m].pa_n += pa.num_invisible;
-        const PointSeq& scored = best_of ? sample_joints[std::max(0, pa.best_sample)] : preds[m];
-        const FrameErrors ae = AccelError(scored, gt);
-        for (size_t k = 0; k < ae.frames.size(); ++k)
-          if (ae.frames[k] >= f0 && ae.frames[k] < f1) {
-            acc[m].accel_sum += ae.per_frame[k];
-            ++acc[m].accel_n;
+        const PointSeq gt = BodyJoints(poser, gt_pose);
+        std::vector<PointSeq> sample_joints;
+        for (const Eigen::MatrixXd& s : samples.samples) sample_joints.push_back(BodyJoints(poser, s));
+        const std::vector<PointSeq> preds = {sample_joints[0], BodyJoints(poser, mean.samples[0]),
+                                             BodyJoints(poser, SlerpInfill(gt_pose, vis)),
+                                             BodyJoints(poser, LastPoseInfill(gt_pose, vis))};
+        const int f0 = start - 1, f1 = start + gap + 1;  // gap plus one frame each side
+        for (int m = 0; m < 4; ++m) {
+          const bool best_of = m == 0;
+          const PaMpjpeResult pa = PaMpjpe(preds[m], gt, vis, best_of ? sample_joints : std::vector<PointSeq>{});
+          acc[m].pa_sum += pa.invisible * pa.num_invisible;
+          acc[m].pa_n += pa.num_invisible;
+          const PointSeq& scored = best_of ? sample_joints[std::max(0, pa.best_sample)] : preds[m];
+          const FrameErrors ae = AccelError(scored, gt);
+          for (size_t k = 0; k < ae.frames.size(); ++k)
+            if (ae.frames[k] >= f0 && ae.frames[k] < f1) {
+              acc[m].accel_sum += ae.per_frame[k];
+              ++acc[m].accel_n;
+            }
+          if (best_of) {
+            for (const PointSeq& s : sample_joints) acc[m].features.push_back(KineticFeatures(Slice(s, f0, f1), ko));
+          } else {
+            acc[m].features.push_back(KineticFeatures(Slice(preds[m], f0, f1), ko));
           }
-        if (best_of) {
-          for (const PointSeq& s : sample_joints) acc[m].features.push_back(KineticFeatures(Slice(s, f0, f1), ko));
-        } else {
-          acc[m].features.push_back(KineticFeatures(Slice(preds[m], f0, f1), ko));
         }
+        gt_features.push_back(KineticFeatures(Slice(gt, f0, f1), ko));
+        ++res.windows;
+        res.infilled_frames += gap;
+        used = true;
       }
-      gt_features.push_back(KineticFeatures(Slice(gt, f0, f1), ko));
-      ++res.windows;
-      res.infilled_frames += gap;
-      used = true;
-     }
     }
     res.clips_used += used ? 1 : 0;
   }

@@ -54,9 +54,10 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   PipelineConfig c;
   if (!root || root.IsNull()) return c;
-  CheckYamlKeys(root, {"models", "samples", "seed", "prior_mean", "use_trajpred", "trajpred_candidates", "oracle_trajectory", "cleanup",
-                       "stage4"}, path,
-                "");
+  CheckYamlKeys(root,
+                {"models", "samples", "seed", "prior_mean", "use_trajpred", "trajpred_candidates", "oracle_trajectory",
+                 "cleanup", "stage4"},
+                path, "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
     c.infiller_path = YamlGet<std::string>(m, "infiller", c.infiller_path, path, "models");

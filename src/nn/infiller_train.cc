@@ -69,6 +69,12 @@ struct Batch {
   torch::Tensor visible;  // (B, W) bool
 };
 
+// The occlusion distribution of training and validation, as stored in checkpoints.
+nlohmann::json OcclusionKey(const InfillerTrainOptions& o, double extrapolate_prob) {
+  return {{"min", o.min_occlusion}, {"max", o.max_occlusion}, {"start_prob", o.start_occlusion_prob},
+          {"extrapolate_prob", extrapolate_prob}};
+}
+
 }  // namespace
 
 std::pair<int, int> SampleOcclusion(const InfillerTrainOptions& o, NormalStream& rng) {
@@ -317,8 +323,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   const std::string config_json = InfillerConfigToJson(o.model);
   // The occlusion distribution of training and validation; when a resumed run changes it, the
   // validation losses are no longer comparable, so selection of the best weights starts over.
-  const nlohmann::json occlusion_key = {{"min", o.min_occlusion}, {"max", o.max_occlusion},
-                                        {"start_prob", o.start_occlusion_prob}, {"extrapolate_prob", o.extrapolate_prob}};
+  const nlohmann::json occlusion_key = OcclusionKey(o, o.extrapolate_prob);
 
   if (o.resume && std::filesystem::exists(rep.checkpoint)) {
     torch::serialize::InputArchive a;
@@ -340,9 +345,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     rows = ParseCsv(ReadArchiveString(a, "log_csv", rep.checkpoint), rep.checkpoint);
     say("resumed from " + rep.checkpoint + " at step " + std::to_string(step));
     // Checkpoints from before extrapolate_prob existed were trained without it.
-    const nlohmann::json old_key =
-        st.value("occlusion", nlohmann::json{{"min", o.min_occlusion}, {"max", o.max_occlusion},
-                                             {"start_prob", o.start_occlusion_prob}, {"extrapolate_prob", 0.0}});
+    const nlohmann::json old_key = st.value("occlusion", OcclusionKey(o, 0.0));
     if (old_key != occlusion_key) {
       say("occlusion settings changed (" + old_key.dump() + " -> " + occlusion_key.dump() +
           "): the best-validation selection starts over at step " + std::to_string(step));

@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "src/motion/clip.h"
-#include "src/motion/mirror.h"  // MirrorPoseBody (the augmentation)
 #include "src/nn/infiller.h"
 #include "src/nn/nn_common.h"  // NormalStream
 

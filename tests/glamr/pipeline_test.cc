@@ -224,7 +224,14 @@ TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
   config.oracle_trajectory = dir + "/gt.npz";
   const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
   const PipelineResult u = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, PipelineConfig{});
-  // Displacements from frame 0 (the gauge puts frame 0 anywhere) in the true heading frame.
+  // The gauge holds frame 0 where the initial trajectory put it, so with the oracle the result
+  // is in the true world frame: positions themselves are compared.
+  double worst_abs = 0;
+  for (int t = 0; t < s.T; ++t)
+    worst_abs = std::max(worst_abs, (r.people[0].root_world.row(t) - s.truth[0].trans.row(t)).norm());
+  EXPECT_LT(worst_abs, 0.05);
+  // Without it the world frame is the predictor's, so only the distance travelled from frame 0
+  // is compared.
   auto error = [&](const PipelineResult& res) {
     double worst = 0;
     for (int t = 0; t < s.T; ++t) {

@@ -9,6 +9,7 @@
 
 #include "src/core/error.h"
 #include "src/core/rotation.h"
+#include "src/motion/mirror.h"
 #include "src/nn/infiller_train.h"
 #include "src/nn/nn_common.h"
 #include "tests/test_util.h"
