@@ -81,6 +81,7 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
         nn::InfillOptions io;
         io.num_samples = o.num_samples;
         io.temperature = o.temperature;
+        io.bidirectional = o.bidirectional;
         io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
         const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
         io.prior_mean = true;

@@ -23,6 +23,7 @@ struct InfillerEvalOptions {
   int margin = 10;
   int num_samples = 5;
   double temperature = 1.0;  // of the samples (nn::InfillOptions::temperature)
+  bool bidirectional = true;  // nn::InfillOptions::bidirectional, for the samples and the prior mean
   uint64_t seed = 0;
   int max_windows = 0;  // 0: every window of every clip (counts window-occlusion pairs)
   // Each window is scored this many times, each with its own seeded occlusion (1: the

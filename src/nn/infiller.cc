@@ -113,6 +113,43 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
     result.samples.assign(N, Eigen::MatrixXd(0, pose_body.cols()));
     return result;
   }
+  if (options.bidirectional) {
+    InfillOptions one = options;
+    one.bidirectional = false;
+    InfillResult fwd = Infill(infiller, pose_body, visible, one);
+    one.seed = options.seed + kReverseSeedOffset;
+    const Eigen::MatrixXd rev_pose = pose_body.colwise().reverse();
+    const std::vector<bool> rev_vis(visible.rbegin(), visible.rend());
+    InfillResult bwd = Infill(infiller, rev_pose, rev_vis, one);
+    result.windows_run = fwd.windows_run + bwd.windows_run;
+    const int J = kBodyJoints;
+    for (int i = 0; i < N; ++i) {
+      Eigen::MatrixXd out = fwd.samples[i];
+      const Eigen::MatrixXd b = bwd.samples[i].colwise().reverse();
+      for (int a = 0; a < T;) {
+        if (visible[a]) {
+          ++a;
+          continue;
+        }
+        int e = a;
+        while (e < T && !visible[e]) ++e;  // invisible run [a, e)
+        const int L = a - 1, R = e < T ? e : -1;
+        for (int t = a; t < e; ++t) {
+          const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : (L < 0 && R >= 0 ? 1.0 : 0.0);
+          if (u == 0.0) continue;
+          for (int j = 0; j < J; ++j) {
+            const Quat qf = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(out.block<1, 3>(t, 3 * j).transpose()));
+            const Quat qb = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(b.block<1, 3>(t, 3 * j).transpose()));
+            out.block<1, 3>(t, 3 * j) =
+                rot::MatrixToAxisAngle<double>(rot::QuatToMatrix<double>(rot::Slerp<double>(qf, qb, u))).transpose();
+          }
+        }
+        a = e;
+      }
+      result.samples.push_back(std::move(out));
+    }
+    return result;
+  }
 
   // Occluded rows are replaced by zeros before anything reads them.
   Eigen::MatrixXd clean = pose_body;

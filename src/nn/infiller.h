@@ -70,7 +70,16 @@ struct InfillOptions {
   // (CorrectGapBoundaries): the network's reconstruction of a visible frame is never exact,
   // and keeping the visible frames would otherwise leave a jump at each end of the gap.
   bool boundary_correction = true;
+  // Also infill the time-reversed sequence and blend the two passes across every gap (weight of
+  // the reversed pass rising linearly from 0 after the visible frame before the gap to 1 at the
+  // visible frame after it; per-joint slerp), so that long gaps are anchored at both ends. A
+  // gap at the start takes the reversed pass, one at the end the forward pass. The reversed
+  // pass draws its samples with seeds seed + i + kReverseSeedOffset. Doubles the network work;
+  // measured in docs/infiller.md (false: the paper's single forward pass).
+  bool bidirectional = true;
 };
+
+inline constexpr uint64_t kReverseSeedOffset = 0x5DEECE66DULL;
 
 // For every run of invisible frames, the per-joint correction D = R_kept * R_net^T at the visible
 // frame on each side (net: the network's output there) is slerped across the run and applied

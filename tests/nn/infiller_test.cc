@@ -163,6 +163,55 @@ TEST(Infiller, SampleTemperature) {
   EXPECT_THROW(Infill(inf, clip.pose_body, vis, o), Error);
 }
 
+// The default two-pass infilling: a gap between visible frames slerps, joint by joint, from
+// the forward pass (just after the last visible frame) to the time-reversed pass (just before
+// the next one); a gap at the start is the reversed pass alone, one at the end the forward
+// pass alone; visible frames stay the input's.
+TEST(Infiller, BidirectionalBlendsForwardAndReversedPasses) {
+  const Infiller inf(TinyConfig(), 5);
+  const int T = 110;
+  const MotionClip clip = SyntheticClip(T, 8);
+  std::vector<bool> vis(T, true);
+  for (int t = 0; t < 8; ++t) vis[t] = false;     // start gap
+  for (int t = 30; t < 70; ++t) vis[t] = false;   // middle gap, visible 29 and 70
+  for (int t = 100; t < T; ++t) vis[t] = false;   // end gap
+  InfillOptions o;
+  o.num_samples = 2;
+  o.seed = 9;
+  ASSERT_TRUE(o.bidirectional);  // the default
+  const InfillResult bi = Infill(inf, clip.pose_body, vis, o);
+  o.bidirectional = false;
+  const InfillResult fwd = Infill(inf, clip.pose_body, vis, o);
+  o.seed = 9 + kReverseSeedOffset;
+  const Eigen::MatrixXd rev_in = clip.pose_body.colwise().reverse();
+  const InfillResult rev = Infill(inf, rev_in, std::vector<bool>(vis.rbegin(), vis.rend()), o);
+  ASSERT_EQ(bi.samples.size(), 2u);
+  EXPECT_EQ(bi.windows_run, fwd.windows_run + rev.windows_run);
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::MatrixXd f = fwd.samples[i], r = rev.samples[i].colwise().reverse(), b = bi.samples[i];
+    for (int t = 0; t < T; ++t) {
+      if (vis[t]) {
+        EXPECT_EQ(b.row(t), clip.pose_body.row(t)) << t;
+      } else if (t < 8) {
+        EXPECT_LT((b.row(t) - r.row(t)).cwiseAbs().maxCoeff(), 1e-9) << t;
+      } else if (t >= 100) {
+        EXPECT_EQ(b.row(t), f.row(t)) << t;
+      } else {
+        const double u = (t - 29) / 41.0;
+        for (int j = 0; j < 23; ++j) {
+          const Vec4 qf = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(f.block<1, 3>(t, 3 * j).transpose()));
+          const Vec4 qr = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(r.block<1, 3>(t, 3 * j).transpose()));
+          const Mat3 want = rot::QuatToMatrix<double>(rot::Slerp<double>(qf, qr, u));
+          const Mat3 got = rot::AxisAngleToMatrix<double>(b.block<1, 3>(t, 3 * j).transpose());
+          EXPECT_LT((want - got).cwiseAbs().maxCoeff(), 1e-9) << t << " joint " << j;
+        }
+      }
+    }
+    // Not a no-op: the two passes differ inside the middle gap.
+    EXPECT_GT((b.middleRows(40, 20) - f.middleRows(40, 20)).norm(), 1e-3);
+  }
+}
+
 TEST(Infiller, SaveLoadRoundTrip) {
   const std::string dir = test::TempDir("infiller_io");
   const Infiller inf(TinyConfig(), 4);
