@@ -82,8 +82,7 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
   c->add_option("--temperature", a->o.temperature, "Scale of the prior's standard deviation when sampling")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   c->add_flag("--bidirectional,!--one-way", a->o.bidirectional,
-              "Blend a forward and a time-reversed pass across every gap (--one-way: the forward pass only)")
-      ->capture_default_str();
+              "Blend a forward and a time-reversed pass across every gap (the default; --one-way: the forward pass only)");
   c->add_option("--occlusions", a->o.occlusions_per_window,
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
       ->capture_default_str()->check(CLI::PositiveNumber);

@@ -59,6 +59,27 @@ Infiller Infiller::Load(const std::string& path) {
   return inf;
 }
 
+namespace {
+
+// The runs [a, b) of invisible frames, in order.
+std::vector<std::pair<int, int>> InvisibleRuns(const std::vector<bool>& visible) {
+  std::vector<std::pair<int, int>> runs;
+  const int T = static_cast<int>(visible.size());
+  for (int a = 0; a < T;) {
+    if (visible[a]) {
+      ++a;
+      continue;
+    }
+    int b = a;
+    while (b < T && !visible[b]) ++b;
+    runs.emplace_back(a, b);
+    a = b;
+  }
+  return runs;
+}
+
+}  // namespace
+
 Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible) {
   const int T = static_cast<int>(visible.size());
   if (net.rows() != T || kept.rows() != T || net.cols() != kept.cols() || net.cols() % 3 != 0)
@@ -71,30 +92,47 @@ Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::Ma
     const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
     return rot::MatrixToQuat<double>(Mat3(Rk * Rn.transpose()));
   };
-  for (int a = 0; a < T;) {
-    if (visible[a]) {
-      ++a;
-      continue;
-    }
-    int b = a;
-    while (b < T && !visible[b]) ++b;  // invisible run [a, b)
+  for (const auto& [a, b] : InvisibleRuns(visible)) {
     const int L = a - 1, R = b < T ? b : -1;
-    if (L >= 0 || R >= 0) {
-      for (int j = 0; j < J; ++j) {
-        const Quat qL = L >= 0 ? delta(L, j) : delta(R, j);
-        const Quat qR = R >= 0 ? delta(R, j) : qL;
-        for (int t = a; t < b; ++t) {
-          const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : 0.0;
-          const Mat3 D = rot::QuatToMatrix<double>(rot::Slerp<double>(qL, qR, u));
-          const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
-          out.block<1, 3>(t, 3 * j) = rot::MatrixToAxisAngle<double>(Mat3(D * Rn)).transpose();
-        }
+    if (L < 0 && R < 0) continue;
+    for (int j = 0; j < J; ++j) {
+      const Quat qL = L >= 0 ? delta(L, j) : delta(R, j);
+      const Quat qR = R >= 0 ? delta(R, j) : qL;
+      for (int t = a; t < b; ++t) {
+        const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : 0.0;
+        const Mat3 D = rot::QuatToMatrix<double>(rot::Slerp<double>(qL, qR, u));
+        const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
+        out.block<1, 3>(t, 3 * j) = rot::MatrixToAxisAngle<double>(Mat3(D * Rn)).transpose();
       }
     }
-    a = b;
   }
   return out;
 }
+
+namespace {
+
+// Blends the forward pass into the (already un-reversed) reversed pass across every gap: the
+// reversed pass's weight rises linearly from 0 at the visible frame before the gap to 1 at the
+// one after it; a gap at the start takes the reversed pass, one at the end the forward pass.
+Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& bwd, const std::vector<bool>& visible) {
+  const int T = static_cast<int>(visible.size());
+  Eigen::MatrixXd out = fwd;
+  for (const auto& [a, b] : InvisibleRuns(visible)) {
+    const int L = a - 1, R = b < T ? b : -1;
+    for (int t = a; t < b; ++t) {
+      const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : (R >= 0 ? 1.0 : 0.0);
+      if (u == 0.0) continue;
+      for (int j = 0; j < kBodyJoints; ++j) {
+        const Quat qf = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(fwd.block<1, 3>(t, 3 * j).transpose()));
+        const Quat qb = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(bwd.block<1, 3>(t, 3 * j).transpose()));
+        out.block<1, 3>(t, 3 * j) = rot::MatrixToAxisAngle<double>(rot::QuatToMatrix<double>(rot::Slerp<double>(qf, qb, u))).transpose();
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
                     const InfillOptions& options) {
@@ -122,32 +160,8 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
     const std::vector<bool> rev_vis(visible.rbegin(), visible.rend());
     InfillResult bwd = Infill(infiller, rev_pose, rev_vis, one);
     result.windows_run = fwd.windows_run + bwd.windows_run;
-    const int J = kBodyJoints;
-    for (int i = 0; i < N; ++i) {
-      Eigen::MatrixXd out = fwd.samples[i];
-      const Eigen::MatrixXd b = bwd.samples[i].colwise().reverse();
-      for (int a = 0; a < T;) {
-        if (visible[a]) {
-          ++a;
-          continue;
-        }
-        int e = a;
-        while (e < T && !visible[e]) ++e;  // invisible run [a, e)
-        const int L = a - 1, R = e < T ? e : -1;
-        for (int t = a; t < e; ++t) {
-          const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : (L < 0 && R >= 0 ? 1.0 : 0.0);
-          if (u == 0.0) continue;
-          for (int j = 0; j < J; ++j) {
-            const Quat qf = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(out.block<1, 3>(t, 3 * j).transpose()));
-            const Quat qb = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(b.block<1, 3>(t, 3 * j).transpose()));
-            out.block<1, 3>(t, 3 * j) =
-                rot::MatrixToAxisAngle<double>(rot::QuatToMatrix<double>(rot::Slerp<double>(qf, qb, u))).transpose();
-          }
-        }
-        a = e;
-      }
-      result.samples.push_back(std::move(out));
-    }
+    for (int i = 0; i < N; ++i)
+      result.samples.push_back(BlendPasses(fwd.samples[i], bwd.samples[i].colwise().reverse(), visible));
     return result;
   }
 
