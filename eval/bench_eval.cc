@@ -10,6 +10,7 @@
 #include "eval/kinetic.h"
 #include "eval/metrics.h"
 #include "src/core/error.h"
+#include "src/core/mask.h"
 #include "src/core/npy.h"
 #include "src/core/rotation.h"
 #include "src/glamr/pipeline.h"
@@ -61,23 +62,6 @@ PointSeq Vertices(const BodyModel& body, const WorldMotion& m) {
 }
 
 PointSeq Slice(const PointSeq& s, int a, int b) { return PointSeq(s.begin() + a, s.begin() + b); }
-
-// Runs of `false` in v of at least min_len frames, as [begin, end).
-std::vector<std::pair<int, int>> FalseRuns(const std::vector<bool>& v, int min_len) {
-  std::vector<std::pair<int, int>> runs;
-  const int T = static_cast<int>(v.size());
-  for (int t = 0; t < T;) {
-    if (v[t]) {
-      ++t;
-      continue;
-    }
-    int e = t;
-    while (e < T && !v[e]) ++e;
-    if (e - t >= min_len) runs.emplace_back(t, e);
-    t = e;
-  }
-  return runs;
-}
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "src/core/error.h"
+#include "src/core/mask.h"
 #include "src/core/rotation.h"
 
 namespace glamr {
@@ -96,14 +97,8 @@ Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& pose_body, const std::vector<
   if (static_cast<int>(visible.size()) != T) throw MakeError("SlerpInfill: visible has ", visible.size(), " entries for ", T, " frames");
   Eigen::MatrixXd out = pose_body;
   const int joints = static_cast<int>(pose_body.cols() / 3);
-  int prev = -1;
-  for (int t = 0; t < T; ++t) {
-    if (visible[t]) {
-      prev = t;
-      continue;
-    }
-    int next = t;
-    while (next < T && !visible[next]) ++next;
+  for (const auto& [t, next] : FalseRuns(visible)) {
+    const int prev = t - 1;
     for (int u = t; u < next; ++u) {
       if (prev < 0 && next >= T) {
         out.row(u).setZero();
@@ -118,7 +113,6 @@ Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& pose_body, const std::vector<
         }
       }
     }
-    t = next - 1;
   }
   return out;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "src/core/error.h"
+#include "src/core/mask.h"
 #include "src/core/rotation.h"
 #include "src/nn/infiller_net.h"
 #include "src/nn/nn_common.h"
@@ -59,27 +60,6 @@ Infiller Infiller::Load(const std::string& path) {
   return inf;
 }
 
-namespace {
-
-// The runs [a, b) of invisible frames, in order.
-std::vector<std::pair<int, int>> InvisibleRuns(const std::vector<bool>& visible) {
-  std::vector<std::pair<int, int>> runs;
-  const int T = static_cast<int>(visible.size());
-  for (int a = 0; a < T;) {
-    if (visible[a]) {
-      ++a;
-      continue;
-    }
-    int b = a;
-    while (b < T && !visible[b]) ++b;
-    runs.emplace_back(a, b);
-    a = b;
-  }
-  return runs;
-}
-
-}  // namespace
-
 Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible) {
   const int T = static_cast<int>(visible.size());
   if (net.rows() != T || kept.rows() != T || net.cols() != kept.cols() || net.cols() % 3 != 0)
@@ -92,7 +72,7 @@ Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::Ma
     const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
     return rot::MatrixToQuat<double>(Mat3(Rk * Rn.transpose()));
   };
-  for (const auto& [a, b] : InvisibleRuns(visible)) {
+  for (const auto& [a, b] : FalseRuns(visible)) {
     const int L = a - 1, R = b < T ? b : -1;
     if (L < 0 && R < 0) continue;
     for (int j = 0; j < J; ++j) {
@@ -117,15 +97,15 @@ namespace {
 Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& bwd, const std::vector<bool>& visible) {
   const int T = static_cast<int>(visible.size());
   Eigen::MatrixXd out = fwd;
-  for (const auto& [a, b] : InvisibleRuns(visible)) {
+  for (const auto& [a, b] : FalseRuns(visible)) {
     const int L = a - 1, R = b < T ? b : -1;
     for (int t = a; t < b; ++t) {
       const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : (R >= 0 ? 1.0 : 0.0);
       if (u == 0.0) continue;
       for (int j = 0; j < kBodyJoints; ++j) {
-        const Quat qf = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(fwd.block<1, 3>(t, 3 * j).transpose()));
-        const Quat qb = rot::MatrixToQuat<double>(rot::AxisAngleToMatrix<double>(bwd.block<1, 3>(t, 3 * j).transpose()));
-        out.block<1, 3>(t, 3 * j) = rot::MatrixToAxisAngle<double>(rot::QuatToMatrix<double>(rot::Slerp<double>(qf, qb, u))).transpose();
+        const Quat qf = rot::AxisAngleToQuat<double>(fwd.block<1, 3>(t, 3 * j).transpose());
+        const Quat qb = rot::AxisAngleToQuat<double>(bwd.block<1, 3>(t, 3 * j).transpose());
+        out.block<1, 3>(t, 3 * j) = rot::QuatToAxisAngle<double>(rot::Slerp<double>(qf, qb, u)).transpose();
       }
     }
   }

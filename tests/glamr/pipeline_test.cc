@@ -28,13 +28,24 @@ std::string ErrorOf(const std::function<void()>& f) {
   return "";
 }
 
+// Writes the scene's estimates with every person visible except `person` over [from, to), as
+// `dir`/obs.npz, and loads them back.
+Observations ObsWithGap(const test::Scene& s, const std::string& dir, int person, int from, int to) {
+  std::vector<std::vector<bool>> vis(s.truth.size(), std::vector<bool>(s.T, true));
+  for (int t = from; t < to; ++t) vis[person][t] = false;
+  test::WriteObsNpz(s, dir + "/obs.npz", vis);
+  return LoadObservations(dir + "/obs.npz");
+}
+
+// Freshly initialised (untrained) networks, seeded.
+struct UntrainedNetworks {
+  nn::Infiller infiller{nn::InfillerConfig{}, 3};
+  nn::TrajPredictor predictor{nn::TrajPredConfig{}, 4};
+};
+
 TEST(Observations, LoadsTheBenchmarkFormat) {
   const test::Scene s = test::MakeScene({});
-  const std::string path = test::TempDir("obs") + "/obs.npz";
-  std::vector<std::vector<bool>> vis(1, std::vector<bool>(s.T, true));
-  for (int t = 20; t < 40; ++t) vis[0][t] = false;
-  test::WriteObsNpz(s, path, vis);
-  const Observations o = LoadObservations(path);
+  const Observations o = ObsWithGap(s, test::TempDir("obs"), 0, 20, 40);
   EXPECT_EQ(o.num_people, 1);
   EXPECT_EQ(o.num_frames, s.T);
   EXPECT_FALSE(o.visible[0][25]);
@@ -148,12 +159,10 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   so.cam_distance_m = 6;
   const test::Scene s = test::MakeScene(so);
   const std::string dir = test::TempDir("pipeline");
-  std::vector<std::vector<bool>> vis(2, std::vector<bool>(s.T, true));
-  for (int t = 20; t < 35; ++t) vis[1][t] = false;
-  test::WriteObsNpz(s, dir + "/obs.npz", vis);
-  const Observations obs = LoadObservations(dir + "/obs.npz");
-  const nn::Infiller infiller(nn::InfillerConfig{}, 3);
-  const nn::TrajPredictor predictor(nn::TrajPredConfig{}, 4);
+  const Observations obs = ObsWithGap(s, dir, 1, 20, 35);
+  const UntrainedNetworks nets;
+  const nn::Infiller& infiller = nets.infiller;
+  const nn::TrajPredictor& predictor = nets.predictor;
   PipelineConfig config;
   config.num_samples = 2;
   config.stage4.max_iterations = 10;
@@ -208,12 +217,10 @@ TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
   so.cam_speed_m_s = 0.5;
   const test::Scene s = test::MakeScene(so);
   const std::string dir = test::TempDir("pipeline-oracle");
-  std::vector<std::vector<bool>> vis(1, std::vector<bool>(s.T, true));
-  for (int t = 25; t < 45; ++t) vis[0][t] = false;
-  test::WriteObsNpz(s, dir + "/obs.npz", vis);
-  const Observations obs = LoadObservations(dir + "/obs.npz");
-  const nn::Infiller infiller(nn::InfillerConfig{}, 3);
-  const nn::TrajPredictor predictor(nn::TrajPredConfig{}, 4);
+  const Observations obs = ObsWithGap(s, dir, 0, 25, 45);
+  const UntrainedNetworks nets;
+  const nn::Infiller& infiller = nets.infiller;
+  const nn::TrajPredictor& predictor = nets.predictor;
   NpzMap gt;
   gt["trans"] = NdArray::FromMatrix<double>(s.truth[0].trans);
   gt["trans"].shape = {1, s.T, 3};
