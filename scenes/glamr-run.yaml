@@ -10,10 +10,11 @@ seed: 0
 prior_mean: true    # the main result uses the priors' means
 use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (static level camera, no E_reg)
 trajpred_candidates: 1  # >1: also Stage III samples, each through Stage IV; the lowest energy wins
+heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)
 cleanup:
   max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations
 stage4:
-  max_iterations: 30
+  max_iterations: 50
   num_threads: 1
   linear_solver: sparse_normal_cholesky   # or sparse_schur, iterative_schur, dense_qr
   optimize_cameras: true

@@ -40,6 +40,8 @@ void RunEval(const EvalArgs& a) {
   std::printf("%s\n%s", eval::TableToMarkdown(e.table1.RowsOf("overall")).c_str(),
               eval::TableToMarkdown(e.world.RowsOf("overall")).c_str());
   std::printf("\nwrote %s/table1.{md,csv,json}, world.{md,csv,json}, per_frame.json (per sequence and overall)\n", a.out.c_str());
+  if (WriteTrajectoryDiagnostics(req, a.out) > 0)
+    std::printf("wrote %s/diagnostics.{md,csv,json} (heading, speed and root error of each result's trajectories)\n", a.out.c_str());
 }
 
 }  // namespace

@@ -51,6 +51,17 @@ void RegisterTrainTrajpredCommands(CLI::App& app) {
   c->add_flag("--no-ego", a->no_ego, "Train the 'no ego' variant (direct global output, paper Table 4)");
   c->add_flag("--resume", a->o.resume, "Continue from OUT.ckpt when it exists");
   c->add_flag("--no-mirror", a->no_mirror, "No left-right mirroring augmentation");
+  c->add_flag("--visibility-input", a->o.config.visibility_input,
+              "Give the network the per-frame visibility of the body pose as a 70th input (needed by --infiller)");
+  c->add_option("--infiller", a->o.infiller,
+                "Also train on infilled input: seeded occlusions of every clip filled by this Stage II model (prior mean), as "
+                "glamr run feeds Stage III");
+  c->add_option("--occlusion-variants", a->o.occlusion_variants, "Infilled variants (occlusion masks) per clip")->capture_default_str();
+  c->add_option("--clean-fraction", a->o.clean_fraction, "Share of training windows that take the clean clip")->capture_default_str();
+  c->add_option("--gap-min", a->o.gap_min, "Shortest occlusion of the masks, frames")->capture_default_str();
+  c->add_option("--gap-max", a->o.gap_max, "Longest occlusion of the masks, frames")->capture_default_str();
+  c->add_option("--init-from", a->o.init_from,
+                "Start from this trajectory predictor's weights (same sizes; widened with a zero column for the visibility input)");
   c->add_option("--iterations", a->o.iterations, "Training iterations")->capture_default_str();
   c->add_option("--batch", a->o.batch, "Windows per iteration")->capture_default_str();
   c->add_option("--seq-len", a->o.seq_len, "Frames per training window")->capture_default_str();

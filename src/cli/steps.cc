@@ -7,9 +7,11 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "eval/pipeline_diag.h"
 #include "src/body/default_body.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
+#include "src/core/npy.h"
 #include "src/core/progress.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
@@ -169,6 +171,26 @@ void WriteEvaluation(const eval::BenchEvaluation& e, const std::string& out_dir)
   }
   j["sequences"] = seqs;
   AtomicWriteFile((fs::path(out_dir) / "per_frame.json").string(), j.dump(1) + "\n");
+}
+
+int WriteTrajectoryDiagnostics(const EvalRequest& req, const std::string& out_dir) {
+  const std::vector<std::string> seqs = eval::BenchmarkSequences(req.bench_dir);
+  const bool single = seqs.size() == 1;
+  std::vector<eval::TrajectoryDiagnostic> rows;
+  int n = 0;
+  for (const std::string& s : seqs) {
+    if (req.results.empty()) break;
+    const eval::SequenceTruth truth = eval::LoadSequenceTruth(s);
+    for (const auto& [name, dir] : req.results) {
+      const std::string p = ResultPath(dir, truth.name, single);
+      if (!ReadNpz(p).count("init_root_world")) continue;  // not a glamr run result
+      const std::vector<eval::TrajectoryDiagnostic> d = eval::DiagnoseTrajectories(truth, p, name);
+      rows.insert(rows.end(), d.begin(), d.end());
+      ++n;
+    }
+  }
+  if (n > 0) eval::WriteTable(eval::DiagnosticTable(rows), (fs::path(out_dir) / "diagnostics").string());
+  return n;
 }
 
 }  // namespace glamr::cli

@@ -58,4 +58,9 @@ void RenderResult(const RenderResultArgs& args);
 // Writes OUT/table1.{md,csv,json}, OUT/world.{md,csv,json} and OUT/per_frame.json.
 void WriteEvaluation(const eval::BenchEvaluation& e, const std::string& out_dir);
 
+// Per-sequence trajectory diagnostics (eval/pipeline_diag.h) of every result folder of the
+// request whose result.npz holds the initial trajectory, written as OUT_DIR/diagnostics.{md,csv,json}.
+// Returns the number of result files diagnosed (0: nothing written).
+int WriteTrajectoryDiagnostics(const EvalRequest& request, const std::string& out_dir);
+
 }  // namespace glamr::cli

@@ -151,6 +151,30 @@ struct EgoStepCost {
   }
 };
 
+// E_reg at frame t >= 1 with a fixed heading path (the authors' dheading mask): the step is
+// measured in the frame of the path's heading h_{t-1} plus the person's free yaw offset delta,
+//   (dx, dy) = R(-(h_{t-1} + delta)) (xy_t - xy_{t-1}), z_t, eta_t; no dphi residual.
+struct EgoStepPathCost {
+  EgoTarget target;
+  EgoWeights w;
+  double heading_prev;
+  template <class T> bool operator()(const T* delta, const T* p0, const T* q1, const T* p1, T* r) const {
+    using std::cos;
+    using std::sin;
+    T qp1[4], eta6[6];
+    RemoveBase(q1, qp1);
+    Eta6D(qp1, eta6);
+    const T h = T(heading_prev) + delta[0];
+    const T c0 = cos(h), s0 = sin(h);
+    const T ddx = p1[0] - p0[0], ddy = p1[1] - p0[1];
+    r[0] = T(w.dxy) * (c0 * ddx + s0 * ddy - T(target.psi[kEgoDxy]));
+    r[1] = T(w.dxy) * (-s0 * ddx + c0 * ddy - T(target.psi[kEgoDxy + 1]));
+    r[2] = T(w.z) * (p1[2] - T(target.psi[kEgoZ]));
+    for (int k = 0; k < 6; ++k) r[3 + k] = T(w.eta) * (eta6[k] - T(target.psi[kEgoEta + k]));
+    return true;
+  }
+};
+
 // Root-orientation smoothness: r = w Log(q_t * conj(q_{t-1})).
 struct RotSmoothCost {
   double w;
@@ -190,6 +214,93 @@ struct CamUpCost {
     r[1] = T(w) * y_world[1];
     r[2] = T(w) * (y_world[2] + T(1));
     return true;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Cameras stored relative to the anchor person (person 0): the variable is cam_from_anchor(t)
+// and cam_from_world(t) = cam_from_anchor(t) * anchor_from_world(t). Moving the anchor then
+// carries its camera along, so the camera-frame evidence does not resist a change of the
+// anchor's world trajectory; the optimum is the same, the valley the solver follows is straight
+// (docs/pipeline.md, "Camera parameterisation").
+
+// q_c = q_rel * conj(q_a), t_c = t_rel - R(q_c) p_a.
+template <class T> void CamFromAnchor(const T* q_rel, const T* t_rel, const T* q_a, const T* p_a, T* q_c, T* t_c) {
+  T cqa[4], rp[3];
+  Conj(q_a, cqa);
+  ceres::QuaternionProduct(q_rel, cqa, q_c);
+  ceres::UnitQuaternionRotatePoint(q_c, p_a, rp);
+  for (int k = 0; k < 3; ++k) t_c[k] = t_rel[k] - rp[k];
+}
+
+// The anchor's own camera-frame terms see only cam_from_anchor: its pose in the world cancels.
+struct AnchorKeypointCost {
+  KeypointCost c;
+  template <class T> bool operator()(const T* q_rel, const T* t_rel, T* r) const {
+    const T qi[4] = {T(1), T(0), T(0), T(0)}, pz[3] = {T(0), T(0), T(0)};
+    return c(q_rel, t_rel, qi, pz, r);
+  }
+};
+struct AnchorTrajOrientCost {
+  TrajOrientCost c;
+  template <class T> bool operator()(const T* q_rel, T* r) const {
+    const T qi[4] = {T(1), T(0), T(0), T(0)};
+    return c(q_rel, qi, r);
+  }
+};
+struct AnchorTrajTransCost {
+  TrajTransCost c;
+  template <class T> bool operator()(const T* q_rel, const T* t_rel, T* r) const {
+    const T pz[3] = {T(0), T(0), T(0)};
+    return c(q_rel, t_rel, pz, r);
+  }
+};
+// Another person's camera-frame terms through the anchor-relative camera.
+struct RelKeypointCost {
+  KeypointCost c;
+  template <class T>
+  bool operator()(const T* q_rel, const T* t_rel, const T* q_a, const T* p_a, const T* qr, const T* pr, T* r) const {
+    T qc[4], tc[3];
+    CamFromAnchor(q_rel, t_rel, q_a, p_a, qc, tc);
+    return c(qc, tc, qr, pr, r);
+  }
+};
+struct RelTrajOrientCost {
+  TrajOrientCost c;
+  template <class T> bool operator()(const T* q_rel, const T* q_a, const T* qr, T* r) const {
+    T cqa[4], qc[4];
+    Conj(q_a, cqa);
+    ceres::QuaternionProduct(q_rel, cqa, qc);
+    return c(qc, qr, r);
+  }
+};
+struct RelTrajTransCost {
+  TrajTransCost c;
+  template <class T> bool operator()(const T* q_rel, const T* t_rel, const T* q_a, const T* p_a, const T* pr, T* r) const {
+    T qc[4], tc[3];
+    CamFromAnchor(q_rel, t_rel, q_a, p_a, qc, tc);
+    return c(qc, tc, pr, r);
+  }
+};
+
+struct RelCamSmoothCost {
+  CamSmoothCost c;
+  template <class T>
+  bool operator()(const T* qr0, const T* tr0, const T* qa0, const T* pa0, const T* qr1, const T* tr1, const T* qa1, const T* pa1,
+                  T* r) const {
+    T q0[4], t0[3], q1[4], t1[3];
+    CamFromAnchor(qr0, tr0, qa0, pa0, q0, t0);
+    CamFromAnchor(qr1, tr1, qa1, pa1, q1, t1);
+    return c(q0, t0, q1, t1, r);
+  }
+};
+struct RelCamUpCost {
+  CamUpCost c;
+  template <class T> bool operator()(const T* q_rel, const T* q_a, T* r) const {
+    T cqa[4], qc[4];
+    Conj(q_a, cqa);
+    ceres::QuaternionProduct(q_rel, cqa, qc);
+    return c(qc, r);
   }
 };
 
@@ -371,7 +482,13 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
     if (p.keypoints_px.size() != 0) CheckRows(p.keypoints_px, T, 3 * kNumJoints, i, "keypoints_px");
     if (static_cast<int>(p.visible.size()) != T)
       throw MakeError("Stage IV input: people[", i, "].visible has ", p.visible.size(), " frames, expected ", T);
+    if (p.travel_heading.size() != 0 && p.travel_heading.size() != T)
+      throw MakeError("Stage IV input: people[", i, "].travel_heading has ", p.travel_heading.size(), " frames, expected ", T);
+    for (int t = 0; t < p.travel_heading.size(); ++t)
+      if (!std::isfinite(p.travel_heading(t)))
+        throw MakeError("Stage IV input: people[", i, "].travel_heading[", t, "] is not finite");
   }
+  const bool path0 = input.people[0].travel_heading.size() != 0;
   const GlobalOptWeights& W = options.weights;
   const double fs = W.scale_by_fps ? input.fps : 1.0;
 
@@ -384,8 +501,17 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
       for (int k = 0; k < 4; ++k) q_root[i][4 * t + k] = q(k);
       for (int k = 0; k < 3; ++k) p_root[i][3 * t + k] = input.people[i].init_root_world(t, k);
     }
+  // With relative cameras, q_cam / t_cam hold cam_from_anchor(t).
+  const bool rel = options.optimize_cameras && options.cameras_relative_to_anchor;
   for (int t = 0; t < T; ++t) {
-    const Eigen::Matrix4d& C = input.init_cam_from_world[t];
+    Eigen::Matrix4d C = input.init_cam_from_world[t];
+    C.topLeftCorner<3, 3>() = rot::ProjectToRotation<double>(C.topLeftCorner<3, 3>());
+    if (rel) {
+      Eigen::Matrix4d world_from_anchor = Eigen::Matrix4d::Identity();
+      world_from_anchor.topLeftCorner<3, 3>() = rot::AxisAngleToMatrix<double>(input.people[0].init_orient_world.row(t).transpose());
+      world_from_anchor.topRightCorner<3, 1>() = input.people[0].init_root_world.row(t).transpose();
+      C = C * world_from_anchor;
+    }
     const Quat q = rot::MatrixToQuat<double>(rot::ProjectToRotation<double>(C.topLeftCorner<3, 3>()));
     for (int k = 0; k < 4; ++k) q_cam[4 * t + k] = q(k);
     for (int k = 0; k < 3; ++k) t_cam[3 * t + k] = C(k, 3);
@@ -401,8 +527,16 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   for (int i = 0; i < P; ++i)
     for (int t = 0; t < T; ++t) {
       const bool gauge = i == 0 && t == 0;
-      problem.AddParameterBlock(&q_root[i][4 * t], 4, gauge ? static_cast<ceres::Manifold*>(&gauge_quat_manifold) : &quat_manifold);
+      problem.AddParameterBlock(&q_root[i][4 * t], 4,
+                                gauge && !path0 ? static_cast<ceres::Manifold*>(&gauge_quat_manifold) : &quat_manifold);
       problem.AddParameterBlock(&p_root[i][3 * t], 3, gauge ? &gauge_pos_manifold : nullptr);
+    }
+  // Yaw offsets of the fixed heading paths; person 0's is the gauge.
+  std::vector<double> delta(P, 0.0);
+  for (int i = 0; i < P; ++i)
+    if (input.people[i].travel_heading.size() != 0) {
+      problem.AddParameterBlock(&delta[i], 1);
+      if (i == 0) problem.SetParameterBlockConstant(&delta[i]);
     }
   for (int t = 0; t < T; ++t) {
     problem.AddParameterBlock(&q_cam[4 * t], 4, &quat_manifold);
@@ -430,6 +564,8 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
       double* tc = &t_cam[3 * t];
       double* qr = &q_root[i][4 * t];
       double* pr = &p_root[i][3 * t];
+      double* qa = &q_root[0][4 * t];
+      double* pa = &p_root[0][3 * t];
       if (W.kp2d > 0 && p.keypoints_px.size() != 0) {
         const Eigen::Matrix3d& K = input.K.size() == 1 ? input.K[0] : input.K[t];
         for (int j = 0; j < kNumJoints; ++j) {
@@ -439,8 +575,15 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
           for (int k = 0; k < 3; ++k) c.o[k] = offsets[i][t](j, k);
           c.fx = K(0, 0), c.fy = K(1, 1), c.cx = K(0, 2), c.cy = K(1, 2), c.skew = K(0, 1);
           c.u = p.keypoints_px(t, 3 * j), c.v = p.keypoints_px(t, 3 * j + 1);
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KeypointCost, 2, 4, 3, 4, 3>(new KeypointCost(c)),
-                                   &kp_loss, qc, tc, qr, pr);
+          if (!rel)
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KeypointCost, 2, 4, 3, 4, 3>(new KeypointCost(c)),
+                                     &kp_loss, qc, tc, qr, pr);
+          else if (i == 0)
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnchorKeypointCost, 2, 4, 3>(new AnchorKeypointCost{c}),
+                                     &kp_loss, qc, tc);
+          else
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelKeypointCost, 2, 4, 3, 4, 3, 4, 3>(new RelKeypointCost{c}),
+                                     &kp_loss, qc, tc, qa, pa, qr, pr);
         }
       }
       if (W.traj_orient > 0) {
@@ -448,14 +591,28 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
         const Quat qe = rot::AxisAngleToQuat<double>(p.est_orient_cam.row(t).transpose());
         for (int k = 0; k < 4; ++k) c.q_est[k] = qe(k);
         c.w = std::sqrt(W.traj_orient / NT);
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TrajOrientCost, 3, 4, 4>(new TrajOrientCost(c)), nullptr, qc, qr);
+        if (!rel)
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TrajOrientCost, 3, 4, 4>(new TrajOrientCost(c)), nullptr, qc, qr);
+        else if (i == 0)
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnchorTrajOrientCost, 3, 4>(new AnchorTrajOrientCost{c}), nullptr,
+                                   qc);
+        else
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelTrajOrientCost, 3, 4, 4, 4>(new RelTrajOrientCost{c}), nullptr,
+                                   qc, qa, qr);
       }
       if (W.traj_trans > 0) {
         TrajTransCost c;
         for (int k = 0; k < 3; ++k) c.p_est[k] = p.est_root_cam(t, k);
         c.w = std::sqrt(W.traj_trans / NT);
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TrajTransCost, 3, 4, 3, 3>(new TrajTransCost(c)), nullptr, qc,
-                                 tc, pr);
+        if (!rel)
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TrajTransCost, 3, 4, 3, 3>(new TrajTransCost(c)), nullptr, qc,
+                                   tc, pr);
+        else if (i == 0)
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnchorTrajTransCost, 3, 4, 3>(new AnchorTrajTransCost{c}),
+                                   nullptr, qc, tc);
+        else
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelTrajTransCost, 3, 4, 3, 4, 3, 3>(new RelTrajTransCost{c}),
+                                   nullptr, qc, tc, qa, pa, pr);
       }
     }
   }
@@ -481,6 +638,10 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
       if (t == 0) {
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EgoFirstCost, 7, 4, 3>(new EgoFirstCost{target, ew}), nullptr,
                                  &q_root[i][0], &p_root[i][0]);
+      } else if (input.people[i].travel_heading.size() != 0) {
+        EgoStepPathCost c{target, ew, input.people[i].travel_heading(t - 1)};
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EgoStepPathCost, 9, 1, 3, 4, 3>(new EgoStepPathCost(c)), nullptr,
+                                 &delta[i], &p_root[i][3 * (t - 1)], &q_root[i][4 * t], &p_root[i][3 * t]);
       } else {
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EgoStepCost, 11, 4, 3, 4, 3>(new EgoStepCost{target, ew}),
                                  nullptr, &q_root[i][4 * (t - 1)], &p_root[i][3 * (t - 1)], &q_root[i][4 * t],
@@ -502,14 +663,26 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   if (options.optimize_cameras) {
     if ((W.cam_rot_smooth > 0 || W.cam_centre_smooth > 0) && T > 1) {
       CamSmoothCost c{std::sqrt(W.cam_rot_smooth / (T - 1.0)) * fs, std::sqrt(W.cam_centre_smooth / (T - 1.0)) * fs};
-      for (int t = 1; t < T; ++t)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CamSmoothCost, 6, 4, 3, 4, 3>(new CamSmoothCost(c)), nullptr,
-                                 &q_cam[4 * (t - 1)], &t_cam[3 * (t - 1)], &q_cam[4 * t], &t_cam[3 * t]);
+      for (int t = 1; t < T; ++t) {
+        if (rel)
+          problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<RelCamSmoothCost, 6, 4, 3, 4, 3, 4, 3, 4, 3>(new RelCamSmoothCost{c}), nullptr,
+              &q_cam[4 * (t - 1)], &t_cam[3 * (t - 1)], &q_root[0][4 * (t - 1)], &p_root[0][3 * (t - 1)], &q_cam[4 * t],
+              &t_cam[3 * t], &q_root[0][4 * t], &p_root[0][3 * t]);
+        else
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CamSmoothCost, 6, 4, 3, 4, 3>(new CamSmoothCost(c)), nullptr,
+                                   &q_cam[4 * (t - 1)], &t_cam[3 * (t - 1)], &q_cam[4 * t], &t_cam[3 * t]);
+      }
     }
     if (W.cam_up > 0) {
       const double w = std::sqrt(W.cam_up / (2.0 * T));
-      for (int t = 0; t < T; ++t)
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CamUpCost, 3, 4>(new CamUpCost{w}), nullptr, &q_cam[4 * t]);
+      for (int t = 0; t < T; ++t) {
+        if (rel)
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelCamUpCost, 3, 4, 4>(new RelCamUpCost{CamUpCost{w}}), nullptr,
+                                   &q_cam[4 * t], &q_root[0][4 * t]);
+        else
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CamUpCost, 3, 4>(new CamUpCost{w}), nullptr, &q_cam[4 * t]);
+      }
     }
   } else {
     for (int t = 0; t < T; ++t) {
@@ -567,10 +740,17 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   }
   out.cam_from_world.resize(T);
   for (int t = 0; t < T; ++t) {
-    const Quat q(q_cam[4 * t], q_cam[4 * t + 1], q_cam[4 * t + 2], q_cam[4 * t + 3]);
+    double qc[4], tc[3];
+    if (rel) {
+      CamFromAnchor(&q_cam[4 * t], &t_cam[3 * t], &q_root[0][4 * t], &p_root[0][3 * t], qc, tc);
+    } else {
+      for (int k = 0; k < 4; ++k) qc[k] = q_cam[4 * t + k];
+      for (int k = 0; k < 3; ++k) tc[k] = t_cam[3 * t + k];
+    }
+    const Quat q(qc[0], qc[1], qc[2], qc[3]);
     Eigen::Matrix4d C = Eigen::Matrix4d::Identity();
-    C.topLeftCorner<3, 3>() = rot::QuatToMatrix<double>(q);
-    for (int k = 0; k < 3; ++k) C(k, 3) = t_cam[3 * t + k];
+    C.topLeftCorner<3, 3>() = rot::QuatToMatrix<double>(rot::QuatNormalize<double>(q));
+    for (int k = 0; k < 3; ++k) C(k, 3) = tc[k];
     out.cam_from_world[t] = C;
   }
   out.initial_cost = summary.initial_cost;

@@ -21,7 +21,9 @@
 //
 // Gauge: the energy is invariant to moving the whole scene in world xy and turning it about
 // world z. Person 0's frame-0 x, y (a subset manifold) and world yaw (an orientation manifold
-// without the world-z direction) are held at their initial values.
+// without the world-z direction) are held at their initial values. With a fixed heading path
+// (GlobalOptPerson::travel_heading) person 0's path fixes the yaw instead and its frame-0
+// orientation is free.
 #pragma once
 
 #include <Eigen/Core>
@@ -55,11 +57,17 @@ struct GlobalOptWeights {
 
 struct GlobalOptOptions {
   GlobalOptWeights weights;
-  int max_iterations = 30;
+  int max_iterations = 50;  // 3000 frames of exact input converge in 35 (build/bench/pipeline_bench)
   int num_threads = 1;
   // "sparse_normal_cholesky", "sparse_schur", "iterative_schur" or "dense_qr" (tiny problems).
   std::string linear_solver = "sparse_normal_cholesky";
   bool optimize_cameras = true;  // false: cameras held at their initial values
+  // Optimise each camera as cam_from_anchor (relative to person 0's pose in that frame) instead
+  // of cam_from_world: the same energy and optimum, but the solver can move the anchor's world
+  // trajectory without fighting the camera-frame evidence (on 1000 frames of exact input the
+  // world-parameterised solve stops 10 m from the truth; docs/pipeline.md). Only with
+  // optimize_cameras.
+  bool cameras_relative_to_anchor = true;
   bool verbose = false;          // print Ceres' per-iteration log
 };
 
@@ -74,6 +82,13 @@ struct GlobalOptPerson {
   Eigen::MatrixXd est_root_cam;       // T x 3 estimated camera-frame pelvis position
   Eigen::MatrixXd est_orient_cam;     // T x 3 estimated camera-frame root orientation (axis-angle)
   Eigen::MatrixXd keypoints_px;       // T x 72: x, y, confidence of the 24 joints (rows may be empty: T x 0 = none)
+  // Optional fixed heading path (T radians; empty = off). When set, E_reg's steps (dx, dy) are
+  // measured in the frame of travel_heading[t-1] + delta (delta one free yaw per person; the
+  // first person's is held, it fixes the gauge) instead of the root orientation's own heading,
+  // and the dphi residual is dropped: the body's heading is then free per frame, held by E_traj
+  // where the person is seen and by root_smooth across occlusions. This is the authors'
+  // dheading mask with a per-frame world heading offset (docs/pipeline.md).
+  Eigen::VectorXd travel_heading;
 };
 
 struct GlobalOptInput {

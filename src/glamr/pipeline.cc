@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "src/core/config.h"
+#include "src/core/mask.h"
 #include "src/core/error.h"
 #include "src/core/npy.h"
 #include "src/core/rotation.h"
@@ -56,7 +57,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   if (!root || root.IsNull()) return c;
   CheckYamlKeys(root,
                 {"models", "samples", "seed", "prior_mean", "use_trajpred", "trajpred_candidates", "oracle_trajectory",
-                 "cleanup", "stage4"},
+                 "heading_from_estimates", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
@@ -70,6 +71,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.use_trajpred = YamlGet<bool>(root, "use_trajpred", c.use_trajpred, path, "");
   c.trajpred_candidates = YamlGet<int>(root, "trajpred_candidates", c.trajpred_candidates, path, "");
   c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
+  c.heading_from_estimates = YamlGet<bool>(root, "heading_from_estimates", c.heading_from_estimates, path, "");
   if (c.trajpred_candidates < 1)
     throw MakeError(YamlWhere(path, root["trajpred_candidates"], "trajpred_candidates"), ": must be >= 1");
   if (const YAML::Node cl = root["cleanup"]) {
@@ -163,6 +165,58 @@ std::vector<Eigen::Matrix4d> InitialCameras(const Eigen::MatrixXd& root_world, c
   return cams;
 }
 
+Eigen::MatrixXd InterpolateOrientationSeparateHeading(const Eigen::MatrixXd& orient_world, const std::vector<bool>& visible) {
+  const int T = static_cast<int>(visible.size());
+  if (orient_world.rows() != T || orient_world.cols() != 3)
+    throw MakeError("InterpolateOrientationSeparateHeading: orientations are ", orient_world.rows(), " x ", orient_world.cols(),
+                    ", expected ", T, " x 3");
+  const Quat cb = rot::QuatConj<double>(BaseOrientation());
+  std::vector<double> phi(T, 0.0);
+  std::vector<Quat> eta(T);
+  bool any = false;
+  for (int t = 0; t < T; ++t) {
+    if (!visible[t]) continue;
+    any = true;
+    const Quat qp = rot::QuatMul<double>(rot::AxisAngleToQuat<double>(orient_world.row(t).transpose()), cb);
+    phi[t] = rot::HeadingAngle<double>(qp);
+    eta[t] = rot::RemoveHeading<double>(qp);
+  }
+  if (!any) throw Error("InterpolateOrientationSeparateHeading: no visible frame");
+  Eigen::MatrixXd out = orient_world;
+  auto compose = [&](double h, const Quat& e) {
+    return rot::QuatToAxisAngle<double>(rot::QuatMul<double>(rot::QuatMul<double>(rot::QuatFromHeading<double>(h), e), BaseOrientation()));
+  };
+  for (const auto& [a, b] : FalseRuns(visible)) {  // gap [a, b)
+    const int l = a - 1, r = b;
+    for (int t = a; t < b; ++t) {
+      if (l < 0) {
+        out.row(t) = orient_world.row(r);
+      } else if (r >= T) {
+        out.row(t) = orient_world.row(l);
+      } else {
+        const double u = double(t - l) / (r - l);
+        const double h = phi[l] + u * rot::WrapAngle<double>(phi[r] - phi[l]);
+        out.row(t) = compose(h, rot::Slerp<double>(eta[l], eta[r], u)).transpose();
+      }
+    }
+  }
+  return out;
+}
+
+Eigen::MatrixXd EgoWithEstimatedHeading(const Eigen::MatrixXd& ego, const Eigen::Matrix4d& static_cam_from_world,
+                                        const Eigen::MatrixXd& est_root_cam, const Eigen::MatrixXd& est_orient_cam,
+                                        const std::vector<bool>& visible) {
+  const int T = static_cast<int>(visible.size());
+  if (ego.rows() != T || ego.cols() != kEgoDim)
+    throw MakeError("EgoWithEstimatedHeading: ego is ", ego.rows(), " x ", ego.cols(), ", expected ", T, " x ", kEgoDim);
+  Eigen::MatrixXd p, q;
+  StaticCameraTrajectory(static_cam_from_world, est_root_cam, est_orient_cam, visible, false, &p, &q);
+  const Eigen::MatrixXd cam_ego = GlobalToEgo(p, InterpolateOrientationSeparateHeading(q, visible));
+  Eigen::MatrixXd out = ego;
+  out.middleCols<2>(kEgoDphi) = cam_ego.middleCols<2>(kEgoDphi);
+  return out;
+}
+
 void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_target, Eigen::MatrixXd* root_world,
                      Eigen::MatrixXd* orient_world) {
   const double yaw = heading_target - RootHeading(rot::AxisAngleToQuat<double>(orient_world->row(f).transpose()));
@@ -254,11 +308,13 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
       nn::TrajPredictOptions to;
       to.prior_mean = config.prior_mean;
       to.seed = config.seed + 1000 * static_cast<uint64_t>(i);
+      to.visible = res.people[i].visible_used;
       cand[0][i] = nn::PredictTrajectory(predictor, res.people[i].pose_body, to).at(0);
       if (K > 1) {
         nn::TrajPredictOptions so;
         so.num_samples = K - 1;
         so.seed = config.seed + 1000 * static_cast<uint64_t>(i) + 500;
+        so.visible = res.people[i].visible_used;
         const std::vector<nn::TrajSample> samples = nn::PredictTrajectory(predictor, res.people[i].pose_body, so);
         for (int k = 1; k < K; ++k) cand[k][i] = samples.at(k - 1);
       }
@@ -290,6 +346,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   for (int i = 0; i < P; ++i)
     if (i != anchor) order.push_back(i);
 
+  const bool heading_from_estimates = config.heading_from_estimates && config.use_trajpred && config.oracle_trajectory.empty();
   double t_cam = 0, t_opt = 0;
   int chosen = -1;
   GlobalOptResult best_opt;
@@ -298,9 +355,21 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   for (int k = 0; k < K; ++k) {
     // Cameras from the anchor person, then everyone else placed where the cameras see them.
     auto tc = Clock::now();
-    std::vector<Eigen::MatrixXd> init_root(P), init_orient(P);
-    for (int i = 0; i < P; ++i) init_root[i] = cand[k][i].trans, init_orient[i] = cand[k][i].root_orient;
+    std::vector<Eigen::MatrixXd> init_root(P), init_orient(P), ego(P);
+    for (int i = 0; i < P; ++i) init_root[i] = cand[k][i].trans, init_orient[i] = cand[k][i].root_orient, ego[i] = cand[k][i].ego;
     const PersonResult& a = res.people[anchor];
+    if (heading_from_estimates) {
+      // The authors' order: a static camera from the anchor's first visible frame, every
+      // person's heading from the estimates seen through it; the per-frame cameras follow.
+      const int t0 = static_cast<int>(std::find(a.visible_used.begin(), a.visible_used.end(), true) - a.visible_used.begin());
+      const Eigen::Matrix4d C0 =
+          CameraFromPersonPose(init_root[anchor].row(t0).transpose(), init_orient[anchor].row(t0).transpose(),
+                               obs.est_root_cam[anchor].row(t0).transpose(), obs.est_orient_cam[anchor].row(t0).transpose());
+      for (int i = 0; i < P; ++i) {
+        ego[i] = EgoWithEstimatedHeading(ego[i], C0, obs.est_root_cam[i], obs.est_orient_cam[i], res.people[i].visible_used);
+        EgoToGlobal(ego[i], &init_root[i], &init_orient[i]);
+      }
+    }
     std::vector<Eigen::Matrix4d> init_cams =
         config.use_trajpred ? InitialCameras(init_root[anchor], init_orient[anchor], obs.est_root_cam[anchor],
                                              obs.est_orient_cam[anchor], a.visible_used)
@@ -334,7 +403,12 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
       gp.betas = pr.betas;
       gp.init_root_world = init_root[i];
       gp.init_orient_world = init_orient[i];
-      gp.ego_pred = cand[k][i].ego;
+      gp.ego_pred = ego[i];
+      if (heading_from_estimates) {
+        gp.travel_heading.resize(T);
+        for (int t = 0; t < T; ++t)
+          gp.travel_heading(t) = RootHeading(rot::AxisAngleToQuat<double>(init_orient[i].row(t).transpose()));
+      }
       gp.visible = pr.visible_used;
       gp.est_root_cam = obs.est_root_cam[i];
       gp.est_orient_cam = obs.est_orient_cam[i];

@@ -36,6 +36,12 @@ struct PipelineConfig {
   // P x T x 3) whose true trajectories replace the predictor's in the initialisation and in
   // E_reg, bounding what a perfect predictor would give. Empty: the predictor.
   std::string oracle_trajectory;
+  // Heading initialised as the authors do (docs/pipeline.md, step 4): a static camera from the
+  // anchor's first visible frame; every person's heading replaced on all frames by the
+  // estimator's seen through it (interpolated over occlusions); cameras then set per frame from
+  // that trajectory; in Stage IV the heading path is held for the steps and each person gets a
+  // free yaw (GlobalOptPerson::travel_heading). false: Stage III's own heading, as before.
+  bool heading_from_estimates = true;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   GlobalOptOptions stage4;
 };
@@ -101,6 +107,21 @@ Eigen::Matrix4d LevelStaticCamera(const BodyModel& body, const Eigen::MatrixXd& 
 void StaticCameraTrajectory(const Eigen::Matrix4d& cam_from_world, const Eigen::MatrixXd& est_root_cam,
                             const Eigen::MatrixXd& est_orient_cam, const std::vector<bool>& visible, bool hold_last,
                             Eigen::MatrixXd* root_world, Eigen::MatrixXd* orient_world);
+
+// Root orientations (T x 3 axis-angle, base included) given on the visible frames, filled in
+// between: the heading is interpolated linearly (unwrapped, the shorter way round) and the rest
+// (tilt, eta) by slerp, held before the first and after the last visible frame; visible rows
+// are returned unchanged. Throws when no frame is visible.
+Eigen::MatrixXd InterpolateOrientationSeparateHeading(const Eigen::MatrixXd& orient_world, const std::vector<bool>& visible);
+
+// The authors' heading initialisation (init_traj_heading_from_cam) for one person: the heading
+// slots of `ego` (frame 0's absolute heading and every dphi) are replaced by those of the
+// person's camera-frame estimates seen through the static camera `static_cam_from_world`
+// (orientations interpolated with InterpolateOrientationSeparateHeading). Returns the new ego
+// trajectory; its steps, height and tilt are ego's.
+Eigen::MatrixXd EgoWithEstimatedHeading(const Eigen::MatrixXd& ego, const Eigen::Matrix4d& static_cam_from_world,
+                                        const Eigen::MatrixXd& est_root_cam, const Eigen::MatrixXd& est_orient_cam,
+                                        const std::vector<bool>& visible);
 
 // World joints (T x 72) of a trajectory with body pose and per-frame shape (FK).
 Eigen::MatrixXd WorldJoints(const BodyModel& body, const Eigen::MatrixXd& root_world, const Eigen::MatrixXd& orient_world,

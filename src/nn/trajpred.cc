@@ -46,7 +46,7 @@ void OutputMap(bool ego, std::vector<float>* scale, std::vector<float>* offset) 
 TrajPredNetImpl::TrajPredNetImpl(const TrajPredConfig& c) : config_(c) {
   namespace F = torch::nn;
   const int D = c.output_dim(), H2 = 2 * c.lstm_hidden;
-  context_mlp_ = register_module("context_mlp", F::Sequential(F::Linear(kTrajFeatureDim, c.mlp_hidden1), F::ReLU(),
+  context_mlp_ = register_module("context_mlp", F::Sequential(F::Linear(c.input_dim(), c.mlp_hidden1), F::ReLU(),
                                                               F::Linear(c.mlp_hidden1, c.mlp_hidden2), F::ReLU()));
   context_lstm_ = register_module("context_lstm", BiLstm(c.mlp_hidden2, c.lstm_hidden, c.lstm_layers));
   posterior_mlp_ = register_module("posterior_mlp", F::Sequential(F::Linear(H2 + D, c.posterior_hidden), F::ReLU()));
@@ -158,7 +158,9 @@ std::string TrajPredConfigToJson(const TrajPredConfig& c) {
                             {"latent", c.latent},
                             {"dec_hidden1", c.dec_hidden1},
                             {"dec_hidden2", c.dec_hidden2}};
-  return j.dump();
+  nlohmann::json out = j;
+  if (c.visibility_input) out["visibility_input"] = true;  // absent when off: older checkpoints read the same
+  return out.dump();
 }
 
 TrajPredConfig TrajPredConfigFromJson(const std::string& text, const std::string& where) {
@@ -175,6 +177,11 @@ TrajPredConfig TrajPredConfigFromJson(const std::string& text, const std::string
     if (k == "ego") {
       if (!it->is_boolean()) throw MakeError(where, ": config field 'ego' must be true or false");
       c.ego = it->get<bool>();
+      continue;
+    }
+    if (k == "visibility_input") {
+      if (!it->is_boolean()) throw MakeError(where, ": config field 'visibility_input' must be true or false");
+      c.visibility_input = it->get<bool>();
       continue;
     }
     int* dst = k == "mlp_hidden1" ? &c.mlp_hidden1
@@ -256,12 +263,21 @@ Eigen::MatrixXd TrajInputFeatures(const Eigen::MatrixXd& pose_body) {
 
 std::vector<TrajSample> PredictTrajectoryFromFeatures(const TrajPredictor& predictor, const Eigen::MatrixXd& features,
                                                       const TrajPredictOptions& options) {
-  if (features.cols() != kTrajFeatureDim)
-    throw MakeError("PredictTrajectory: features have ", features.cols(), " columns, expected ", kTrajFeatureDim);
+  const TrajPredConfig& c = predictor.config();
+  if (features.cols() != kTrajFeatureDim && features.cols() != c.input_dim())
+    throw MakeError("PredictTrajectory: features have ", features.cols(), " columns, expected ", kTrajFeatureDim,
+                    c.visibility_input ? " (or 70 with the visibility column)" : "");
   if (features.rows() < 1) throw MakeError("PredictTrajectory: the motion has no frames");
+  if (c.visibility_input && features.cols() == kTrajFeatureDim) {
+    if (!options.visible.empty() && static_cast<Eigen::Index>(options.visible.size()) != features.rows())
+      throw MakeError("PredictTrajectory: visibility has ", options.visible.size(), " frames, the motion ", features.rows());
+    Eigen::MatrixXd f(features.rows(), c.input_dim());
+    f.leftCols(kTrajFeatureDim) = features;
+    for (Eigen::Index t = 0; t < features.rows(); ++t) f(t, kTrajFeatureDim) = options.visible.empty() || options.visible[t] ? 1.0 : 0.0;
+    return PredictTrajectoryFromFeatures(predictor, f, options);
+  }
   if (!options.prior_mean && options.num_samples < 1)
     throw MakeError("PredictTrajectory: num_samples ", options.num_samples, " must be at least 1");
-  const TrajPredConfig& c = predictor.config();
   const int N = options.prior_mean ? 1 : options.num_samples;
   const int64_t T = features.rows();
   TrajPredNet& net = predictor.impl().net;

@@ -30,6 +30,11 @@ struct TrajPredConfig {
   int posterior_hidden = 128;                // per-frame MLP of q(z | psi, C), then one BiLSTM layer
   int latent = 32;
   int dec_hidden1 = 256, dec_hidden2 = 128;  // per-frame decoder MLP on [z, context]
+  // A 70th input per frame: 1 where the body pose was seen, 0 where Stage II infilled it, so
+  // that the network can carry speed and direction across gaps from the visible stretches.
+  bool visibility_input = false;
+
+  int input_dim() const { return visibility_input ? 70 : 69; }
 
   int output_dim() const { return ego ? 11 : 9; }
 };
@@ -70,6 +75,9 @@ struct TrajPredictOptions {
   uint64_t seed = 0;
   // Where the trajectory starts: frame 0's xy (metres) and heading (radians, 0 faces +x).
   double start_x = 0, start_y = 0, start_heading = 0;
+  // Per-frame visibility of the body pose (T; empty = every frame seen). Used only by a
+  // predictor with config().visibility_input; ignored by the others.
+  std::vector<bool> visible;
 };
 
 struct TrajSample {
@@ -82,7 +90,9 @@ struct TrajSample {
 // in options.seed. Throws on a wrong column count or num_samples < 1.
 std::vector<TrajSample> PredictTrajectory(const TrajPredictor& predictor, const Eigen::MatrixXd& pose_body,
                                           const TrajPredictOptions& options = {});
-// The same from precomputed TrajInputFeatures (T x 69).
+// The same from precomputed TrajInputFeatures (T x 69; or T x 70 with the visibility column
+// already appended, for a predictor with visibility_input, in which case options.visible is
+// not used).
 std::vector<TrajSample> PredictTrajectoryFromFeatures(const TrajPredictor& predictor, const Eigen::MatrixXd& features,
                                                       const TrajPredictOptions& options = {});
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -21,6 +22,7 @@
 #include "src/motion/mirror.h"
 #include "src/nn/nn_common.h"
 #include "src/nn/nn_common_torch.h"
+#include "src/nn/infiller.h"
 #include "src/nn/trajpred_net.h"
 
 namespace glamr::nn {
@@ -31,15 +33,43 @@ constexpr const char* kCsvHeader = "iteration,lr,loss,trans,rot,kl,dphi,val_loss
 
 struct ClipData {
   std::string name;
-  Eigen::MatrixXd features;  // T x 69
+  // Network inputs: [0] the clean clip, [1..] infilled variants; T x input_dim each.
+  std::vector<Eigen::MatrixXd> inputs;
   Eigen::MatrixXd trans;     // T x 3
   Eigen::MatrixXd quat;      // T x 4
+  int rows() const { return static_cast<int>(trans.rows()); }
 };
 
-ClipData PrepareClip(const MotionClip& c) {
+// Inputs of a body motion: features, plus the visibility column when the network takes it.
+Eigen::MatrixXd NetInput(const Eigen::MatrixXd& pose_body, const std::vector<bool>* visible, bool with_visibility) {
+  const Eigen::MatrixXd f = TrajInputFeatures(pose_body);
+  if (!with_visibility) return f;
+  Eigen::MatrixXd x(f.rows(), f.cols() + 1);
+  x.leftCols(f.cols()) = f;
+  for (Eigen::Index t = 0; t < f.rows(); ++t) x(t, f.cols()) = !visible || (*visible)[t] ? 1.0 : 0.0;
+  return x;
+}
+
+struct InfillSetup {
+  const Infiller* infiller = nullptr;
+  int variants = 0;
+  const TrajTrainOptions* o = nullptr;
+};
+
+ClipData PrepareClip(const MotionClip& c, const InfillSetup& inf, uint64_t clip_seed) {
   ClipData d;
   d.name = c.name;
-  d.features = TrajInputFeatures(c.pose_body);
+  const bool vis = inf.o->config.visibility_input;
+  d.inputs.push_back(NetInput(c.pose_body, nullptr, vis));
+  for (int k = 0; k < inf.variants; ++k) {
+    const TrajTrainOptions& o = *inf.o;
+    const std::vector<bool> mask =
+        RandomOcclusionMask(c.num_frames(), o.gap_min, o.gap_max, o.visible_min, o.visible_max, clip_seed * 131 + k);
+    InfillOptions io;
+    io.prior_mean = true;
+    const Eigen::MatrixXd pose = Infill(*inf.infiller, c.pose_body, mask, io).samples.at(0);
+    d.inputs.push_back(NetInput(pose, &mask, vis));
+  }
   d.trans = c.trans;
   d.quat.resize(c.num_frames(), 4);
   for (int t = 0; t < c.num_frames(); ++t) d.quat.row(t) = rot::AxisAngleToQuat<double>(c.root_orient.row(t).transpose()).transpose();
@@ -47,18 +77,28 @@ ClipData PrepareClip(const MotionClip& c) {
 }
 
 // Clips of at least min_frames; with mirror, each is followed by its left-right mirror.
-std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min_frames, bool mirror) {
+std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min_frames, bool mirror, const InfillSetup& inf,
+                                   uint64_t seed, const char* what) {
   std::vector<ClipData> out;
+  int n = 0;
   for (const MotionClip& c : clips) {
     if (std::abs(c.fps - 30.0) > 1e-6) throw MakeError("train trajpred: clip '", c.name, "' is at ", c.fps, " fps, expected 30");
     if (c.num_frames() < min_frames) continue;
     if (c.pose_body.rows() != c.num_frames() || c.pose_body.cols() != 69 || c.root_orient.rows() != c.num_frames())
       throw MakeError("train trajpred: clip '", c.name, "' has inconsistent trans/root_orient/pose_body sizes");
-    out.push_back(PrepareClip(c));
-    if (mirror) out.push_back(PrepareClip(MirrorClip(c)));
+    out.push_back(PrepareClip(c, inf, seed + 2 * n));
+    if (mirror) out.push_back(PrepareClip(MirrorClip(c), inf, seed + 2 * n + 1));
+    ++n;
+    if (inf.variants > 0 && !inf.o->quiet && n % 100 == 0)
+      std::fprintf(stderr, "train trajpred: infilled %d %s clips\n", n, what);
   }
   return out;
 }
+
+// A training or validation window: clip, first frame, input variant.
+struct Window {
+  int clip, start, variant;
+};
 
 struct Batch {
   torch::Tensor features;  // (B, L, 69)
@@ -90,21 +130,22 @@ void WindowTargets(const ClipData& c, int start, int L, bool ego, Eigen::MatrixX
   }
 }
 
-Batch MakeBatch(const std::vector<ClipData>& clips, const std::vector<std::pair<int, int>>& windows, int L, bool ego) {
+Batch MakeBatch(const std::vector<ClipData>& clips, const std::vector<Window>& windows, int L, const TrajPredConfig& config) {
+  const bool ego = config.ego;
   const int B = static_cast<int>(windows.size());
-  const int D = ego ? 11 : 9;
-  Eigen::MatrixXd feat(B * L, kTrajFeatureDim), target(B * L, D), tr(B * L, 3), rot9(B * L, 9);
+  const int D = ego ? 11 : 9, F = config.input_dim();
+  Eigen::MatrixXd feat(B * L, F), target(B * L, D), tr(B * L, 3), rot9(B * L, 9);
   for (int b = 0; b < B; ++b) {
-    const ClipData& c = clips[windows[b].first];
+    const ClipData& c = clips[windows[b].clip];
     Eigen::MatrixXd tg, gt, r9;
-    WindowTargets(c, windows[b].second, L, ego, &tg, &gt, &r9);
-    feat.middleRows(b * L, L) = c.features.middleRows(windows[b].second, L);
+    WindowTargets(c, windows[b].start, L, ego, &tg, &gt, &r9);
+    feat.middleRows(b * L, L) = c.inputs.at(windows[b].variant).middleRows(windows[b].start, L);
     target.middleRows(b * L, L) = tg;
     tr.middleRows(b * L, L) = gt;
     rot9.middleRows(b * L, L) = r9;
   }
   Batch batch;
-  batch.features = ToTensor(feat).view({B, L, kTrajFeatureDim});
+  batch.features = ToTensor(feat).view({B, L, F});
   batch.target = ToTensor(target).view({B, L, D});
   batch.gt_trans = ToTensor(tr).view({B, L, 3});
   batch.gt_rot = ToTensor(rot9).view({B, L, 3, 3});
@@ -112,18 +153,23 @@ Batch MakeBatch(const std::vector<ClipData>& clips, const std::vector<std::pair<
 }
 
 // Random windows, each clip weighted by its number of window starts; deterministic in the seed.
-std::vector<std::pair<int, int>> SampleWindows(const std::vector<ClipData>& clips, int L, int B, uint64_t seed) {
+// With infilled variants, a window takes the clean input with probability clean_fraction.
+std::vector<Window> SampleWindows(const std::vector<ClipData>& clips, int L, int B, uint64_t seed, double clean_fraction) {
   std::vector<double> cum;
   double total = 0;
-  for (const ClipData& c : clips) cum.push_back(total += c.features.rows() - L + 1);
+  for (const ClipData& c : clips) cum.push_back(total += c.rows() - L + 1);
   NormalStream rng(seed);
-  std::vector<std::pair<int, int>> w;
+  std::vector<Window> w;
   for (int b = 0; b < B; ++b) {
     const double u = rng.Uniform() * total;
     const int ci = static_cast<int>(std::upper_bound(cum.begin(), cum.end(), u) - cum.begin());
     const int c = std::min(ci, static_cast<int>(clips.size()) - 1);
-    const int starts = static_cast<int>(clips[c].features.rows()) - L + 1;
-    w.emplace_back(c, rng.UniformInt(0, starts - 1));
+    const int starts = clips[c].rows() - L + 1;
+    const int start = rng.UniformInt(0, starts - 1);
+    const int nv = static_cast<int>(clips[c].inputs.size()) - 1;
+    int variant = 0;
+    if (nv > 0 && rng.Uniform() >= clean_fraction) variant = 1 + rng.UniformInt(0, nv - 1);
+    w.push_back({c, start, variant});
   }
   return w;
 }
@@ -176,7 +222,36 @@ double LearningRate(const TrajTrainOptions& o, int it) {
 std::string RunKey(const TrajTrainOptions& o) {
   nlohmann::json j = {{"config", TrajPredConfigToJson(o.config)}, {"seed", o.seed}, {"batch", o.batch}, {"seq_len", o.seq_len}};
   if (o.mirror) j["mirror"] = true;  // absent when off, so checkpoints from before the option still resume
+  if (!o.infiller.empty())
+    j["infilled"] = {{"variants", o.occlusion_variants}, {"clean_fraction", o.clean_fraction}, {"gaps", {o.gap_min, o.gap_max}},
+                     {"visible", {o.visible_min, o.visible_max}}};
   return j.dump();
+}
+
+// Copies the weights of `src` into `dst` (same sizes; the context MLP's first layer may gain
+// the visibility column, which starts at zero).
+void InitFrom(const TrajPredictor& src, TrajPredNet& dst, const std::string& path) {
+  torch::NoGradGuard ng;
+  auto sp = src.impl().net->named_parameters(true);
+  auto sb = src.impl().net->named_buffers(true);
+  for (auto& kv : dst->named_parameters(true)) {
+    const torch::Tensor* s = sp.find(kv.key());
+    if (!s) throw MakeError(path, ": --init-from model has no parameter '", kv.key(), "'");
+    torch::Tensor d = kv.value();
+    if (s->sizes() == d.sizes()) {
+      d.copy_(*s);
+    } else if (d.dim() == 2 && s->dim() == 2 && d.size(0) == s->size(0) && d.size(1) == s->size(1) + 1) {
+      d.zero_();
+      d.narrow(1, 0, s->size(1)).copy_(*s);
+    } else {
+      throw MakeError(path, ": --init-from parameter '", kv.key(), "' has another size than this run's network (",
+                      s->sizes(), " vs ", d.sizes(), ")");
+    }
+  }
+  for (auto& kv : dst->named_buffers(true)) {
+    const torch::Tensor* s = sb.find(kv.key());
+    if (s && s->sizes() == kv.value().sizes()) kv.value().copy_(*s);
+  }
 }
 
 // Loss curves: log10 of the training loss (blue) and validation loss (red dots) per iteration.
@@ -242,6 +317,23 @@ void WritePlot(const std::string& path, const std::string& csv) {
 
 }  // namespace
 
+std::vector<bool> RandomOcclusionMask(int T, int gap_min, int gap_max, int visible_min, int visible_max, uint64_t seed) {
+  if (T < 0 || gap_min < 1 || gap_max < gap_min || visible_min < 1 || visible_max < visible_min)
+    throw MakeError("RandomOcclusionMask: invalid ranges (T ", T, ", gaps [", gap_min, ", ", gap_max, "], visible [", visible_min,
+                    ", ", visible_max, "])");
+  std::vector<bool> m(T, true);
+  NormalStream rng(seed);
+  bool seen = rng.Uniform() >= 0.25;
+  for (int t = 0; t < T;) {
+    const int len = seen ? rng.UniformInt(visible_min, visible_max) : rng.UniformInt(gap_min, gap_max);
+    for (int k = t; k < std::min(T, t + len); ++k) m[k] = seen;
+    t += len;
+    seen = !seen;
+  }
+  if (T > 0 && std::none_of(m.begin(), m.end(), [](bool b) { return b; })) m[T - 1] = true;
+  return m;
+}
+
 TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, const std::vector<MotionClip>& val_clips,
                                    const TrajTrainOptions& o) {
   if (o.out.empty()) throw Error("train trajpred: no output path (--out)");
@@ -251,23 +343,51 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
   const auto wall0 = std::chrono::steady_clock::now();
   torch::set_num_threads(std::max(1, o.threads));
   const int L = o.seq_len;
-  const std::vector<ClipData> train = PrepareClips(train_clips, L, o.mirror);
-  const std::vector<ClipData> val = PrepareClips(val_clips, L, false);
+  std::unique_ptr<Infiller> infiller;
+  InfillSetup inf;
+  inf.o = &o;
+  if (!o.infiller.empty()) {
+    if (!o.config.visibility_input) throw Error("train trajpred: training on infilled input (--infiller) needs the visibility input");
+    if (o.occlusion_variants < 1) throw MakeError("train trajpred: occlusion_variants ", o.occlusion_variants, " must be at least 1");
+    if (!(o.clean_fraction >= 0 && o.clean_fraction <= 1))
+      throw MakeError("train trajpred: clean_fraction ", o.clean_fraction, " must be in [0, 1]");
+    if (o.gap_min < 1 || o.gap_max < o.gap_min || o.visible_min < 1 || o.visible_max < o.visible_min)
+      throw MakeError("train trajpred: occlusion ranges gaps [", o.gap_min, ", ", o.gap_max, "] visible [", o.visible_min, ", ",
+                      o.visible_max, "] are not valid ranges of at least 1 frame");
+    infiller = std::make_unique<Infiller>(Infiller::Load(o.infiller));
+    inf.infiller = infiller.get();
+    inf.variants = o.occlusion_variants;
+  }
+  const std::vector<ClipData> train = PrepareClips(train_clips, L, o.mirror, inf, o.seed * 1000 + 17, "training");
+  InfillSetup vinf = inf;
+  vinf.variants = std::min(1, inf.variants);
+  const std::vector<ClipData> val = PrepareClips(val_clips, L, false, vinf, 999331, "validation");
   if (train.empty()) throw MakeError("train trajpred: no training clip has at least ", L, " frames (", train_clips.size(), " clips given)");
   int64_t train_frames = 0;
-  for (const ClipData& c : train) train_frames += c.features.rows();
+  for (const ClipData& c : train) train_frames += c.rows();
   if (!o.quiet)
     std::fprintf(stderr, "train trajpred: %zu training clips%s (%.1f min), %zu validation clips, variant %s\n", train.size(),
                  o.mirror ? " with their mirrors" : "",
                  train_frames / 30.0 / 60.0, val.size(), o.config.ego ? "ego" : "no-ego");
 
   // Fixed validation windows: consecutive windows of every validation clip, at most 128.
-  std::vector<std::pair<int, int>> val_windows;
+  std::vector<Window> val_windows;
   for (size_t c = 0; c < val.size() && val_windows.size() < 128; ++c)
-    for (int s = 0; s + L <= val[c].features.rows() && val_windows.size() < 128; s += L) val_windows.emplace_back(static_cast<int>(c), s);
+    for (int s = 0; s + L <= val[c].rows() && val_windows.size() < 128; s += L)
+      val_windows.push_back({static_cast<int>(c), s, static_cast<int>(val[c].inputs.size()) - 1});
 
   TrajPredictor predictor(o.config, o.seed);
   TrajPredNet& net = predictor.impl().net;
+  if (!o.init_from.empty() && !(o.resume && std::filesystem::exists(o.out + ".ckpt"))) {
+    const TrajPredictor src = TrajPredictor::Load(o.init_from);
+    TrajPredConfig a = src.config(), b = o.config;
+    a.visibility_input = b.visibility_input = false;
+    if (TrajPredConfigToJson(a) != TrajPredConfigToJson(b))
+      throw MakeError(o.init_from, ": --init-from model's sizes ", TrajPredConfigToJson(src.config()), " differ from this run's ",
+                      TrajPredConfigToJson(o.config));
+    InitFrom(src, net, o.init_from);
+    if (!o.quiet) std::fprintf(stderr, "train trajpred: weights initialised from %s\n", o.init_from.c_str());
+  }
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(o.lr));
   const std::string ckpt = o.out + ".ckpt", csv_path = o.out + ".csv", png_path = o.out + ".png";
   int start_it = 0;
@@ -319,6 +439,13 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
                         {"train_seconds", seconds_now()},
                         {"train_loss", result.train_loss},
                         {"data", o.data_description}};
+    if (!o.infiller.empty())
+      j["infilled_input"] = {{"infiller", o.infiller},
+                             {"occlusion_variants", o.occlusion_variants},
+                             {"clean_fraction", o.clean_fraction},
+                             {"gaps", {o.gap_min, o.gap_max}},
+                             {"visible", {o.visible_min, o.visible_max}}};
+    if (!o.init_from.empty()) j["init_from"] = o.init_from;
     if (!std::isnan(result.val_loss)) {
       j["val_loss"] = result.val_loss;
       j["val_prior_mean_trans_m"] = result.val_trans_m;
@@ -350,8 +477,8 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
     double loss = 0, terr = 0;
     int n = 0;
     for (size_t b = 0; b < val_windows.size(); b += 32) {
-      const std::vector<std::pair<int, int>> w(val_windows.begin() + b, val_windows.begin() + std::min(val_windows.size(), b + 32));
-      const Batch batch = MakeBatch(val, w, L, o.config.ego);
+      const std::vector<Window> w(val_windows.begin() + b, val_windows.begin() + std::min(val_windows.size(), b + 32));
+      const Batch batch = MakeBatch(val, w, L, o.config);
       const LossParts l = ComputeLoss(net, batch, torch::Tensor(), o, false);
       torch::Tensor te;
       ComputeLoss(net, batch, torch::Tensor(), o, true, &te);
@@ -373,7 +500,7 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
     const double lr = LearningRate(o, it);
     for (auto& g : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
     const uint64_t it_seed = o.seed * 1000003ULL + static_cast<uint64_t>(it);
-    const Batch batch = MakeBatch(train, SampleWindows(train, L, o.batch, it_seed), L, o.config.ego);
+    const Batch batch = MakeBatch(train, SampleWindows(train, L, o.batch, it_seed, o.clean_fraction), L, o.config);
     NormalStream rng(it_seed ^ 0x5bd1e995ULL);
     std::vector<float> e(static_cast<size_t>(o.batch) * o.config.latent);
     for (float& x : e) x = static_cast<float>(rng.Next());

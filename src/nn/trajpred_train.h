@@ -42,7 +42,28 @@ struct TrajTrainOptions {
   double max_minutes = 0;   // > 0: checkpoint and stop after this much wall time (resume later)
   std::string data_description;  // free text stored in the model's metadata (sources, licences)
   bool quiet = false;
+
+  // Training on what the pipeline feeds Stage III (docs/trajectory-predictor.md): with an
+  // infiller checkpoint, every training clip (and mirror) also gets `occlusion_variants`
+  // seeded occlusion masks (RandomOcclusionMask), its body pose infilled by that model (prior
+  // mean, as `glamr run` does) and the network input taken from the infilled pose; a window
+  // uses the clean clip with probability clean_fraction, else one infilled variant. Validation
+  // then uses one infilled variant of every validation clip. Needs config.visibility_input.
+  std::string infiller;
+  int occlusion_variants = 2;
+  double clean_fraction = 0.25;
+  int gap_min = 5, gap_max = 200;          // occluded stretches, frames (the benchmarks' range)
+  int visible_min = 15, visible_max = 150;  // visible stretches between them
+  // Start from these weights (a trajectory predictor of the same sizes; a model without the
+  // visibility input is widened with a zero weight column, so it starts as it was). Ignored
+  // when resuming from a checkpoint.
+  std::string init_from;
 };
+
+// A per-frame visibility mask (true = seen) of T frames alternating visible stretches of
+// [visible_min, visible_max] frames and occluded ones of [gap_min, gap_max], starting
+// occluded with probability 0.25; at least one frame is visible. Deterministic in seed.
+std::vector<bool> RandomOcclusionMask(int T, int gap_min, int gap_max, int visible_min, int visible_max, uint64_t seed);
 
 struct TrajTrainResult {
   int iterations_done = 0;   // total, including iterations before a resume

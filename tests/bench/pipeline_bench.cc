@@ -1,9 +1,11 @@
 // Seconds for the GLAMR pipeline on a 300-frame one-person sequence (target: under 10 s on 2
 // cores), with the trained networks when models/infiller.pt and models/trajpred_run.pt exist and
 // with untrained ones of the default sizes otherwise (the output says which), then Stage IV
-// alone.
+// alone on exact estimates (a perturbed start; the root error is the largest distance of the
+// result's pelvis from the truth), with the default weights and with the camera-rotation
+// smoothness off (the truth is then the exact optimum).
 //
-//   build/bench/pipeline_bench [frames=300] [threads=1]
+//   build/bench/pipeline_bench [frames=300] [threads=1] [stage IV max iterations=30]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -22,6 +24,7 @@ int main(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
   const int frames = argc > 1 ? std::atoi(argv[1]) : 300;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 1;
+  const int max_iterations = argc > 3 ? std::atoi(argv[3]) : GlobalOptOptions{}.max_iterations;
   test::SceneOptions so;
   so.frames = frames;
   const test::Scene scene = test::MakeScene(so);
@@ -54,15 +57,31 @@ int main(int argc, char** argv) {
   }
   // Stage IV alone on exact estimates and an exact ego prediction.
   const GlobalOptInput in = test::MakeOptInput(scene);
-  for (const char* solver : {"sparse_normal_cholesky", "sparse_schur"}) {
+  GlobalOptInput at_truth = in;  // the energy of the truth itself, for comparison with the optimum found
+  at_truth.people[0].init_root_world = scene.truth[0].trans;
+  at_truth.people[0].init_orient_world = scene.truth[0].root_orient;
+  at_truth.init_cam_from_world = scene.cam_from_world;
+  GlobalOptOptions one;
+  one.max_iterations = 1;
+  const double truth_cost = OptimizeGlobal(DefaultBodyModel(), at_truth, one).initial_cost;
+  // The last run switches off the camera-rotation smoothness, the one prior that the truth
+  // does not satisfy here (the camera pans to follow the walker): the optimum is then the truth.
+  for (int run = 0; run < 3; ++run) {
+    const char* solver = run == 1 ? "sparse_schur" : "sparse_normal_cholesky";
     GlobalOptOptions o;
     o.num_threads = threads;
     o.linear_solver = solver;
+    o.max_iterations = max_iterations;
+    if (run == 2) o.weights.cam_rot_smooth = 0;
     const auto t0 = Clock::now();
     const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, o);
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::printf("stage IV, %d frames, 1 person, %s, %d thread(s): %.3f s, %d iterations, root error %.3f m\n", frames, solver,
-                threads, s, r.iterations, test::MaxRootError(r.root_world[0], scene.truth[0].trans));
+    std::printf("stage IV, %d frames, 1 person, %s%s, %d thread(s): %.3f s, %d iterations, root error %.3f m, cost %.6g -> %.6g "
+                "(the truth's %.6g)\n",
+                frames, solver, run == 2 ? ", camera rotation smoothness 0" : "", threads, s, r.iterations,
+                test::MaxRootError(r.root_world[0], scene.truth[0].trans), r.initial_cost, r.final_cost,
+                run == 2 ? OptimizeGlobal(DefaultBodyModel(), at_truth, [&] { GlobalOptOptions x = one; x.weights.cam_rot_smooth = 0; return x; }()).initial_cost
+                         : truth_cost);
   }
   return 0;
 }

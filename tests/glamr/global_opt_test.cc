@@ -45,6 +45,39 @@ TEST(GlobalOpt, RecoversMovingCameraAndTrajectory) {
   EXPECT_LT(r.final_cost, 0.05 * r.initial_cost);
 }
 
+// Exact estimates and an exact ego prediction from a drifting start: the truth is the optimum
+// at any length once the priors hold for it (the camera pans to follow the walker, so its
+// rotation smoothness is off here), and the solver reaches it. With cameras parameterised in
+// the world this stopped 9.9 m from the truth at 1000 frames and 35 m at 3000.
+TEST(GlobalOpt, RecoversTheTruthOfLongSequences) {
+  for (int frames : {100, 300, 1000, 3000}) {
+    test::SceneOptions so;
+    so.frames = frames;
+    const test::Scene s = MakeScene(so);
+    const GlobalOptInput in = MakeOptInput(s);
+    GlobalOptOptions o;
+    o.weights.cam_rot_smooth = 0;
+    const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, o);
+    std::printf("%d frames: root error %.4f m from %.2f m, %d iterations\n", frames, MaxRootError(r.root_world[0], s.truth[0].trans),
+                MaxRootError(in.people[0].init_root_world, s.truth[0].trans), r.iterations);
+    EXPECT_LT(MaxRootError(r.root_world[0], s.truth[0].trans), 0.02) << frames << " frames: " << r.report;
+    // With the paper's camera-rotation smoothness the optimum moves a few centimetres off the
+    // truth (the price of that prior on a panning camera); world-parameterised cameras (the
+    // formulation before) stopped metres away instead.
+    if (frames == 1000) {
+      GlobalOptOptions d;
+      d.max_iterations = 30;
+      const double rel = MaxRootError(OptimizeGlobal(DefaultBodyModel(), in, d).root_world[0], s.truth[0].trans);
+      d.cameras_relative_to_anchor = false;
+      const GlobalOptResult w = OptimizeGlobal(DefaultBodyModel(), in, d);
+      const double world = MaxRootError(w.root_world[0], s.truth[0].trans);
+      std::printf("1000 frames, paper weights, 30 iterations: root error %.4f m (cameras in the world: %.4f m)\n", rel, world);
+      EXPECT_LT(rel, 0.05);
+      EXPECT_GT(world, 1.0);
+    }
+  }
+}
+
 TEST(GlobalOpt, RecoversPanningCameraWithPaperWeights) {
   // A camera standing still, level and panning to follow the walker: what the paper's priors
   // (centre smoothness 1e3, up-vector 1e6) describe.

@@ -10,6 +10,8 @@
 
 #include "src/core/error.h"
 #include "src/core/npy.h"
+#include "src/core/rotation.h"
+#include "src/motion/ego_trajectory.h"
 #include "src/glamr/observations.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
@@ -258,6 +260,101 @@ TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
   const std::string e = ErrorOf([&] { RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config); });
   EXPECT_NE(e.find("bad.npz"), std::string::npos) << e;
   EXPECT_NE(e.find("'trans'"), std::string::npos) << e;
+}
+
+// Heading and the rest of the orientation are interpolated apart: the heading linearly (the
+// short way round through +-pi), the tilt by slerp; visible frames are kept.
+TEST(Pipeline, OrientationInterpolationSeparatesTheHeading) {
+  const int T = 12;
+  std::vector<bool> vis(T, true);
+  for (int t = 3; t < 9; ++t) vis[t] = false;  // gap [3, 9): ends at frames 2 and 9
+  vis[0] = false;                              // a gap at the start holds the first visible frame
+  const Quat b = BaseOrientation();
+  auto orient = [&](double heading, double tilt) {
+    const Quat q = rot::QuatMul<double>(rot::QuatMul<double>(rot::QuatFromHeading<double>(heading),
+                                                             rot::AxisAngleToQuat<double>(Vec3(tilt, 0, 0))),
+                                        b);
+    return rot::QuatToAxisAngle<double>(q);
+  };
+  Eigen::MatrixXd o = Eigen::MatrixXd::Zero(T, 3);
+  for (int t = 0; t < T; ++t) o.row(t) = orient(t <= 2 ? 3.0 : -3.0 + 0.01 * t, t <= 2 ? 0.1 : 0.3).transpose();
+  const Eigen::MatrixXd r = InterpolateOrientationSeparateHeading(o, vis);
+  for (int t : {1, 2, 9, 10, 11}) EXPECT_LT((r.row(t) - o.row(t)).norm(), 1e-12) << t;
+  EXPECT_LT((r.row(0) - o.row(1)).norm(), 1e-12);
+  // From 3.0 at frame 2 to -3.0 + 0.09 at frame 9 the short way is +0.373 rad through pi.
+  const double h9 = -3.0 + 0.09, step = rot::WrapAngle(h9 - 3.0) / 7;
+  EXPECT_GT(step, 0);
+  for (int t = 3; t < 9; ++t) {
+    const Quat q = rot::AxisAngleToQuat<double>(r.row(t).transpose());
+    EXPECT_NEAR(rot::WrapAngle(RootHeading(q) - (3.0 + step * (t - 2))), 0, 1e-9) << t;
+    // The tilt left after removing the heading moves from 0.1 to 0.3 rad linearly.
+    const Quat rest = rot::RemoveHeading<double>(rot::QuatMul<double>(q, rot::QuatConj<double>(b)));
+    EXPECT_NEAR(2 * std::atan2(rest(1), rest(0)), 0.1 + 0.2 * (t - 2) / 7.0, 1e-9) << t;
+  }
+  EXPECT_THROW(InterpolateOrientationSeparateHeading(o, std::vector<bool>(T, false)), Error);
+}
+
+// The authors' heading initialisation keeps the predicted steps, height and tilt and takes the
+// heading of the estimates seen through the static camera.
+TEST(Pipeline, EstimatedHeadingReplacesThePredictedOne) {
+  test::SceneOptions so;
+  so.frames = 60;
+  const test::Scene s = test::MakeScene(so);  // a panning camera; frame 0's camera is the static one here
+  std::vector<bool> vis(s.T, true);
+  for (int t = 20; t < 40; ++t) vis[t] = false;
+  // A prediction with the right steps but a drifting heading.
+  Eigen::MatrixXd ego = GlobalToEgo(s.truth[0].trans, s.truth[0].root_orient);
+  for (int t = 1; t < s.T; ++t) ego(t, kEgoDphi) = std::cos(0.02), ego(t, kEgoDphi + 1) = std::sin(0.02);
+  const Eigen::MatrixXd out = EgoWithEstimatedHeading(ego, s.cam_from_world[0], s.est_root_cam[0], s.est_orient_cam[0], vis);
+  EXPECT_LT((out.leftCols<kEgoDphi>() - ego.leftCols<kEgoDphi>()).norm(), 1e-12);
+  Eigen::MatrixXd tr, ori;
+  EgoToGlobal(out, &tr, &ori);
+  // Seen through frame 0's camera, a visible frame's heading is the estimate's: the truth at
+  // frame 0, and off by the camera's pan since then at later frames.
+  const Mat3 R0 = s.cam_from_world[0].topLeftCorner<3, 3>();
+  for (int t : {0, 10, 45, 59}) {
+    const Mat3 Rw = R0.transpose() * rot::AxisAngleToMatrix<double>(s.est_orient_cam[0].row(t).transpose());
+    EXPECT_NEAR(rot::WrapAngle(RootHeading(rot::AxisAngleToQuat<double>(ori.row(t).transpose())) -
+                               RootHeading(rot::MatrixToQuat<double>(Rw))),
+                0, 1e-9)
+        << t;
+  }
+  EXPECT_NEAR(RootHeading(rot::AxisAngleToQuat<double>(ori.row(0).transpose())),
+              RootHeading(rot::AxisAngleToQuat<double>(s.truth[0].root_orient.row(0).transpose())), 1e-9);
+  EXPECT_THROW(EgoWithEstimatedHeading(ego.topRows(10), s.cam_from_world[0], s.est_root_cam[0], s.est_orient_cam[0], vis), Error);
+}
+
+// In the pipeline, the initial heading follows the estimates even when Stage III's (here an
+// untrained network's) heading is wrong; the old initialisation keeps the wrong one.
+TEST(Pipeline, InitialHeadingComesFromTheEstimates) {
+  test::SceneOptions so;
+  so.frames = 60;
+  so.cam_distance_m = 6;
+  const test::Scene s = test::MakeScene(so);
+  const std::string dir = test::TempDir("pipeline-heading");
+  const Observations obs = ObsWithGap(s, dir, 0, 20, 35);
+  const UntrainedNetworks nets;
+  PipelineConfig config;
+  config.stage4.max_iterations = 1;
+  auto heading_error_deg = [&](const PipelineResult& r) {
+    // Relative to frame 0, so that the world frames need not agree.
+    const double h0 = RootHeading(rot::AxisAngleToQuat<double>(r.people[0].init_root_orient.row(0).transpose()));
+    const double g0 = RootHeading(rot::AxisAngleToQuat<double>(s.truth[0].root_orient.row(0).transpose()));
+    double worst = 0;
+    for (int t = 0; t < s.T; ++t) {
+      const double h = RootHeading(rot::AxisAngleToQuat<double>(r.people[0].init_root_orient.row(t).transpose())) - h0;
+      const double g = RootHeading(rot::AxisAngleToQuat<double>(s.truth[0].root_orient.row(t).transpose())) - g0;
+      worst = std::max(worst, std::abs(rot::WrapAngle(h - g)));
+    }
+    return worst * 180 / M_PI;
+  };
+  const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config);
+  config.heading_from_estimates = false;
+  const PipelineResult old = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config);
+  // The camera pans by a few degrees over these 2 s; that is all the static camera gets wrong.
+  const double pan = test::MaxCamRotErrorDeg({s.cam_from_world[0]}, {s.cam_from_world[s.T - 1]});
+  EXPECT_LT(heading_error_deg(r), pan + 1.0);
+  EXPECT_GT(heading_error_deg(old), heading_error_deg(r) + 5.0);
 }
 
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {

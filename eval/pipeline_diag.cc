@@ -1,0 +1,131 @@
+#include "eval/pipeline_diag.h"
+
+#include <cmath>
+#include <map>
+
+#include <Eigen/Geometry>
+
+#include "src/core/error.h"
+#include "src/core/npy.h"
+#include "src/core/rotation.h"
+#include "src/motion/ego_trajectory.h"
+
+namespace glamr::eval {
+namespace {
+
+double MeanSpeed(const Eigen::MatrixXd& p, double fps) {
+  if (p.rows() < 2) return 0.0;
+  double s = 0;
+  for (Eigen::Index t = 1; t < p.rows(); ++t) s += (p.row(t).head<2>() - p.row(t - 1).head<2>()).norm();
+  return s * fps / (p.rows() - 1);
+}
+
+// Mean |(h_t - h_0) - (g_t - g_0)| in degrees, headings unwrapped.
+double HeadingError(const std::vector<double>& h, const std::vector<double>& g) {
+  double e = 0;
+  for (size_t t = 0; t < h.size(); ++t) e += std::abs((h[t] - h[0]) - (g[t] - g[0]));
+  return h.empty() ? 0.0 : e / h.size() * 180.0 / M_PI;
+}
+
+// Pelvis error with frame 0's xy and heading of the result moved onto the truth's.
+double AlignedRootError(const Eigen::MatrixXd& p, const std::vector<double>& h, const Eigen::MatrixXd& gp,
+                        const std::vector<double>& g) {
+  const double yaw = g[0] - h[0];
+  const Eigen::Matrix2d R = Eigen::Rotation2Dd(yaw).toRotationMatrix();
+  double e = 0;
+  for (Eigen::Index t = 0; t < p.rows(); ++t) {
+    Eigen::Vector3d q = p.row(t).transpose();
+    q.head<2>() = R * (q.head<2>() - p.row(0).head<2>().transpose()) + gp.row(0).head<2>().transpose();
+    e += (q - gp.row(t).transpose()).norm();
+  }
+  return p.rows() ? 1000.0 * e / p.rows() : 0.0;
+}
+
+}  // namespace
+
+std::vector<double> UnwrappedHeadings(const Eigen::MatrixXd& root_orient) {
+  std::vector<double> h(root_orient.rows());
+  for (Eigen::Index t = 0; t < root_orient.rows(); ++t) {
+    const double a = RootHeading(rot::AxisAngleToQuat<double>(root_orient.row(t).transpose()));
+    h[t] = t == 0 ? a : h[t - 1] + rot::WrapAngle(a - h[t - 1]);
+  }
+  return h;
+}
+
+std::vector<TrajectoryDiagnostic> DiagnoseTrajectories(const SequenceTruth& truth, const std::string& result_npz,
+                                                       const std::string& method) {
+  const NpzMap m = ReadNpz(result_npz);
+  auto get = [&](const char* key) {
+    const auto it = m.find(key);
+    if (it == m.end()) throw MakeError(result_npz, ": no '", key, "' array (not a glamr run result?)");
+    const std::vector<Eigen::MatrixXd> v = it->second.ToMatricesXd();
+    if (static_cast<int>(v.size()) != truth.num_people || v[0].rows() != truth.num_frames || v[0].cols() != 3)
+      throw MakeError(result_npz, ": '", key, "' is ", it->second.ShapeString(), ", expected (", truth.num_people, ", ",
+                      truth.num_frames, ", 3)");
+    return v;
+  };
+  const std::vector<Eigen::MatrixXd> ir = get("init_root_world"), io = get("init_root_orient"), fr = get("root_world"),
+                                     fo = get("root_orient");
+  std::vector<TrajectoryDiagnostic> out;
+  for (int i = 0; i < truth.num_people; ++i) {
+    const Eigen::MatrixXd& gp = truth.people[i].root_world;
+    const std::vector<double> g = UnwrappedHeadings(truth.people[i].root_orient), hi = UnwrappedHeadings(io[i]),
+                              hf = UnwrappedHeadings(fo[i]);
+    TrajectoryDiagnostic d;
+    d.sequence = truth.name;
+    d.method = method;
+    d.person = i;
+    d.init_heading_err_deg = HeadingError(hi, g);
+    d.final_heading_err_deg = HeadingError(hf, g);
+    d.true_speed_m_s = MeanSpeed(gp, truth.fps);
+    d.init_speed_m_s = MeanSpeed(ir[i], truth.fps);
+    d.final_speed_m_s = MeanSpeed(fr[i], truth.fps);
+    d.init_root_err_mm = AlignedRootError(ir[i], hi, gp, g);
+    d.final_root_err_mm = AlignedRootError(fr[i], hf, gp, g);
+    out.push_back(d);
+  }
+  return out;
+}
+
+MetricTable DiagnosticTable(const std::vector<TrajectoryDiagnostic>& rows) {
+  MetricTable t;
+  t.title = "Trajectory diagnostics (initial = Stage III after the heading initialisation, final = after Stage IV)";
+  t.columns = {{"init_heading_err", "heading error, initial", "deg", 1, true},
+               {"final_heading_err", "heading error, final", "deg", 1, true},
+               {"true_speed", "true speed", "m/s", 2, false},
+               {"init_speed", "speed, initial", "m/s", 2, false},
+               {"final_speed", "speed, final", "m/s", 2, false},
+               {"init_speed_ratio", "speed ratio, initial", "", 2, false},
+               {"init_root_err", "root error, initial", "mm", 0, true},
+               {"final_root_err", "root error, final", "mm", 0, true}};
+  auto values = [](const std::vector<const TrajectoryDiagnostic*>& v) {
+    std::vector<double> x(8, 0.0);
+    for (const TrajectoryDiagnostic* d : v) {
+      x[0] += d->init_heading_err_deg, x[1] += d->final_heading_err_deg, x[2] += d->true_speed_m_s;
+      x[3] += d->init_speed_m_s, x[4] += d->final_speed_m_s, x[6] += d->init_root_err_mm, x[7] += d->final_root_err_mm;
+    }
+    for (double& a : x) a /= std::max<size_t>(1, v.size());
+    x[5] = x[2] > 1e-9 ? x[3] / x[2] : std::nan("");
+    return x;
+  };
+  std::vector<std::string> order;
+  std::map<std::pair<std::string, std::string>, std::vector<const TrajectoryDiagnostic*>> groups;
+  std::map<std::string, std::vector<const TrajectoryDiagnostic*>> by_method;
+  std::vector<std::string> methods;
+  for (const TrajectoryDiagnostic& d : rows) {
+    auto& g = groups[{d.sequence, d.method}];
+    if (g.empty()) order.push_back(d.sequence + "\n" + d.method);
+    g.push_back(&d);
+    if (by_method[d.method].empty()) methods.push_back(d.method);
+    by_method[d.method].push_back(&d);
+  }
+  for (const std::string& k : order) {
+    const size_t nl = k.find('\n');
+    const std::string seq = k.substr(0, nl), method = k.substr(nl + 1);
+    t.rows.push_back({seq, method, values(groups[{seq, method}])});
+  }
+  for (const std::string& mth : methods) t.rows.push_back({"overall", mth, values(by_method[mth])});
+  return t;
+}
+
+}  // namespace glamr::eval

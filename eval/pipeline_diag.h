@@ -1,0 +1,38 @@
+// Per-sequence diagnostics of GLAMR's world trajectories (docs/evaluation.md, "Diagnostics"):
+// where a G-MPJPE regression comes from. For every person of a `glamr run` result, the heading
+// and speed of the initial trajectory (Stage III after the heading initialisation, the
+// `init_root_*` arrays of result.npz) and of the final one (after Stage IV), against the truth.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "eval/bench_eval.h"
+#include "eval/report_table.h"
+
+namespace glamr::eval {
+
+struct TrajectoryDiagnostic {
+  std::string sequence, method;
+  int person = 0;
+  // Mean over frames of |unwrapped heading change since frame 0, result minus truth|, degrees.
+  double init_heading_err_deg = 0, final_heading_err_deg = 0;
+  // Mean horizontal root speed, m/s.
+  double true_speed_m_s = 0, init_speed_m_s = 0, final_speed_m_s = 0;
+  // Root (pelvis) error after aligning frame 0's xy and heading with the truth (the G-MPJPE
+  // alignment of one window spanning the sequence), mm; init and final.
+  double init_root_err_mm = 0, final_root_err_mm = 0;
+};
+
+// Diagnostics of one result.npz against a sequence's truth; throws glamr::Error naming the file
+// when the result lacks init_root_world / init_root_orient or has the wrong size.
+std::vector<TrajectoryDiagnostic> DiagnoseTrajectories(const SequenceTruth& truth, const std::string& result_npz,
+                                                       const std::string& method);
+
+// The rows as a metric table (one row per sequence / method, people averaged; plus "overall").
+MetricTable DiagnosticTable(const std::vector<TrajectoryDiagnostic>& rows);
+
+// Unwrapped heading of every frame of T x 3 axis-angle root orientations (base included).
+std::vector<double> UnwrappedHeadings(const Eigen::MatrixXd& root_orient);
+
+}  // namespace glamr::eval
