@@ -29,6 +29,7 @@ stage4:
     reg_eta: 5.0e+3        # E_reg tilt (6D)
     reg_dphi: 3.0e+3       # E_reg heading change
     root_smooth: 1.0e+2    # world root-orientation smoothness across occluded frames; ours (docs/pipeline.md)
+    root_smooth_visible: 0.0   # the same between visible frames
     cam_rot_smooth: 1.0e+1     # E_cam rotation smoothness
     cam_centre_smooth: 1.0e+1  # E_cam centre smoothness; ours: the paper's 1e3 holds the camera still (docs/pipeline.md)
     cam_up: 1.0e+6             # E_cam up-vector term

@@ -648,14 +648,18 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
                                  &p_root[i][3 * t]);
       }
     }
-    if (W.root_smooth > 0 && T > 1) {
-      // Only across occluded frames: where the person is seen, E_traj fixes the orientation
-      // and a smoothness term would only damp real turns.
-      const double w = std::sqrt(W.root_smooth / (P * (T - 1.0))) * fs;
+    if ((W.root_smooth > 0 || W.root_smooth_visible > 0) && T > 1) {
+      // Across occluded frames root_smooth; between two visible frames root_smooth_visible
+      // (E_traj holds the orientation there relative to the camera, not in the world).
+      const double w_occ = std::sqrt(W.root_smooth / (P * (T - 1.0))) * fs;
+      const double w_vis = std::sqrt(W.root_smooth_visible / (P * (T - 1.0))) * fs;
       const std::vector<bool>& vis = input.people[i].visible;
-      for (int t = 1; t < T; ++t)
-        if (!vis[t - 1] || !vis[t]) problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotSmoothCost, 3, 4, 4>(new RotSmoothCost{w}), nullptr,
-                                 &q_root[i][4 * (t - 1)], &q_root[i][4 * t]);
+      for (int t = 1; t < T; ++t) {
+        const double w = vis[t - 1] && vis[t] ? w_vis : w_occ;
+        if (w > 0)
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotSmoothCost, 3, 4, 4>(new RotSmoothCost{w}), nullptr,
+                                   &q_root[i][4 * (t - 1)], &q_root[i][4 * t]);
+      }
     }
   }
 

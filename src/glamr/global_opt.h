@@ -47,6 +47,7 @@ struct GlobalOptWeights {
   double reg_eta = 5e3;          // ego tilt (6D)
   double reg_dphi = 3e3;         // ego heading change (cos, sin; per (rad/s)^2 after fps scaling)
   double root_smooth = 1e2;      // world root-orientation smoothness across occluded frames (ours; the implementation has 1e3 everywhere)
+  double root_smooth_visible = 0.0;  // the same between two visible frames (0: E_traj alone holds them)
   double cam_rot_smooth = 1e1;   // camera rotation smoothness
   double cam_centre_smooth = 1e1;  // camera centre smoothness (ours; the paper's 1e3 holds the camera still, docs/pipeline.md)
   double cam_up = 1e6;           // camera up-vector term

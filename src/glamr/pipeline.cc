@@ -103,6 +103,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
           {"reg_eta", &W.reg_eta},
           {"reg_dphi", &W.reg_dphi},
           {"root_smooth", &W.root_smooth},
+          {"root_smooth_visible", &W.root_smooth_visible},
           {"cam_rot_smooth", &W.cam_rot_smooth},
           {"cam_centre_smooth", &W.cam_centre_smooth},
           {"cam_up", &W.cam_up},
