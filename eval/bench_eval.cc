@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "eval/fid.h"
 #include "eval/kinetic.h"
 #include "eval/metrics.h"
 #include "src/core/error.h"
@@ -66,10 +67,8 @@ PointSeq Slice(const PointSeq& s, int a, int b) { return PointSeq(s.begin() + a,
 }  // namespace
 
 std::vector<std::pair<int, int>> FidSegments(const std::vector<bool>& visible, const BenchEvalOptions& o) {
-  const int T = static_cast<int>(visible.size());
   std::vector<std::pair<int, int>> out;
-  for (const auto& [a, b] : FalseRuns(visible, o.min_fid_segment)) {
-    const int f0 = std::max(0, a - 1), f1 = std::min(T, b + 1);
+  for (const auto& [f0, f1] : FalseRuns(visible, o.min_fid_segment)) {
     if (f1 - f0 <= o.fid_window) {
       out.emplace_back(f0, f1);
       continue;
@@ -92,7 +91,7 @@ struct Acc {
   double Mean() const { return count > 0 ? sum / count : kNaN; }
 };
 
-enum Col { kGMpjpe, kGPve, kFid, kPaInv, kPaVis, kPaAll, kAccel, kWMpjpe, kWaMpjpe, kRte, kJitter, kFoot, kNumCols };
+enum Col { kGMpjpe, kGPve, kFid, kFidRaw, kPaInv, kPaVis, kPaAll, kAccel, kWMpjpe, kWaMpjpe, kRte, kJitter, kFoot, kNumCols };
 
 }  // namespace
 
@@ -211,6 +210,7 @@ BenchEvaluation BenchEvaluator::Finish() const {
   out.table1.columns = {{"g_mpjpe", "G-MPJPE (all)", "mm", 1, true},
                         {"g_pve", "G-PVE (all)", "mm", 1, true},
                         {"fid", "FID (invisible)", "", 2, true},
+                        {"fid_raw", "FID raw units (invisible)", "", 3, true},
                         {"pa_mpjpe_invisible", "PA-MPJPE (invisible)", "mm", 1, true},
                         {"pa_mpjpe_visible", "PA-MPJPE (visible)", "mm", 1, true},
                         {"pa_mpjpe_all", "PA-MPJPE (all)", "mm", 1, true},
@@ -221,9 +221,9 @@ BenchEvaluation BenchEvaluator::Finish() const {
                        {"rte", "RTE", "%", 2, true},
                        {"jitter", "Jitter", "10 m/s^3", 2, true},
                        {"foot_sliding", "Foot sliding", "mm", 2, true}};
-  auto rows = [&](const std::string& seq, const std::string& method, const std::vector<Acc>& acc, double fid) {
+  auto rows = [&](const std::string& seq, const std::string& method, const std::vector<Acc>& acc, double fid, double fid_raw) {
     out.table1.rows.push_back({seq, method,
-                               {acc[kGMpjpe].Mean(), acc[kGPve].Mean(), fid, acc[kPaInv].Mean(), acc[kPaVis].Mean(),
+                               {acc[kGMpjpe].Mean(), acc[kGPve].Mean(), fid, fid_raw, acc[kPaInv].Mean(), acc[kPaVis].Mean(),
                                 acc[kPaAll].Mean(), acc[kAccel].Mean()}});
     out.world.rows.push_back(
         {seq, method, {acc[kWMpjpe].Mean(), acc[kWaMpjpe].Mean(), acc[kRte].Mean(), acc[kJitter].Mean(), acc[kFoot].Mean()}});
@@ -231,15 +231,33 @@ BenchEvaluation BenchEvaluator::Finish() const {
   for (const std::string& seq : I.sequences)
     for (const std::string& method : I.methods) {
       const auto it = I.per_seq.find({seq, method});
-      if (it != I.per_seq.end()) rows(seq, method, it->second, kNaN);
+      if (it != I.per_seq.end()) rows(seq, method, it->second, kNaN, kNaN);
     }
+  const FidReference* ref = I.options.fid_reference.get();
+  std::vector<std::string> fid_notes;
+  if (!ref) fid_notes.push_back("FID n/a: no FID reference was given (the default is models/fid_reference.npz)");
+  else
+    fid_notes.push_back("FID: kinetic features (world space, pelvis dropped) of the invisible segments, normalised by the "
+                        "fixed reference " + ref->path + " (" + std::to_string(ref->num_windows) + " windows of " +
+                        std::to_string(ref->window) + " frames); FID raw units: the same distance unnormalised");
   for (const std::string& method : I.methods) {
-    double fid = kNaN;
+    FidResult fid;
+    fid.fid = fid.fid_raw = kNaN;
     const auto f = I.fid_pred.find(method);
-    if (f != I.fid_pred.end() && f->second.size() >= 2 && I.fid_gt.size() >= 2)
-      fid = Fid(StackFeatures(f->second), StackFeatures(I.fid_gt));
-    rows("overall", method, I.overall.at(method), fid);
+    if (ref) {
+      const Eigen::MatrixXd none(0, 3 * kNumJoints);
+      const Eigen::MatrixXd gt = I.fid_gt.empty() ? none : StackFeatures(I.fid_gt);
+      const Eigen::MatrixXd pred = f == I.fid_pred.end() || f->second.empty() ? none : StackFeatures(f->second);
+      fid = ComputeFid(pred, gt, *ref, FidSpace::kWorld, I.options.fid);
+      if (!fid.note.empty() && std::find(fid_notes.begin(), fid_notes.end(), fid.note) == fid_notes.end()) {
+        // One note per distinct message; the shrinkage intensities differ per method.
+        const std::string line = fid.note.rfind("FID n/a", 0) == 0 ? fid.note : method + ": " + fid.note;
+        fid_notes.push_back(line);
+      }
+    }
+    rows("overall", method, I.overall.at(method), fid.fid, fid.fid_raw);
   }
+  out.table1.notes = fid_notes;
   ValidateTable(out.table1);
   ValidateTable(out.world);
   return out;

@@ -5,9 +5,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "eval/fid.h"
 #include "eval/report_table.h"
 #include "src/body/body_model.h"
 #include "src/glamr/observations.h"
@@ -61,13 +63,17 @@ struct BenchEvalOptions {
   int min_fid_segment = 8;    // invisible runs shorter than this give no kinetic feature
   int fid_window = 30;        // longer runs are cut into windows of this many frames ...
   int fid_stride = 15;        // ... starting every fid_stride frames (FidSegments)
+  // The fixed real-motion reference that normalises FID (world space); null: FID is n/a.
+  std::shared_ptr<const FidReference> fid_reference;
+  FidOptions fid;
 };
 
 // The frame ranges [begin, end) whose kinetic features enter FID: every invisible run of at
-// least min_fid_segment frames with one visible frame on each side; a range longer than
+// least min_fid_segment frames (the invisible frames only: with the visible frames beside it,
+// the jump with which a held pose rejoins the truth would count as motion); a run longer than
 // fid_window frames is cut into windows of fid_window frames every fid_stride frames (the last
-// one ending at the range's end). More, shorter motions make the covariance of 72 features
-// estimable on a benchmark of a few sequences.
+// one ending at the run's end). More, shorter motions make the covariance of the features
+// better estimated on a benchmark of a few sequences.
 std::vector<std::pair<int, int>> FidSegments(const std::vector<bool>& visible, const BenchEvalOptions& options);
 
 // Per-frame curves of one (sequence, method), mean over the people in the frame.
@@ -77,7 +83,9 @@ struct FrameSeries {
 };
 
 struct BenchEvaluation {
-  MetricTable table1;  // columns: g_mpjpe, g_pve, fid, pa_mpjpe_invisible, pa_mpjpe_visible, pa_mpjpe_all, accel
+  // columns: g_mpjpe, g_pve, fid, fid_raw, pa_mpjpe_invisible, pa_mpjpe_visible, pa_mpjpe_all,
+  // accel; its notes say which FID reference normalised FID and when it is n/a or shrunk.
+  MetricTable table1;
   MetricTable world;   // columns: w_mpjpe100, wa_mpjpe100, rte, jitter, foot_sliding
   std::vector<FrameSeries> series;
   // Per sequence, frames where at least one person is invisible: [begin, end) ranges for plots.
@@ -88,7 +96,9 @@ struct BenchEvaluation {
 // Accumulates sequences, then computes the tables: one row per (sequence, method) and an
 // "overall" row per method. Overall values are means over all frames of all sequences and
 // people (invisible PA-MPJPE over invisible frames; RTE over people); FID pools the kinetic
-// features of the FidSegments of the whole benchmark and is only reported overall.
+// features of the FidSegments of the whole benchmark and is only reported overall: ComputeFid
+// of each method's segments against the true ones, normalised by options.fid_reference (the
+// benchmark's own ground truth never normalises), and in raw units (fid_raw).
 class BenchEvaluator {
  public:
   explicit BenchEvaluator(const BodyModel& body, const BenchEvalOptions& options = {});

@@ -31,6 +31,7 @@ dl.facts dt { font-weight: 600; color: #4a5160; }
 dl.facts dd { margin: 0; font-family: ui-monospace, "DejaVu Sans Mono", monospace; overflow-wrap: anywhere; }
 nav#toc ul { margin: 0; padding-left: 20px; }
 .table-wrap { overflow-x: auto; margin: 14px 0 20px; }
+.table-note { font-size: 0.9em; color: #3d4350; margin: 4px 0 0; }
 table.metrics { border-collapse: collapse; font-size: 0.92em; font-variant-numeric: tabular-nums; }
 table.metrics caption { text-align: left; font-weight: 600; padding: 0 0 6px; caption-side: top; }
 table.metrics th, table.metrics td { padding: 4px 10px; border-bottom: 1px solid #e3e6ea; }
@@ -205,7 +206,9 @@ void RenderTable(std::ostringstream& html, const MetricTable& table, int id) {
     }
     html << "</tbody>\n";
   }
-  html << "</table>\n</div>\n";
+  html << "</table>\n";
+  for (const std::string& n : table.notes) html << "<p class=\"table-note\">" << HtmlEscape(n) << "</p>\n";
+  html << "</div>\n";
 }
 
 // A "nice" tick step (1, 2 or 5 times a power of ten) giving about `target` intervals.

@@ -15,7 +15,7 @@
 //    <tr class="sequence-row"> naming the sequence and then has one <tr class="metric-row"> per
 //    method. The best value of each column within a sequence is <td class="best"><b>..</b></td>
 //    (compared at the printed precision, ties all bold, like TableToMarkdown); NaN prints as
-//    "-" in <td class="na">.
+//    "-" in <td class="na">. The table's notes follow it as <p class="table-note">.
 //  - Plots: <figure class="plot" id="plot-N"> holding one <svg class="plot-svg"> (axes with tick
 //    labels, axis labels, light <rect class="shade"> per shaded range, one
 //    <path class="series" data-series="K"> per series, a legend <g class="legend">) and a

@@ -94,7 +94,10 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
         const std::vector<PointSeq> preds = {sample_joints[0], BodyJoints(poser, mean.samples[0]),
                                              BodyJoints(poser, SlerpInfill(gt_pose, vis)),
                                              BodyJoints(poser, LastPoseInfill(gt_pose, vis))};
-        const int f0 = start - 1, f1 = start + gap + 1;  // gap plus one frame each side
+        // Accel: frames whose second difference touches the gap (the gap plus one frame each
+        // side). FID: the infilled frames only; with the visible frames beside the gap the jump
+        // with which a held pose rejoins the truth would count as motion (docs/metrics.md).
+        const int f0 = start - 1, f1 = start + gap + 1;
         for (int m = 0; m < 4; ++m) {
           const bool best_of = m == 0;
           const PaMpjpeResult pa = PaMpjpe(preds[m], gt, vis, best_of ? sample_joints : std::vector<PointSeq>{});
@@ -108,12 +111,12 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
               ++acc[m].accel_n;
             }
           if (best_of) {
-            for (const PointSeq& s : sample_joints) acc[m].features.push_back(KineticFeatures(Slice(s, f0, f1), ko));
+            for (const PointSeq& s : sample_joints) acc[m].features.push_back(KineticFeatures(Slice(s, start, start + gap), ko));
           } else {
-            acc[m].features.push_back(KineticFeatures(Slice(preds[m], f0, f1), ko));
+            acc[m].features.push_back(KineticFeatures(Slice(preds[m], start, start + gap), ko));
           }
         }
-        gt_features.push_back(KineticFeatures(Slice(gt, f0, f1), ko));
+        gt_features.push_back(KineticFeatures(Slice(gt, start, start + gap), ko));
         ++res.windows;
         res.infilled_frames += gap;
         used = true;
@@ -130,25 +133,43 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
     s.method = names[m];
     s.pa_mpjpe_mm = acc[m].pa_sum / std::max(1, acc[m].pa_n);
     s.accel_mm = acc[m].accel_n ? acc[m].accel_sum / acc[m].accel_n : std::numeric_limits<double>::quiet_NaN();
-    s.fid = res.windows >= 2 ? Fid(StackFeatures(acc[m].features), gtf) : std::numeric_limits<double>::quiet_NaN();
+    s.fid = s.fid_raw = std::numeric_limits<double>::quiet_NaN();
+    if (o.fid_reference) {
+      const FidResult f = ComputeFid(StackFeatures(acc[m].features), gtf, *o.fid_reference, FidSpace::kBody, o.fid);
+      s.fid = f.fid;
+      s.fid_raw = f.fid_raw;
+      s.fid_note = f.note;
+    } else {
+      s.fid_note = "FID n/a: no FID reference was given";
+    }
     res.methods.push_back(s);
   }
   return res;
 }
 
 MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerEvalResult>>& labelled,
-                              const std::string& title) {
+                              const std::string& title, const FidReference* reference) {
   MetricTable t;
   t.title = title;
   t.columns = {{"pa_mpjpe", "PA-MPJPE (infilled)", "mm", 1, true},
                {"accel", "Accel (infilled)", "mm/frame^2", 2, true},
                {"fid", "FID (kinetic)", "", 2, true},
+               {"fid_raw", "FID raw units", "", 3, true},
                {"windows", "windows", "", 0, false},
                {"frames", "infilled frames", "", 0, false}};
+  if (reference)
+    t.notes.push_back("FID: kinetic features of the body pose (body space; the pelvis and its children, fixed by construction, dropped) of each gap and one frame on "
+                      "each side, normalised by the fixed reference " + reference->path + " (" +
+                      std::to_string(reference->num_windows) + " windows of " + std::to_string(reference->window) + " frames)");
   for (const auto& [label, r] : labelled)
-    for (const InfillerMethodScore& m : r.methods)
-      t.rows.push_back({label, m.method, {m.pa_mpjpe_mm, m.accel_mm, m.fid, static_cast<double>(r.windows),
+    for (const InfillerMethodScore& m : r.methods) {
+      t.rows.push_back({label, m.method, {m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, static_cast<double>(r.windows),
                                           static_cast<double>(r.infilled_frames)}});
+      if (!m.fid_note.empty()) {
+        const std::string line = label + ", " + m.method + ": " + m.fid_note;
+        if (std::find(t.notes.begin(), t.notes.end(), line) == t.notes.end()) t.notes.push_back(line);
+      }
+    }
   return t;
 }
 

@@ -1,13 +1,16 @@
 // `glamr eval infiller`: the Stage II stress test. Test-split clips are cut into windows with
 // one seeded occlusion each; the infilled frames of GLAMR's infiller (best of N samples, and
 // the prior mean), spherical linear interpolation and last-pose hold are scored side by side
-// with PA-MPJPE, Accel and FID on kinetic features.
+// with PA-MPJPE, Accel and FID on kinetic features of the body pose (FidSpace::kBody: every
+// method shares the true root orientation, so it is left out), normalised by a fixed reference.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "eval/fid.h"
 #include "eval/report_table.h"
 #include "src/motion/clip.h"
 #include "src/motion/resample.h"
@@ -30,6 +33,9 @@ struct InfillerEvalOptions {
   // protocol's one occlusion a window; more lowers the variance of a small test split).
   int occlusions_per_window = 1;
   double fps = 30.0;
+  // The fixed real-motion reference that normalises FID (body space); null: FID is n/a.
+  std::shared_ptr<const FidReference> fid_reference;
+  FidOptions fid;
 };
 
 // Scores of one method over all windows.
@@ -37,7 +43,9 @@ struct InfillerMethodScore {
   std::string method;
   double pa_mpjpe_mm = 0;  // mean over the infilled frames of all windows
   double accel_mm = 0;     // mean Accel error at frames whose second difference touches the gap
-  double fid = 0;          // Frechet distance of kinetic features of the gap (+/- 1 frame)
+  double fid = 0;          // FID of kinetic features of the infilled frames, reference-normalised
+  double fid_raw = 0;      // the same distance in raw units
+  std::string fid_note;    // ComputeFid's note (n/a reason, shrinkage), "" when none
 };
 
 struct InfillerEvalResult {
@@ -57,9 +65,10 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
 
 // The baselines (slerp, last pose) are glamr::SlerpInfill / LastPoseInfill (src/motion/resample.h).
 
-// The table of one result (sequence label `label`), columns PA-MPJPE, Accel, FID.
+// The table of one result (sequence label `label`), columns PA-MPJPE, Accel, FID, FID raw; the
+// reference and the FID notes as table notes.
 MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerEvalResult>>& labelled,
-                              const std::string& title);
+                              const std::string& title, const FidReference* reference = nullptr);
 
 // A PNG plot of PA-MPJPE against gap length, one line per method.
 void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sweep, const std::string& path);

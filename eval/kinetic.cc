@@ -1,7 +1,5 @@
 #include "eval/kinetic.h"
 
-#include <algorithm>
-
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <complex>
@@ -35,11 +33,6 @@ Eigen::MatrixXcd MatrixSqrt(const Eigen::MatrixXd& a) {
 }
 
 bool AllFinite(const Eigen::MatrixXcd& m) { return m.real().allFinite() && m.imag().allFinite(); }
-
-Eigen::MatrixXd SampleCovariance(const Eigen::MatrixXd& x) {
-  const Eigen::MatrixXd c = x.rowwise() - x.colwise().mean();
-  return c.transpose() * c / static_cast<double>(x.rows() - 1);
-}
 
 }  // namespace
 
@@ -131,40 +124,6 @@ double FrechetDistance(const Eigen::VectorXd& mu1, const Eigen::MatrixXd& sigma1
   }
   const double tr_covmean = covmean.trace().real();
   return (mu1 - mu2).squaredNorm() + sigma1.trace() + sigma2.trace() - 2.0 * tr_covmean;
-}
-
-double Fid(const Eigen::MatrixXd& pred_features, const Eigen::MatrixXd& gt_features) {
-  if (pred_features.cols() != gt_features.cols()) {
-    throw MakeError("FID: field pred_features has ", pred_features.cols(), " columns but field gt_features has ",
-                    gt_features.cols());
-  }
-  if (pred_features.rows() < 2 || gt_features.rows() < 2) {
-    throw MakeError("FID: needs at least 2 motions in each set (field pred_features has ", pred_features.rows(),
-                    ", field gt_features has ", gt_features.rows(), ")");
-  }
-  if (!pred_features.allFinite() || !gt_features.allFinite()) throw MakeError("FID: a feature value is not finite");
-  const Eigen::RowVectorXd mean = gt_features.colwise().mean();
-  const Eigen::MatrixXd centred = gt_features.rowwise() - mean;
-  Eigen::RowVectorXd std_dev = (centred.colwise().squaredNorm() / static_cast<double>(gt_features.rows())).cwiseSqrt();
-  // A column that barely varies in the ground truth (e.g. the vertical speed of the hips in
-  // upright walking) would turn tiny prediction differences into huge normalised ones: the
-  // std is floored at 1e-3 of the median std of the varying columns.
-  std::vector<double> varying;
-  for (Eigen::Index c = 0; c < std_dev.size(); ++c)
-    if (std_dev[c] > 1e-12) varying.push_back(std_dev[c]);
-  double floor_std = 0.0;
-  if (!varying.empty()) {
-    std::nth_element(varying.begin(), varying.begin() + varying.size() / 2, varying.end());
-    floor_std = 1e-3 * varying[varying.size() / 2];
-  }
-  for (Eigen::Index c = 0; c < std_dev.size(); ++c) {
-    if (!(std_dev[c] > 1e-12)) std_dev[c] = 1.0;  // constant column: centre only
-    else std_dev[c] = std::max(std_dev[c], floor_std);
-  }
-  const Eigen::MatrixXd pred_n = (pred_features.rowwise() - mean).array().rowwise() / std_dev.array();
-  const Eigen::MatrixXd gt_n = centred.array().rowwise() / std_dev.array();
-  return FrechetDistance(pred_n.colwise().mean().transpose(), SampleCovariance(pred_n), gt_n.colwise().mean().transpose(),
-                         SampleCovariance(gt_n));
 }
 
 Eigen::MatrixXd StackFeatures(const std::vector<Eigen::VectorXd>& features) {

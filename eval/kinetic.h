@@ -1,5 +1,5 @@
-// Kinetic motion features (after fairmotion's KineticFeatures) and the Frechet distance (FID)
-// between two feature sets.
+// Kinetic motion features (after fairmotion's KineticFeatures) and the Frechet distance of two
+// Gaussians, the parts of FID (eval/fid.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -26,18 +26,10 @@ struct KineticOptions {
 // glamr::Error for fewer than 3 frames or frames of different joint counts.
 Eigen::VectorXd KineticFeatures(const std::vector<Eigen::MatrixX3d>& joints, const KineticOptions& options = {});
 
-// Frechet distance between the Gaussians fitted to two feature sets (rows = motions,
-// columns = features). Both sets are first normalised with the ground truth's per-column mean
-// and standard deviation (population std; a column with zero std is only centred, and the std
-// of the others is floored at 1e-3 of their median, so that a column that barely varies in the
-// ground truth cannot dominate). Then
-// FID = ||mu_p - mu_g||^2 + Tr(S_p + S_g - 2 sqrt(S_p S_g)) with sample covariances (n - 1);
-// when the matrix square root is not finite, 1e-5 is added to both diagonals and it is
-// retried (NaN when still not finite); the imaginary part of the trace is dropped. Throws glamr::Error when the column
-// counts differ or either set has fewer than 2 rows.
-double Fid(const Eigen::MatrixXd& pred_features, const Eigen::MatrixXd& gt_features);
-
-// The Frechet distance of two Gaussians given directly (no normalisation), as used by Fid.
+// The Frechet distance of two Gaussians: ||mu1 - mu2||^2 + Tr(S1 + S2 - 2 sqrt(S1 S2)), the
+// principal square root from a complex Schur form; when it is not finite, 1e-5 is added to both
+// diagonals and it is retried (NaN when still not finite); the imaginary part of the trace is
+// dropped. The FID protocol around it (reference normalisation, small sets) is eval/fid.h.
 double FrechetDistance(const Eigen::VectorXd& mu1, const Eigen::MatrixXd& sigma1, const Eigen::VectorXd& mu2,
                        const Eigen::MatrixXd& sigma2);
 

@@ -105,6 +105,7 @@ std::string TableToMarkdown(const MetricTable& table) {
   }
   std::ostringstream md;
   md << "## " << MarkdownCell(table.title) << "\n";
+  for (const std::string& n : table.notes) md << "\n" << MarkdownCell(n) << "\n";
   for (const std::string& seq : sequences) {
     md << "\n### " << MarkdownCell(seq) << "\n\n| Method |";
     for (const MetricColumn& c : table.columns) md << ' ' << MarkdownCell(ColumnHeader(c)) << (c.lower_is_better ? " ↓" : " ↑") << " |";
@@ -170,6 +171,7 @@ std::string TableToJson(const MetricTable& table) {
     }
     j["rows"].push_back({{"sequence", r.sequence}, {"method", r.method}, {"values", values}});
   }
+  if (!table.notes.empty()) j["notes"] = table.notes;
   return j.dump(2) + "\n";
 }
 
@@ -221,6 +223,11 @@ MetricTable TableFromJson(const std::string& json_text, const std::string& sourc
       else throw MakeError(source, ": field ", where, "values.", col.key, " must be a number or null");
     }
     table.rows.push_back(row);
+  }
+  if (j.contains("notes")) {
+    const nlohmann::json& notes = j.at("notes");
+    if (!notes.is_array()) throw MakeError(source, ": field notes must be an array of strings");
+    for (size_t k = 0; k < notes.size(); ++k) table.notes.push_back(as_string(notes[k], "notes[" + std::to_string(k) + "]"));
   }
   try {
     ValidateTable(table);

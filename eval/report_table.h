@@ -25,6 +25,9 @@ struct MetricTable {
   std::string title;
   std::vector<MetricColumn> columns;
   std::vector<MetricRow> rows;
+  // One-line remarks printed under the title (markdown), under the table (HTML) and kept in
+  // JSON, e.g. why a value is n/a or how it was estimated.
+  std::vector<std::string> notes;
 
   // Index of the column with this key, or -1.
   int ColumnIndex(const std::string& key) const;
@@ -34,13 +37,14 @@ struct MetricTable {
   const MetricRow* FindRow(const std::string& sequence, const std::string& method) const;
 };
 
-// Markdown: a heading, then one table per sequence (in first-appearance order) with a row per
+// Markdown: a heading, the notes (one paragraph each), then one table per sequence (in first-appearance order) with a row per
 // method; the best value of each column within a sequence is bold, NaN prints as "-".
 std::string TableToMarkdown(const MetricTable& table);
 // CSV: header "sequence,method,<key>..." then one line per row; NaN is an empty field.
 std::string TableToCsv(const MetricTable& table);
 // JSON: {"title", "columns": [{key,title,unit,decimals,lower_is_better}],
-//        "rows": [{"sequence","method","values": {key: number or null}}]}.
+//        "rows": [{"sequence","method","values": {key: number or null}}], "notes": [string]}
+// ("notes" is optional on reading).
 std::string TableToJson(const MetricTable& table);
 // Parses TableToJson's output; throws glamr::Error naming `source` and the field on bad input.
 MetricTable TableFromJson(const std::string& json_text, const std::string& source = "<json>");

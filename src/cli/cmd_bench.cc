@@ -25,6 +25,7 @@ using Clock = std::chrono::steady_clock;
 
 struct BenchArgs {
   std::string spec = "scenes/dynamic-h36m.yaml", out, mocap, compare, config;
+  std::string fid_reference = "models/fid_reference.npz";
   int sequences = -1, frames = 0;
   long long seed = -1;
   double tolerance_pct = 5.0;
@@ -77,6 +78,7 @@ void RunBench(const BenchArgs& a) {
   RunOverrides run_overrides;
   run_overrides.config = a.config;
   const PipelineConfig config = ResolveRunConfig(run_overrides, "glamr bench");
+  const auto fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr bench");
 
   // 1. synth
   auto t0 = Clock::now();
@@ -113,6 +115,7 @@ void RunBench(const BenchArgs& a) {
   req.results = {{"GLAMR", res_root}};
   req.bench_dir = bench_dir;
   req.no_trajpred_run.config = a.config;
+  req.options.fid_reference = fid_reference;
   req.quiet = a.quiet;
   const eval::BenchEvaluation ev = EvaluateBenchmark(req);
   WriteEvaluation(ev, eval_dir);
@@ -163,6 +166,9 @@ void RunBench(const BenchArgs& a) {
                {"motion", a.mocap.empty() ? "procedural (or as the spec says)" : "motion library " + a.mocap},
                {"infiller", config.infiller_path},
                {"trajectory predictor", config.trajpred_path},
+               {"FID reference", fid_reference->path + " (" + std::to_string(fid_reference->num_windows) + " windows of " +
+                                     std::to_string(fid_reference->window) + " frames, " + std::to_string(fid_reference->num_clips) +
+                                     " clips)"},
                {"commit", GitCommit()},
                {"date", date}};
   std::string tline;
@@ -173,7 +179,8 @@ void RunBench(const BenchArgs& a) {
   overall.heading = "Overall";
   overall.text_markdownish =
       "Means over all frames of all sequences and people (docs/evaluation.md). FID pools the invisible runs of the whole "
-      "benchmark. Baselines use the benchmark's per-frame estimates with a level static camera; **GLAMR w/o trajectory "
+      "benchmark and is normalised by the fixed real-motion reference named above, never by the benchmark's own ground "
+      "truth (docs/metrics.md). Baselines use the benchmark's per-frame estimates with a level static camera; **GLAMR w/o trajectory "
       "predictor** is the pipeline with Stage III off.";
   overall.tables = {ev.table1.RowsOf("overall"), ev.world.RowsOf("overall")};
   rep.sections.push_back(overall);
@@ -241,6 +248,9 @@ void RegisterBenchCommands(CLI::App& app) {
   c->add_option("--frames", a->frames, "Frames per sequence (default: the spec's)")->check(CLI::PositiveNumber);
   c->add_option("--seed", a->seed, "Override the spec's seed");
   c->add_option("--config", a->config, "Pipeline config YAML (default: built-in, as scenes/glamr-run.yaml)");
+  c->add_option("--fid-reference", a->fid_reference,
+                "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
+      ->capture_default_str();
   c->add_option("--compare", a->compare, "Earlier bench output folder: print metric deltas, fail on a regression");
   c->add_option("--tolerance-pct", a->tolerance_pct, "A metric is a regression when worse by more than this percentage")
       ->capture_default_str();

@@ -15,7 +15,7 @@ struct EvalArgs {
   std::vector<std::string> results, names;
   std::string gt, out = "eval";
   std::vector<std::string> baselines = {"linear", "last-pose", "no-trajpred"};
-  std::string config;
+  std::string config, fid_reference = "models/fid_reference.npz";
   double window_s = 10.0;
   bool quiet = false;
 };
@@ -33,6 +33,7 @@ void RunEval(const EvalArgs& a) {
   req.baselines = a.baselines == std::vector<std::string>{"none"} ? std::vector<std::string>{} : a.baselines;
   req.no_trajpred_run.config = a.config;
   req.options.window_s = a.window_s;
+  req.options.fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr eval");
   req.quiet = a.quiet;
   if (req.results.empty() && req.baselines.empty()) throw Error("glamr eval: nothing to evaluate (no RES_DIR and --baselines none)");
   const eval::BenchEvaluation e = EvaluateBenchmark(req);
@@ -59,6 +60,9 @@ void RegisterEvalCommands(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   ev->add_option("--config", a->config, "Pipeline config of the no-trajpred baseline (default: built-in)");
+  ev->add_option("--fid-reference", a->fid_reference,
+                 "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
+      ->capture_default_str();
   ev->add_option("--window-s", a->window_s, "G-MPJPE / G-PVE window in seconds")->capture_default_str()->check(CLI::PositiveNumber);
   ev->add_flag("--quiet", a->quiet, "No progress bar");
   ev->callback([a, ev] {

@@ -7,6 +7,7 @@
 #include "eval/infiller_eval.h"
 #include "src/cli/cli_groups.h"
 #include "src/cli/registry.h"
+#include "src/cli/steps.h"
 #include "src/core/error.h"
 #include "src/motion/library.h"
 #include "src/nn/nn_common.h"
@@ -16,6 +17,7 @@ namespace {
 
 struct EvalInfillerArgs {
   std::string motions, split = "test", model = "models/infiller.pt", out = "eval_out/infiller";
+  std::string fid_reference = "models/fid_reference.npz";
   bool sweep = false;
   int threads = 1;
   eval::InfillerEvalOptions o;
@@ -26,12 +28,16 @@ void Print(const eval::InfillerEvalResult& r, const std::string& label, int occl
               occlusions > 1 ? (" (" + std::to_string(occlusions) + " occlusions each)").c_str() : "", r.clips_used,
               r.infilled_frames, r.infill_seconds);
   for (const eval::InfillerMethodScore& m : r.methods)
-    std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f\n", m.method.c_str(), m.pa_mpjpe_mm, m.accel_mm, m.fid);
+    std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f  (raw units %8.3f)\n", m.method.c_str(), m.pa_mpjpe_mm,
+                m.accel_mm, m.fid, m.fid_raw);
+  for (const eval::InfillerMethodScore& m : r.methods)
+    if (!m.fid_note.empty()) std::printf("  %s: %s\n", m.method.c_str(), m.fid_note.c_str());
 }
 
 int Run(EvalInfillerArgs& a) {
   if (a.motions.empty()) throw Error("eval infiller: give --motions DIR (a motion library with index.json)");
   if (a.threads > 0) nn::SetNumThreads(a.threads);
+  a.o.fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr eval infiller");
   const nn::Infiller inf = nn::Infiller::Load(a.model);
   const std::vector<MotionClip> clips = LoadLibrarySplit(a.motions, a.split);
   std::vector<std::pair<std::string, eval::InfillerEvalResult>> rows;
@@ -55,7 +61,7 @@ int Run(EvalInfillerArgs& a) {
     std::printf("wrote %s_sweep.png\n", a.out.c_str());
   }
   const eval::MetricTable t = eval::InfillerEvalTable(
-      rows, "Motion infilling on the " + a.split + " split of " + a.motions + " (model " + a.model + ")");
+      rows, "Motion infilling on the " + a.split + " split of " + a.motions + " (model " + a.model + ")", a.o.fid_reference.get());
   eval::WriteTable(t, a.out);
   std::printf("wrote %s.md, %s.csv, %s.json\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
   return 0;
@@ -88,6 +94,9 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   c->add_option("--max-windows", a->o.max_windows, "Stop after this many windows (0: all)")->capture_default_str();
   c->add_option("--threads", a->threads, "Torch threads")->capture_default_str();
+  c->add_option("--fid-reference", a->fid_reference,
+                "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
+      ->capture_default_str();
   c->add_flag("--sweep", a->sweep, "Repeat for gap lengths 5, 15, 30, 60, 120, 200, 300 and plot");
   c->callback([a]() { Run(*a); });
 }

@@ -88,9 +88,12 @@ int RunPreview(const PreviewArgs& a) {
   PreviewOptions po;
   po.frames = a.frames;
   WritePreviewStrip(r, m, a.out, po);
-  std::printf("wrote %s: %d frames of %s (%s), bone angle mean %.2f p95 %.2f deg, foot median |z| %.1f mm\n", a.out.c_str(),
-              std::min(a.frames, r.clip.num_frames()), a.clip.c_str(), map.skeleton.c_str(), r.quality.bone_mean_deg,
-              r.quality.bone_p95_deg, 1000 * r.quality.foot_median_abs_m);
+  const std::string flag = RetargetFlag(r.quality);
+  std::printf("wrote %s: %d frames of %s (%s), worst-bone p95 %.2f deg, inexact-bone mean %.2f deg (%d bones), foot median "
+              "|z| %.1f mm%s%s\n",
+              a.out.c_str(), std::min(a.frames, r.clip.num_frames()), a.clip.c_str(), map.skeleton.c_str(),
+              r.quality.worst_bone_p95_deg, r.quality.inexact_bone_mean_deg, r.quality.inexact_bones,
+              1000 * r.quality.foot_median_abs_m, flag.empty() ? "" : "; FLAGGED: ", flag.c_str());
   return 0;
 }
 

@@ -91,6 +91,20 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   return r;
 }
 
+const char* const kDefaultFidReference = "models/fid_reference.npz";
+
+std::shared_ptr<const eval::FidReference> LoadFidReferenceFile(const std::string& path, const std::string& who) {
+  std::string p = path.empty() ? kDefaultFidReference : path;
+  if (!fs::exists(p) && fs::path(p).is_relative()) {
+    const fs::path in_tree = fs::path(GLAMR_SOURCE_DIR) / p;
+    if (fs::exists(in_tree)) p = in_tree.string();
+  }
+  if (!fs::exists(p))
+    throw MakeError(who, ": FID reference '", p, "' does not exist (make one with `glamr eval fid-reference --motions DIR --out FILE`, "
+                    "or pass --fid-reference FILE)");
+  return std::make_shared<const eval::FidReference>(eval::LoadFidReference(p));
+}
+
 eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
   const std::vector<std::string> seqs = eval::BenchmarkSequences(req.bench_dir);
   const bool single = seqs.size() == 1;

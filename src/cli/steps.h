@@ -3,6 +3,7 @@
 // evaluation's files.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -37,9 +38,15 @@ struct EvalRequest {
   std::string bench_dir;
   std::vector<std::string> baselines = {"linear", "last-pose", "no-trajpred"};
   RunOverrides no_trajpred_run;  // pipeline settings of the "GLAMR w/o trajectory predictor" baseline
-  eval::BenchEvalOptions options;
+  eval::BenchEvalOptions options;  // options.fid_reference: see LoadFidReferenceFile
   bool quiet = false;
 };
+
+// The committed FID reference (models/fid_reference.npz, docs/metrics.md) and its loader: a
+// relative path is looked up in the working directory, then in the source tree. Throws naming
+// the file (and `who`) when it is missing or malformed.
+extern const char* const kDefaultFidReference;
+std::shared_ptr<const eval::FidReference> LoadFidReferenceFile(const std::string& path, const std::string& who);
 
 // Scores every sequence of the benchmark: the result folders (RES/<seq>/result.npz, or
 // RES/result.npz for a one-sequence benchmark) and the baselines asked for.

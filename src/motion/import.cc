@@ -146,6 +146,12 @@ int ImportSummary::failures() const {
   return n;
 }
 
+int ImportSummary::flagged() const {
+  int n = 0;
+  for (const ImportedClip& c : clips) n += c.error.empty() && !c.flag.empty();
+  return n;
+}
+
 ImportSummary ImportMotionLibrary(const ImportOptions& o) {
   if (o.out_dir.empty()) throw Error("motion import: give --out DIR");
   const auto start = std::chrono::steady_clock::now();
@@ -173,6 +179,7 @@ ImportSummary ImportMotionLibrary(const ImportOptions& o) {
       ic.split = e.split;
       ic.frames = r.clip.num_frames();
       ic.quality = r.quality;
+      ic.flag = RetargetFlag(r.quality);
     } catch (const std::exception& ex) {
       ic.error = ex.what();
       std::fprintf(stderr, "glamr: motion import: FAILED %s: %s\n", f.rel.c_str(), ex.what());
@@ -182,10 +189,12 @@ ImportSummary ImportMotionLibrary(const ImportOptions& o) {
       for (int j = 1; j < kNumJoints; ++j)
         if (ic.quality.bone_mean_by_joint_deg[j] > ic.quality.bone_mean_by_joint_deg[worst]) worst = j;
       if (ic.error.empty())
-        std::printf("%-50s %-10s %6d frames  bones %2d mean %5.2f p95 %5.2f max %6.2f deg (worst %s %.1f)  foot |z| %5.1f mm  leg x%.4f  %s\n",
-                    ic.name.c_str(), ic.skeleton.c_str(), ic.frames, ic.quality.bones, ic.quality.bone_mean_deg,
-                    ic.quality.bone_p95_deg, ic.quality.bone_max_deg, kSmplJointNames[worst], ic.quality.bone_mean_by_joint_deg[worst],
-                    1000 * ic.quality.foot_median_abs_m, ic.quality.leg_scale, ic.split.c_str());
+        std::printf("%-50s %-10s %6d frames  bones %2d worst-bone p95 %5.2f inexact %2d mean %5.2f max %6.2f deg (worst %s %.1f)  "
+                    "foot |z| %5.1f mm  leg x%.4f  %s%s%s\n",
+                    ic.name.c_str(), ic.skeleton.c_str(), ic.frames, ic.quality.bones, ic.quality.worst_bone_p95_deg,
+                    ic.quality.inexact_bones, ic.quality.inexact_bone_mean_deg, ic.quality.bone_max_deg, kSmplJointNames[worst],
+                    ic.quality.bone_mean_by_joint_deg[worst], 1000 * ic.quality.foot_median_abs_m, ic.quality.leg_scale,
+                    ic.split.c_str(), ic.flag.empty() ? "" : "  FLAGGED: ", ic.flag.c_str());
       else
         std::printf("%-60s FAILED: %s\n", ic.name.c_str(), ic.error.c_str());
     }
@@ -195,11 +204,14 @@ ImportSummary ImportMotionLibrary(const ImportOptions& o) {
   progress.Finish();
   WriteLibraryIndex(o.out_dir, entries, o.split.seed);
   std::ostringstream tsv;
-  tsv << "name\tgroup\tskeleton\tlicence\tsplit\tframes\tbones\tbone_mean_deg\tbone_p95_deg\tbone_max_deg\tfoot_median_abs_m\tleg_scale\terror\n";
+  tsv << "name\tgroup\tskeleton\tlicence\tsplit\tframes\tbones\tbone_mean_deg\tbone_max_deg\tworst_bone_p95_deg\t"
+         "inexact_bones\tinexact_bone_mean_deg\tdegenerate_bones\tfoot_median_abs_m\tleg_scale\tflag\terror\n";
   for (const ImportedClip& c : s.clips)
     tsv << c.name << '\t' << c.group << '\t' << c.skeleton << '\t' << c.licence << '\t' << c.split << '\t' << c.frames << '\t'
-        << c.quality.bones << '\t' << c.quality.bone_mean_deg << '\t' << c.quality.bone_p95_deg << '\t' << c.quality.bone_max_deg
-        << '\t' << c.quality.foot_median_abs_m << '\t' << c.quality.leg_scale << '\t' << c.error << '\n';
+        << c.quality.bones << '\t' << c.quality.bone_mean_deg << '\t' << c.quality.bone_max_deg << '\t'
+        << c.quality.worst_bone_p95_deg << '\t' << c.quality.inexact_bones << '\t' << c.quality.inexact_bone_mean_deg << '\t'
+        << c.quality.degenerate_bones << '\t' << c.quality.foot_median_abs_m << '\t' << c.quality.leg_scale << '\t' << c.flag
+        << '\t' << c.error << '\n';
   AtomicWriteFile((fs::path(o.out_dir) / "quality.tsv").string(), tsv.str());
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return s;
@@ -209,8 +221,7 @@ void PrintImportSummary(const ImportSummary& s) {
   struct Acc {
     int clips = 0, failed = 0, over = 0;
     int64_t frames = 0;
-    double bone_sum = 0, bone_w = 0, p95_max = 0;
-    std::vector<double> p95, foot;
+    std::vector<double> p95, inexact, foot;
   };
   std::map<std::string, Acc> by;
   int64_t frames = 0;
@@ -223,11 +234,10 @@ void PrintImportSummary(const ImportSummary& s) {
     ++a.clips;
     a.frames += c.frames;
     frames += c.frames;
-    a.bone_sum += c.quality.bone_mean_deg * c.frames;
-    a.bone_w += c.frames;
-    a.p95.push_back(c.quality.bone_p95_deg);
+    a.p95.push_back(c.quality.worst_bone_p95_deg);
+    a.inexact.push_back(c.quality.inexact_bone_mean_deg);
     a.foot.push_back(c.quality.foot_median_abs_m);
-    a.over += c.quality.bone_mean_deg >= 5 || c.quality.bone_p95_deg >= 12 || c.quality.foot_median_abs_m >= 0.03;
+    a.over += !c.flag.empty();
   }
   auto median = [](std::vector<double> v) {
     if (v.empty()) return 0.0;
@@ -235,15 +245,22 @@ void PrintImportSummary(const ImportSummary& s) {
     return v[v.size() / 2];
   };
   auto maxv = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
-  std::printf("%-12s %6s %8s %9s %6s %10s %10s %10s %11s %11s %7s\n", "source", "clips", "minutes", "frames", "failed",
-              "bone mean", "p95 median", "p95 max", "foot |z| med", "foot |z| max", "over");
+  std::printf("%-12s %6s %8s %9s %6s %12s %12s %12s %12s %11s %7s\n", "source", "clips", "minutes", "frames", "failed",
+              "worst p95 med", "worst p95 max", "inexact med", "inexact max", "foot |z| med", "flagged");
   for (const auto& [g, a] : by)
-    std::printf("%-12s %6d %8.1f %9lld %6d %9.2f° %9.2f° %9.2f° %9.1f mm %9.1f mm %7d\n", g.c_str(), a.clips, a.frames / 30.0 / 60.0,
-                static_cast<long long>(a.frames), a.failed, a.bone_w > 0 ? a.bone_sum / a.bone_w : 0.0, median(a.p95), maxv(a.p95),
-                1000 * median(a.foot), 1000 * maxv(a.foot), a.over);
-  std::printf("total: %zu clips (%d failed), %.1f minutes, %lld frames at 30 fps, %.1f s, %.0f output frames/s\n", s.clips.size(),
-              s.failures(), frames / 30.0 / 60.0, static_cast<long long>(frames), s.seconds, s.seconds > 0 ? frames / s.seconds : 0.0);
-  std::printf("('over': clips with bone mean >= 5 deg, p95 >= 12 deg or foot median |z| >= 3 cm)\n");
+    std::printf("%-12s %6d %8.1f %9lld %6d %11.2f° %11.2f° %11.2f° %11.2f° %9.1f mm %7d\n", g.c_str(), a.clips, a.frames / 30.0 / 60.0,
+                static_cast<long long>(a.frames), a.failed, median(a.p95), maxv(a.p95), median(a.inexact), maxv(a.inexact),
+                1000 * median(a.foot), a.over);
+  std::printf("total: %zu clips (%d failed), %d flagged, %.1f minutes, %lld frames at 30 fps, %.1f s, %.0f output frames/s\n",
+              s.clips.size(), s.failures(), s.flagged(), frames / 30.0 / 60.0, static_cast<long long>(frames), s.seconds,
+              s.seconds > 0 ? frames / s.seconds : 0.0);
+  const RetargetThresholds th;
+  std::printf("('worst p95': 95th percentile over frames of each frame's worst bone angle; 'inexact': mean angle of the bones "
+              "not solved exactly; flagged: worst p95 >= %.0f deg, inexact mean >= %.0f deg, a zero-length mapped bone or foot "
+              "median |z| >= %.0f mm)\n",
+              th.worst_bone_p95_deg, th.inexact_bone_mean_deg, 1000 * th.foot_median_abs_m);
+  for (const ImportedClip& c : s.clips)
+    if (c.error.empty() && !c.flag.empty()) std::printf("FLAGGED %s: %s\n", c.name.c_str(), c.flag.c_str());
 }
 
 }  // namespace glamr

@@ -47,6 +47,7 @@ struct ImportedClip {
   std::string name, group, licence, skeleton, source, split, error;
   int frames = 0, source_frames = 0;
   RetargetQuality quality;
+  std::string flag;  // RetargetFlag: "" when the clip passes the quality thresholds
 };
 
 struct ImportSummary {
@@ -54,13 +55,15 @@ struct ImportSummary {
   double seconds = 0;
   int64_t source_frames = 0;  // frames read from the files (before resampling)
   int failures() const;
+  int flagged() const;  // imported clips with a quality flag (they are kept in the library)
 };
 
 // Imports everything; clips that fail are reported (never silently skipped) and the library
 // holds the rest. Writes DIR/index.json and DIR/quality.tsv.
 ImportSummary ImportMotionLibrary(const ImportOptions& options);
 
-// Prints per-source tables (clips, minutes, frames, bone-angle mean/p95, foot median) to stdout.
+// Prints per-source tables (clips, minutes, frames, worst-bone p95 and inexact-bone mean angles,
+// foot median, flagged clips) and every flagged clip with its reasons to stdout.
 void PrintImportSummary(const ImportSummary& s);
 
 }  // namespace glamr

@@ -193,10 +193,9 @@ RetargetQuality MeasureQuality(const MotionClip& clip, const Eigen::MatrixXd& ma
   const int T = clip.num_frames();
   q.frames = T;
   const JointMat rest = RestJoints(body, clip.betas);
-  std::vector<double> all;
-  all.reserve(static_cast<size_t>(T) * 23);
-  std::array<double, kNumJoints> sum{};
-  std::array<int, kNumJoints> cnt{};
+  // angle(t, j) of bone parent(j) -> j; NaN where the bone is unmapped or degenerate.
+  Eigen::MatrixXd angle = Eigen::MatrixXd::Constant(T, kNumJoints, kNaN);
+  std::array<int, kNumJoints> degenerate{};
   JointMat pose;
   for (int t = 0; t < T; ++t) {
     pose.row(0) = clip.root_orient.row(t);
@@ -205,28 +204,78 @@ RetargetQuality MeasureQuality(const MotionClip& clip, const Eigen::MatrixXd& ma
     for (int j = 1; j < kNumJoints; ++j) {
       const int p = body.parents[j];
       const Vec3 s = mapped.block<1, 3>(t, 3 * j).transpose() - mapped.block<1, 3>(t, 3 * p).transpose();
-      if (!Finite(s) || s.norm() < 1e-6) continue;
+      if (!Finite(s)) continue;
+      if (s.norm() < 1e-3) {
+        ++degenerate[j];
+        continue;
+      }
       const Vec3 b = (J.row(j) - J.row(p)).transpose();
-      const double a = std::atan2(b.cross(s).norm(), b.dot(s)) * kRadToDeg;
-      all.push_back(a);
-      sum[j] += a;
-      ++cnt[j];
+      angle(t, j) = std::atan2(b.cross(s).norm(), b.dot(s)) * kRadToDeg;
     }
   }
+  double sum = 0, inexact_sum = 0;
+  int64_t count = 0, inexact_count = 0;
   for (int j = 1; j < kNumJoints; ++j) {
-    q.bone_mean_by_joint_deg[j] = cnt[j] ? sum[j] / cnt[j] : 0;
-    q.bones += cnt[j] > 0;
+    // Only bones that end at a required joint: optional hand bones may end at a source end site
+    // of zero length (CMU MotionBuilder's LeftFingerBase); they are just not measured.
+    const bool required = std::find(RequiredMappedJoints().begin(), RequiredMappedJoints().end(), j) != RequiredMappedJoints().end();
+    if (required && 2 * degenerate[j] > T) ++q.degenerate_bones;
+    double bone_sum = 0, bone_max = 0;
+    int n = 0;
+    for (int t = 0; t < T; ++t)
+      if (std::isfinite(angle(t, j))) {
+        bone_sum += angle(t, j);
+        bone_max = std::max(bone_max, angle(t, j));
+        ++n;
+      }
+    if (n == 0) continue;
+    ++q.bones;
+    q.bone_mean_by_joint_deg[j] = bone_sum / n;
+    q.bone_max_deg = std::max(q.bone_max_deg, bone_max);
+    sum += bone_sum;
+    count += n;
+    if (bone_max >= kExactBoneDeg) {
+      ++q.inexact_bones;
+      inexact_sum += bone_sum;
+      inexact_count += n;
+    }
   }
-  if (!all.empty()) {
-    double s = 0;
-    for (double a : all) s += a;
-    q.bone_mean_deg = s / all.size();
-    const size_t k = static_cast<size_t>(std::floor(0.95 * (all.size() - 1)));
-    std::nth_element(all.begin(), all.begin() + k, all.end());
-    q.bone_p95_deg = all[k];
-    q.bone_max_deg = *std::max_element(all.begin(), all.end());
+  if (count > 0) q.bone_mean_deg = sum / static_cast<double>(count);
+  if (inexact_count > 0) q.inexact_bone_mean_deg = inexact_sum / static_cast<double>(inexact_count);
+  std::vector<double> worst;
+  worst.reserve(static_cast<size_t>(T));
+  for (int t = 0; t < T; ++t) {
+    double w = -1;
+    for (int j = 1; j < kNumJoints; ++j)
+      if (std::isfinite(angle(t, j))) w = std::max(w, angle(t, j));
+    if (w >= 0) worst.push_back(w);
+  }
+  if (!worst.empty()) {
+    const size_t k = static_cast<size_t>(std::floor(0.95 * static_cast<double>(worst.size() - 1)));
+    std::nth_element(worst.begin(), worst.begin() + static_cast<std::ptrdiff_t>(k), worst.end());
+    q.worst_bone_p95_deg = worst[k];
   }
   return q;
+}
+
+std::string RetargetFlag(const RetargetQuality& q, const RetargetThresholds& th) {
+  std::ostringstream os;
+  os.precision(3);
+  auto add = [&](const std::string& s) { os << (os.tellp() > 0 ? "; " : "") << s; };
+  auto num = [](double v) {
+    std::ostringstream n;
+    n.precision(3);
+    n << v;
+    return n.str();
+  };
+  if (q.worst_bone_p95_deg >= th.worst_bone_p95_deg)
+    add("worst-bone p95 " + num(q.worst_bone_p95_deg) + " deg >= " + num(th.worst_bone_p95_deg));
+  if (q.inexact_bone_mean_deg >= th.inexact_bone_mean_deg)
+    add("inexact-bone mean " + num(q.inexact_bone_mean_deg) + " deg >= " + num(th.inexact_bone_mean_deg));
+  if (q.degenerate_bones > 0) add(std::to_string(q.degenerate_bones) + " mapped bone(s) of zero length (two SMPL joints on one source point)");
+  if (q.foot_median_abs_m >= th.foot_median_abs_m)
+    add("foot median |z| " + num(1000 * q.foot_median_abs_m) + " mm >= " + num(1000 * th.foot_median_abs_m));
+  return os.str();
 }
 
 RetargetResult Retarget(const SourceMotion& src_in, const SkeletonMapping& map, const RetargetOptions& o) {

@@ -52,12 +52,24 @@ struct RetargetOptions {
   const BodyModel* body = nullptr;  // default: DefaultBodyModel()
 };
 
-// Quality of one retargeted clip (what the importer prints).
+// Quality of one retargeted clip (what the importer prints). Angles are between each SMPL bone
+// (forward kinematics of the retargeted body) and its source bone, per frame. Most bones are
+// solved exactly (angle ~1e-13 deg), so statistics pooled over all bone-frame pairs hide the few
+// that carry error; the per-clip numbers below look at those.
 struct RetargetQuality {
   int frames = 0;
-  int bones = 0;                  // SMPL bones with a source bone (of 23)
-  double bone_mean_deg = 0, bone_p95_deg = 0, bone_max_deg = 0;  // angle SMPL bone vs source bone
+  int bones = 0;                  // SMPL bones measured (a source bone of non-zero length; of 23)
+  double bone_mean_deg = 0, bone_max_deg = 0;  // over every measured bone-frame pair
   std::array<double, kNumJoints> bone_mean_by_joint_deg{};  // bone parent(j) -> j, 0 when unmapped
+  // The 95th percentile over frames of each frame's worst bone angle.
+  double worst_bone_p95_deg = 0;
+  // Bones that are not solved exactly (their angle reaches kExactBoneDeg in some frame), and the
+  // mean angle over them and their frames (0 when every bone is exact).
+  int inexact_bones = 0;
+  double inexact_bone_mean_deg = 0;
+  // Bones ending at a required joint whose two ends are mapped but coincide (shorter than 1 mm)
+  // in most frames: two SMPL joints on one source point, a mapping error the angles cannot see.
+  int degenerate_bones = 0;
   double leg_scale = 1;           // body leg length / source leg length (root path scale)
   double foot_median_abs_m = 0;   // median |lowest foot point z| after grounding
   double ground_shift_m = 0;      // height removed to put the feet on the ground (at the plane's origin)
@@ -71,6 +83,17 @@ struct RetargetResult {
   Eigen::MatrixXd mapped_world;  // T x 72: the source points of the SMPL joints (NaN when unmapped)
   Eigen::MatrixXd smpl_joints;   // T x 72: SMPL joints of the retargeted body (forward kinematics)
 };
+
+// A bone with an angle below this in every frame counts as solved exactly.
+constexpr double kExactBoneDeg = 0.01;
+// Flag thresholds of a retargeted clip (docs/motion-import.md).
+struct RetargetThresholds {
+  double worst_bone_p95_deg = 25.0;
+  double inexact_bone_mean_deg = 12.0;
+  double foot_median_abs_m = 0.03;
+};
+// "" when the clip passes, else the reasons, e.g. "worst-bone p95 41.2 deg >= 25".
+std::string RetargetFlag(const RetargetQuality& quality, const RetargetThresholds& thresholds = {});
 
 // Drops the T-pose frame when the mapping says so, resamples to options.fps (slerp/linear),
 // retargets, scales the root path by the leg ratio and puts the lowest foot point on z = 0.

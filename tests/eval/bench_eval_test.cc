@@ -113,10 +113,13 @@ TEST(BenchEval, ExactRaisedAndLastPoseByHand) {
     // is k/30 m behind, mean 15.5/30 m over the gap, a third of that over the 90 frames.
     EXPECT_NEAR(Value(e.table1, seq, kBaselineLastPose, "g_mpjpe"), 1000.0 * 15.5 / 30.0 / 3.0, 1e-3) << seq;
   }
-  // FID is pooled over the benchmark's invisible runs: only overall, and 0 for the exact motion.
+  // FID is pooled over the benchmark's invisible runs and only reported overall; without a
+  // reference, and with 4 segments, it is n/a, and the table says why.
   EXPECT_TRUE(std::isnan(Value(e.table1, "a", "exact", "fid")));
-  // (2 runs of 72 features: singular covariances, whose square root is taken with the 1e-5 ridge.)
-  EXPECT_NEAR(Value(e.table1, "overall", "exact", "fid"), 0.0, 1e-2);
+  EXPECT_TRUE(std::isnan(Value(e.table1, "overall", "exact", "fid")));
+  EXPECT_TRUE(std::isnan(Value(e.table1, "overall", "exact", "fid_raw")));
+  ASSERT_FALSE(e.table1.notes.empty());
+  EXPECT_NE(e.table1.notes[0].find("FID n/a: no FID reference"), std::string::npos) << e.table1.notes[0];
   // Per-frame curves: one per (sequence, method), T values, the last-pose error grows in the gap.
   ASSERT_EQ(e.series.size(), 8u);
   const FrameSeries& lp = e.series[3];
@@ -129,13 +132,35 @@ TEST(BenchEval, ExactRaisedAndLastPoseByHand) {
   EXPECT_EQ(e.invisible_ranges[0].second, (std::vector<std::pair<int, int>>{{30, 60}}));
 }
 
+TEST(BenchEval, FidAgainstTheCommittedReference) {
+  BenchEvalOptions o;
+  o.fid_reference = std::make_shared<const FidReference>(LoadFidReference(std::string(GLAMR_SOURCE_DIR) + "/models/fid_reference.npz"));
+  BenchEvaluator ev(DefaultBodyModel(), o);
+  // Twelve sequences, one 30-frame gap each: one segment each, 12 in all; below 2 x 69 the
+  // covariances are shrunk and the table says so.
+  for (int k = 0; k < 12; ++k) {
+    const SequenceTruth s = Walker("s" + std::to_string(k), 90, 20 + 2 * k, 50 + 2 * k, 0.8 + 0.05 * k);
+    ev.AddSequence(s, {{"exact", s.people}, {kBaselineLastPose, StaticCameraBaseline(DefaultBodyModel(), s.obs, true)}});
+  }
+  const BenchEvaluation e = ev.Finish();
+  // (A walker in a fixed pose has no root-relative motion: zero covariances, whose square root
+  // takes the 1e-5 ridge of the protocol, -2 x 69 x 1e-5 at most.)
+  EXPECT_NEAR(Value(e.table1, "overall", "exact", "fid"), 0.0, 2 * 69 * 1e-5 + 1e-9);
+  EXPECT_NEAR(Value(e.table1, "overall", "exact", "fid_raw"), 0.0, 2 * 69 * 1e-5 + 1e-9);
+  EXPECT_TRUE(std::isfinite(Value(e.table1, "overall", kBaselineLastPose, "fid")));
+  EXPECT_TRUE(std::isnan(Value(e.table1, "s0", "exact", "fid")));
+  ASSERT_GE(e.table1.notes.size(), 2u);
+  EXPECT_NE(e.table1.notes[0].find("fid_reference.npz"), std::string::npos) << e.table1.notes[0];
+  EXPECT_NE(e.table1.notes[1].find("12 segments for 69 features"), std::string::npos) << e.table1.notes[1];
+}
+
 TEST(BenchEval, FidSegmentsCoverLongRunsWithWindows) {
   std::vector<bool> vis(200, true);
   for (int t = 10; t < 15; ++t) vis[t] = false;   // 5 frames: too short
-  for (int t = 20; t < 40; ++t) vis[t] = false;   // 20 frames: one segment with a frame each side
-  for (int t = 100; t < 170; ++t) vis[t] = false; // 70 frames (+2): windows of 30 every 15
+  for (int t = 20; t < 40; ++t) vis[t] = false;   // 20 frames: one segment, the invisible frames only
+  for (int t = 100; t < 170; ++t) vis[t] = false; // 70 frames: windows of 30 every 15, the last one at the end
   const std::vector<std::pair<int, int>> seg = FidSegments(vis, {});
-  const std::vector<std::pair<int, int>> expect = {{19, 41}, {99, 129}, {114, 144}, {129, 159}, {141, 171}};
+  const std::vector<std::pair<int, int>> expect = {{20, 40}, {100, 130}, {115, 145}, {130, 160}, {140, 170}};
   EXPECT_EQ(seg, expect);
 }
 

@@ -131,36 +131,40 @@ Eigen::MatrixXd Gaussian(int n, const Eigen::VectorXd& mean, const Eigen::Vector
   return x;
 }
 
-TEST(Fid, IdenticalSetsGiveZero) {
-  const Eigen::MatrixXd x = Gaussian(60, Eigen::Vector3d(1, -2, 5), Eigen::Vector3d(0.5, 2.0, 1.0), 1);
-  EXPECT_NEAR(Fid(x, x), 0.0, 1e-8);
+// The Frechet distance of the Gaussians fitted to two sets (sample covariance, n - 1), raw units;
+// the FID protocol around it (reference normalisation, small sets) is tested in fid_test.cc.
+double Frechet(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  auto cov = [](const Eigen::MatrixXd& x) {
+    const Eigen::MatrixXd c = x.rowwise() - x.colwise().mean();
+    return Eigen::MatrixXd(c.transpose() * c / static_cast<double>(x.rows() - 1));
+  };
+  return FrechetDistance(a.colwise().mean().transpose(), cov(a), b.colwise().mean().transpose(), cov(b));
 }
 
-TEST(Fid, AShiftedCopyGivesTheSquaredNormalisedShift) {
-  // Same covariance, mean moved by d: FID = ||d / std_gt||^2 exactly.
+TEST(Fid, IdenticalSetsGiveZero) {
+  const Eigen::MatrixXd x = Gaussian(60, Eigen::Vector3d(1, -2, 5), Eigen::Vector3d(0.5, 2.0, 1.0), 1);
+  EXPECT_NEAR(Frechet(x, x), 0.0, 1e-8);
+}
+
+TEST(Fid, AShiftedCopyGivesTheSquaredShift) {
   const Eigen::MatrixXd gt = Gaussian(80, Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1.0, 2.0, 0.5), 2);
   const Eigen::RowVector3d d(0.5, 1.0, -0.25);
-  const Eigen::MatrixXd pred = gt.rowwise() + d;
-  const Eigen::RowVectorXd sd =
-      ((gt.rowwise() - gt.colwise().mean()).colwise().squaredNorm() / gt.rows()).cwiseSqrt();
-  const double expected = (d.array() / sd.array()).square().sum();
-  EXPECT_NEAR(Fid(pred, gt), expected, 1e-8);
+  EXPECT_NEAR(Frechet(gt.rowwise() + d, gt), d.squaredNorm(), 1e-8);
 }
 
 TEST(Fid, ShiftedGaussiansGiveAboutTheSquaredShift) {
   // Unit Gaussians 1.5 apart in each of 2 dimensions: FID ~ 4.5 (sampling error ~ 0.05).
   const Eigen::MatrixXd gt = Gaussian(20000, Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 1), 3);
   const Eigen::MatrixXd pred = Gaussian(20000, Eigen::Vector2d(1.5, -1.5), Eigen::Vector2d(1, 1), 4);
-  EXPECT_NEAR(Fid(pred, gt), 4.5, 0.15);
+  EXPECT_NEAR(Frechet(pred, gt), 4.5, 0.15);
 }
 
 TEST(Fid, ScaledCopyGivesTheCovarianceTerm) {
-  // pred = 2 gt (centred data): per dimension (sigma_p - sigma_g)^2 = sigma_g^2, and after
-  // normalisation sigma_g^2 is the sample variance of unit population variance, n / (n - 1).
+  // pred = 2 gt (centred data): Tr(4S + S - 2 sqrt(4 S^2)) = Tr S.
   Eigen::MatrixXd gt = Gaussian(40, Eigen::Vector2d(0, 0), Eigen::Vector2d(1, 3), 5);
   gt = gt.rowwise() - gt.colwise().mean();
-  const double n = gt.rows();
-  EXPECT_NEAR(Fid(2.0 * gt, gt), 2.0 * n / (n - 1.0), 1e-8);
+  const Eigen::MatrixXd c = gt.transpose() * gt / (gt.rows() - 1.0);
+  EXPECT_NEAR(Frechet(2.0 * gt, gt), c.trace(), 1e-8);
 }
 
 TEST(Fid, FrechetDistanceOfNonCommutingCovariances) {
@@ -191,16 +195,12 @@ TEST(Fid, SingularCovariancesTakeTheOffsetRetry) {
   const double f = FrechetDistance(mu1, zero, mu2, zero);
   EXPECT_TRUE(std::isfinite(f));
   EXPECT_TRUE(std::abs(f - 1.0) < 1e-12 || std::abs(f - (1.0 - 2e-5 * dim)) < 1e-12) << f;
-  // Fewer motions than features (rank-deficient covariances) still give a finite value.
-  const Eigen::MatrixXd few = Gaussian(3, Eigen::VectorXd::Zero(6), Eigen::VectorXd::Ones(6), 6);
-  const double g = Fid(few, few);
-  EXPECT_TRUE(std::isfinite(g));
-  EXPECT_LT(std::abs(g), 1e-2);
 }
 
 TEST(Fid, RejectsBadInput) {
-  EXPECT_THROW(Fid(Eigen::MatrixXd::Zero(5, 3), Eigen::MatrixXd::Zero(5, 4)), Error);
-  EXPECT_THROW(Fid(Eigen::MatrixXd::Zero(1, 3), Eigen::MatrixXd::Zero(5, 3)), Error);
+  EXPECT_THROW(FrechetDistance(Eigen::VectorXd::Zero(3), Eigen::MatrixXd::Zero(3, 3), Eigen::VectorXd::Zero(4),
+                               Eigen::MatrixXd::Zero(4, 4)),
+               Error);
   EXPECT_THROW(StackFeatures({Eigen::VectorXd::Zero(3), Eigen::VectorXd::Zero(4)}), Error);
   EXPECT_EQ(StackFeatures({Eigen::VectorXd::Ones(3), Eigen::VectorXd::Zero(3)}).rows(), 2);
 }

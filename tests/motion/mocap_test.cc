@@ -2,10 +2,14 @@
 // (bone angles, ground), gzipped vs plain, malformed inputs, user mappings.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
+#include "src/body/default_body.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/core/rotation.h"
@@ -57,8 +61,15 @@ TEST(Mocap, EverySourceParsesAndRetargetsWithinThresholds) {
     EXPECT_EQ(r.clip.num_frames(), static_cast<int>(std::floor(span * 30 + 1e-9)) + 1);
     EXPECT_GE(r.quality.bones, 21);
     EXPECT_LT(r.quality.bone_mean_deg, 5.0);
-    EXPECT_LT(r.quality.bone_p95_deg, 12.0);
     EXPECT_LT(r.quality.foot_median_abs_m, 0.03);
+    // The bones that carry error (the pelvis's and spine3's children) are measured, and the clip
+    // passes the thresholds the importer flags on.
+    EXPECT_GE(r.quality.inexact_bones, 1);
+    EXPECT_LE(r.quality.inexact_bones, 6);
+    EXPECT_GT(r.quality.inexact_bone_mean_deg, r.quality.bone_mean_deg);
+    EXPECT_GE(r.quality.worst_bone_p95_deg, r.quality.inexact_bone_mean_deg * 0.5);
+    EXPECT_EQ(r.quality.degenerate_bones, 0);
+    EXPECT_EQ(RetargetFlag(r.quality), "");
     // The root path is scaled by the leg ratio: pelvis height about the default body's.
     const double pelvis_med = [&] {
       std::vector<double> z(r.clip.trans.col(2).data(), r.clip.trans.col(2).data() + r.clip.num_frames());
@@ -110,6 +121,44 @@ TEST(Mocap, WalkingFacesForwardWithHingeKnees) {
     EXPECT_GT(knee_x / (2 * n), 0.1);                // flexed on average, about +x
     EXPECT_LT(knee_other, 0.35 * std::abs(knee_x));  // little off-hinge rotation
   }
+}
+
+// Deliberately wrong mappings: two SMPL joints on one source joint. The correct table passes;
+// spine1 on the left hip's joint turns the pelvis sideways (one bone of 23 wrong in every
+// frame, which a percentile pooled over all bone-frame pairs does not see); the left wrist on
+// the elbow's joint gives a forearm of zero length. Both must be flagged.
+TEST(Mocap, WrongMappingsAreFlagged) {
+  std::string p;
+  GLAMR_REQUIRE_SHARED("mocap/cmu/bvh/07/07_01.bvh", p);
+  const SourceMotion m = ReadBvh(p);
+  const SkeletonMapping& good = DetectMapping(m);
+  const RetargetResult ok = Retarget(m, good);
+  EXPECT_EQ(RetargetFlag(ok.quality), "");
+
+  SkeletonMapping spine = good;
+  spine.points[SmplJointIndex("spine1")] = good.points[SmplJointIndex("L_hip")];
+  const RetargetResult bad = Retarget(m, spine);
+  SCOPED_TRACE("spine1 on LeftUpLeg");
+  EXPECT_GT(bad.quality.worst_bone_p95_deg, 2 * RetargetThresholds{}.worst_bone_p95_deg);
+  EXPECT_GT(bad.quality.worst_bone_p95_deg, 5 * ok.quality.worst_bone_p95_deg);
+  EXPECT_NE(RetargetFlag(bad.quality).find("worst-bone p95"), std::string::npos) << RetargetFlag(bad.quality);
+  // The pooled statistic stays small: most bones are still solved exactly.
+  std::vector<double> pooled;
+  for (int t = 0; t < bad.clip.num_frames(); ++t)
+    for (int j = 1; j < 24; ++j) {
+      const int par = DefaultBodyModel().parents[j];
+      const Vec3 s = (bad.mapped_world.block<1, 3>(t, 3 * j) - bad.mapped_world.block<1, 3>(t, 3 * par)).transpose();
+      const Vec3 b = (bad.smpl_joints.block<1, 3>(t, 3 * j) - bad.smpl_joints.block<1, 3>(t, 3 * par)).transpose();
+      if (s.allFinite() && s.norm() > 1e-3) pooled.push_back(std::atan2(b.cross(s).norm(), b.dot(s)) * 180 / M_PI);
+    }
+  std::sort(pooled.begin(), pooled.end());
+  EXPECT_LT(pooled[static_cast<size_t>(0.95 * (pooled.size() - 1))], 12.0) << "the pooled p95 would have flagged it";
+
+  SkeletonMapping wrist = good;
+  wrist.points[SmplJointIndex("L_wrist")] = good.points[SmplJointIndex("L_elbow")];
+  const RetargetResult zero = Retarget(m, wrist);
+  EXPECT_EQ(zero.quality.degenerate_bones, 1);
+  EXPECT_NE(RetargetFlag(zero.quality).find("zero length"), std::string::npos) << RetargetFlag(zero.quality);
 }
 
 TEST(Mocap, CmuTPoseFrameIsDroppedAndBlankFramesTrimmed) {

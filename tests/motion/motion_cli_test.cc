@@ -44,5 +44,47 @@ TEST(MotionCli, ImportStatsPreview) {
   EXPECT_EQ(ReadLibraryIndex(dir + "/lib2").size(), 2u);
 }
 
+// A deliberately wrong mapping (spine1 on the left hip's joint: two SMPL joints on one source
+// joint) is imported but flagged, on stdout and in quality.tsv; the built-in mapping is not.
+TEST(MotionCli, ImportFlagsAWrongMapping) {
+  std::string bvh;
+  GLAMR_REQUIRE_SHARED("mocap/cmu/bvh/07/07_12.bvh", bvh);
+  const std::string dir = test::TempDir("motion-cli-flag");
+  AtomicWriteFile(dir + "/wrong.yaml", std::string(R"(skeleton: wrong-rig
+up_axis: y
+drop_first_frame: true
+joints:
+  L_hip: LeftUpLeg
+  R_hip: RightUpLeg
+  spine1: LeftUpLeg
+  L_knee: LeftLeg
+  R_knee: RightLeg
+  spine2: {joint: Spine, toward: Spine1, t: 0.5}
+  L_ankle: LeftFoot
+  R_ankle: RightFoot
+  spine3: Spine1
+  L_foot: LeftToeBase
+  R_foot: RightToeBase
+  neck: Neck1
+  head: Head
+  L_shoulder: LeftArm
+  R_shoulder: RightArm
+  L_elbow: LeftForeArm
+  R_elbow: RightForeArm
+  L_wrist: LeftHand
+  R_wrist: RightHand
+)"));
+  std::string out;
+  ASSERT_EQ(test::RunCommand(test::GlamrBinary() + " motion import " + bvh + " --out " + dir + "/good", &out), 0) << out;
+  EXPECT_NE(out.find("total: 1 clips (0 failed), 0 flagged"), std::string::npos) << out;
+  ASSERT_EQ(test::RunCommand(test::GlamrBinary() + " motion import " + bvh + " --mapping " + dir + "/wrong.yaml --out " + dir + "/bad", &out), 0)
+      << out;
+  EXPECT_NE(out.find("total: 1 clips (0 failed), 1 flagged"), std::string::npos) << out;
+  EXPECT_NE(out.find("FLAGGED 07_12: worst-bone p95"), std::string::npos) << out;
+  const std::string tsv = ReadFileText(dir + "/bad/quality.tsv");
+  EXPECT_NE(tsv.find("\tworst_bone_p95_deg\t"), std::string::npos) << tsv;
+  EXPECT_NE(tsv.find("worst-bone p95"), std::string::npos) << tsv;
+}
+
 }  // namespace
 }  // namespace glamr
