@@ -199,6 +199,7 @@ void RunBench(const BenchArgs& a) {
     eval::ReportSection sec;
     sec.heading = name;
     sec.tables = {ev.table1.RowsOf(name), ev.world.RowsOf(name)};
+    sec.tables[0].notes.clear();  // the FID notes belong to the overall table (FID is pooled)
     std::vector<std::pair<int, int>> shaded;
     for (const auto& [s, r] : ev.invisible_ranges)
       if (s == name) shaded = r;

@@ -102,6 +102,17 @@ TEST(HtmlReport, TableHasCaptionGroupsUnitsNaNAndBestInBold) {
   EXPECT_EQ(table.find("nan"), std::string::npos);
 }
 
+TEST(HtmlReport, TableNotesFollowTheTableEscaped) {
+  HtmlReport r = SampleReport();
+  r.sections[0].tables[0].notes = {"FID <n/a>: 4 segments"};
+  const std::string html = RenderHtmlReport(r);
+  const size_t table_end = html.find("</table>");
+  const size_t note = html.find("<p class=\"table-note\">FID &lt;n/a&gt;: 4 segments</p>");
+  ASSERT_NE(note, std::string::npos) << html;
+  EXPECT_GT(note, table_end);
+  EXPECT_EQ(RenderHtmlReport(SampleReport()).find("table-note\">"), std::string::npos);
+}
+
 TEST(HtmlReport, MalformedTableThrows) {
   HtmlReport r = SampleReport();
   r.sections[0].tables[0].rows[1].values.pop_back();

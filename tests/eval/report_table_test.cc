@@ -84,6 +84,21 @@ TEST(ReportTable, JsonRoundTripsIncludingMissingValues) {
   EXPECT_EQ(back.FindRow("seq_02", "GLAMR"), nullptr);
 }
 
+TEST(ReportTable, NotesAppearInMarkdownAndRoundTripThroughJson) {
+  MetricTable t = Sample();
+  t.notes = {"FID n/a: 4 segments (predicted 4, true 4), at least 10 are needed", "a | b"};
+  const std::string md = TableToMarkdown(t);
+  EXPECT_LT(md.find("FID n/a: 4 segments"), md.find("### overall")) << md;
+  EXPECT_NE(md.find("a \\| b"), std::string::npos) << md;
+  const MetricTable back = TableFromJson(TableToJson(t));
+  EXPECT_EQ(back.notes, t.notes);
+  EXPECT_TRUE(TableFromJson(TableToJson(Sample())).notes.empty());  // optional
+  EXPECT_EQ(TableToJson(Sample()).find("notes"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([] { TableFromJson(R"({"title": "t", "columns": [], "rows": [], "notes": [3]})", "n.json"); })
+                .find("n.json: field notes[0] must be a string"),
+            std::string::npos);
+}
+
 TEST(ReportTable, BadInputNamesTheField) {
   try {
     TableFromJson(R"({"title": "t", "columns": [{"key": "a", "title": "A", "unit": "mm", "decimals": 1,
