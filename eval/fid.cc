@@ -15,7 +15,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kNumFeatures = 3 * kNumJoints;
 
-
 struct Gaussian {
   Eigen::VectorXd mean;
   Eigen::MatrixXd cov;

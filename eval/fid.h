@@ -60,9 +60,10 @@ struct FidReferenceOptions {
   int window = 30, stride = 30;
 };
 
-// The kinetic features of every window [s, s + window), s = 0, stride, ... with s + window <=
-// T, of every clip (all at one frame rate), in both spaces. Throws when no clip has a window,
-// the clips' frame rates differ, or a kept feature does not vary over the reference.
+// The reference statistics, in both spaces, of the kinetic features of every window
+// [s, s + window), s = 0, stride, ... with s + window <= T, of every clip (all at one frame
+// rate). Throws when no clip has a window, the clips' frame rates differ, or a kept feature
+// does not vary over the reference.
 FidReference ComputeFidReference(const std::vector<MotionClip>& clips, const FidReferenceOptions& options,
                                  const BodyModel& body);
 // The per-window features the statistics were computed from (rows = windows), in one space.

@@ -19,7 +19,8 @@
 namespace glamr::eval {
 namespace {
 
-// Pelvis-centred joints of the default body (zero shape, zero root rotation), y-up.
+// Pelvis-centred joints of the default body (zero shape, zero root rotation), y-up: with
+// KineticOptions up_axis 1 the features are those of FidSpace::kBody (ClipKineticFeatures).
 PointSeq BodyJoints(const BodyPoser& poser, const Eigen::MatrixXd& pose_body) {
   PointSeq out;
   out.reserve(static_cast<size_t>(pose_body.rows()));

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "src/core/error.h"
+#include "tests/test_util.h"
 
 namespace glamr::eval {
 namespace {
@@ -19,6 +20,15 @@ MotionClip LinearClip(int T, const std::string& name) {
   c.pose_body = Eigen::MatrixXd::Zero(T, 69);
   for (int t = 0; t < T; ++t) c.pose_body(t, 3 * 3) = 1.2 * t / (T - 1);  // joint 4 (L_knee), x axis
   c.betas = Eigen::VectorXd::Zero(10);
+  return c;
+}
+
+// Knees and elbows turning at a constant 1.2 rad/s about x (a gap of up to 60 frames turns
+// them under pi, so slerp follows exactly).
+MotionClip FastLinearClip(int T, const std::string& name) {
+  MotionClip c = LinearClip(T, name);
+  for (int t = 0; t < T; ++t)
+    for (int j : {4, 5, 18, 19}) c.pose_body(t, 3 * (j - 1)) = 0.04 * t;
   return c;
 }
 
@@ -54,6 +64,36 @@ TEST(InfillerEval, BaselinesOnALinearMotionAndOcclusionCounts) {
   const InfillerEvalResult first4 = EvaluateInfiller(untrained, clips, o);
   EXPECT_EQ(first.infilled_frames, first4.infilled_frames);
   EXPECT_DOUBLE_EQ(first.methods[3].pa_mpjpe_mm, first4.methods[3].pa_mpjpe_mm);
+}
+
+// FID against the committed reference: slerp reproduces a linear motion exactly (FID ~0),
+// holding the last pose freezes it (worse); with 3 gaps FID is n/a and says why.
+TEST(InfillerEval, FidAgainstTheReferenceRanksAFrozenPoseBelowTheExactMotion) {
+  const nn::Infiller untrained(nn::InfillerConfig{}, 3);
+  const std::vector<MotionClip> clips = {FastLinearClip(300, "a"), FastLinearClip(650, "b")};
+  InfillerEvalOptions o;
+  o.min_gap = 20;
+  o.max_gap = 60;
+  o.num_samples = 2;
+  const InfillerEvalResult none = EvaluateInfiller(untrained, clips, o);
+  EXPECT_TRUE(std::isnan(none.methods[2].fid));
+  EXPECT_NE(none.methods[2].fid_note.find("no FID reference"), std::string::npos);
+  o.fid_reference = std::make_shared<const FidReference>(LoadFidReference(std::string(GLAMR_SOURCE_DIR) + "/models/fid_reference.npz"));
+  const InfillerEvalResult few = EvaluateInfiller(untrained, clips, o);
+  EXPECT_TRUE(std::isnan(few.methods[2].fid));
+  EXPECT_NE(few.methods[2].fid_note.find("FID n/a: 3 segments"), std::string::npos) << few.methods[2].fid_note;
+  o.occlusions_per_window = 5;
+  const InfillerEvalResult r = EvaluateInfiller(untrained, clips, o);
+  ASSERT_EQ(r.windows, 15);
+  const double slerp = r.methods[2].fid, last = r.methods[3].fid;
+  EXPECT_NEAR(slerp, 0.0, 2 * 60 * 1e-5 + 1e-6);
+  EXPECT_NEAR(r.methods[2].fid_raw, 0.0, 2 * 60 * 1e-5 + 1e-6);
+  EXPECT_GT(last, slerp + 0.1);  // about 0.5: only the four turning joints differ
+  EXPECT_NE(r.methods[3].fid_note.find("shrunk"), std::string::npos) << r.methods[3].fid_note;
+  const MetricTable t = InfillerEvalTable({{"gaps", r}}, "t", o.fid_reference.get());
+  ASSERT_FALSE(t.notes.empty());
+  EXPECT_NE(t.notes[0].find("fid_reference.npz"), std::string::npos);
+  EXPECT_GE(t.ColumnIndex("fid_raw"), 0);
 }
 
 TEST(InfillerEval, BadOptionsAreErrors) {
