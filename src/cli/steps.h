@@ -38,7 +38,7 @@ struct EvalRequest {
   std::string bench_dir;
   std::vector<std::string> baselines = {"linear", "last-pose", "no-trajpred"};
   RunOverrides no_trajpred_run;  // pipeline settings of the "GLAMR w/o trajectory predictor" baseline
-  eval::BenchEvalOptions options;  // options.fid_reference: see LoadFidReferenceFile
+  eval::BenchEvalOptions options;
   bool quiet = false;
 };
 
