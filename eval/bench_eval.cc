@@ -237,7 +237,7 @@ BenchEvaluation BenchEvaluator::Finish() const {
   std::vector<std::string> fid_notes;
   if (!ref) fid_notes.push_back("FID n/a: no FID reference was given (the default is models/fid_reference.npz)");
   else
-    fid_notes.push_back("FID: kinetic features (world space, pelvis dropped) of the invisible segments, normalised by the "
+    fid_notes.push_back("FID: kinetic features (world space, pelvis dropped) of the occluded frames (FidSegments), normalised by the "
                         "fixed reference " + ref->path + " (" + std::to_string(ref->num_windows) + " windows of " +
                         std::to_string(ref->window) + " frames); FID raw units: the same distance unnormalised");
   for (const std::string& method : I.methods) {

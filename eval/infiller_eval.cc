@@ -159,8 +159,8 @@ MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerE
                {"windows", "windows", "", 0, false},
                {"frames", "infilled frames", "", 0, false}};
   if (reference)
-    t.notes.push_back("FID: kinetic features of the body pose (body space; the pelvis and its children, fixed by construction, dropped) of each gap and one frame on "
-                      "each side, normalised by the fixed reference " + reference->path + " (" +
+    t.notes.push_back("FID: kinetic features of the body pose (body space; the pelvis and its children, fixed by construction, dropped) of the infilled frames of "
+                      "each gap, normalised by the fixed reference " + reference->path + " (" +
                       std::to_string(reference->num_windows) + " windows of " + std::to_string(reference->window) + " frames)");
   for (const auto& [label, r] : labelled)
     for (const InfillerMethodScore& m : r.methods) {
