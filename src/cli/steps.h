@@ -3,6 +3,7 @@
 // evaluation's files.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -40,6 +41,12 @@ struct EvalRequest {
   eval::BenchEvalOptions options;
   bool quiet = false;
 };
+
+// The committed FID reference (models/fid_reference.npz, docs/metrics.md) and its loader: a
+// relative path is looked up in the working directory, then in the source tree. Throws naming
+// the file (and `who`) when it is missing or malformed.
+extern const char* const kDefaultFidReference;
+std::shared_ptr<const eval::FidReference> LoadFidReferenceFile(const std::string& path, const std::string& who);
 
 // Scores every sequence of the benchmark: the result folders (RES/<seq>/result.npz, or
 // RES/result.npz for a one-sequence benchmark) and the baselines asked for.
