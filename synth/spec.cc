@@ -78,6 +78,7 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
   OneOf(n, "gait", p.gait, {"walk", "jog", "mixed"}, c, path);
   Get(n, "speed_scale", &p.speed_scale, c, path);
   Get(n, "max_turn_rate_deg_s", &p.max_turn_rate_deg_s, c, path);
+  Positive(n, "max_turn_rate_deg_s", p.max_turn_rate_deg_s, c, path);
   Get(n, "area_radius_m", &p.area_radius_m, c, path);
   Positive(n, "area_radius_m", p.area_radius_m, c, path, true);
   Get(n, "library", &p.library, c, path);
@@ -88,6 +89,9 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
   GetVec<2>(n, "start", &p.start_xy, c, path);
   Get(n, "heading_deg", &p.heading_deg, c, path);
   Get(n, "start_jitter_m", &p.start_jitter_m, c, path);
+  if (p.area_radius_m > 0 && !(p.start_jitter_m < p.area_radius_m - 0.1))
+    throw MakeError(YamlWhere(c.file, n, path), ": start_jitter_m (", p.start_jitter_m, ") must stay 0.1 m inside area_radius_m (",
+                    p.area_radius_m, ")");
   Get(n, "heading_jitter_deg", &p.heading_jitter_deg, c, path);
   GetNumbers(n, "betas", &p.betas, c, path);
   if (p.betas.size() > 10) throw MakeError(YamlWhere(c.file, n["betas"], Join(path, "betas")), ": at most 10 betas");

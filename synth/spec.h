@@ -14,9 +14,10 @@ struct PersonSpec {
   std::string motion = "procedural";
   std::string gait = "walk";          // procedural: walk, jog or mixed
   double speed_scale = 1.0;           // procedural
-  double max_turn_rate_deg_s = 45.0;  // procedural
-  // procedural: > 0 keeps the walk inside a circle of this radius around `start` (the path is
-  // centred there), choosing among seeded candidate paths; 0 = unbounded, starting at `start`.
+  double max_turn_rate_deg_s = 90.0;  // procedural: peak turn rate
+  // procedural: > 0 keeps the walker inside a circle of this radius around `start` by steering
+  // (turning back toward the inside near the edge, or stopping, pausing and turning on the
+  // spot); 0 = unbounded. The walk starts at `start` plus its jitter either way.
   double area_radius_m = 0;
   std::string library;                // mocap: library folder (glamr motion import output)
   std::string split = "test";         // mocap: which split to draw from

@@ -106,29 +106,12 @@ MotionClip PersonMotion(const PersonSpec& p, int person, int frames, double fps,
     o.start_x_m = start.x();
     o.start_y_m = start.y();
     o.start_heading_rad = heading;
-    if (p.area_radius_m <= 0) return SliceClip(ProceduralMotion(o), 0, frames);
-    // Bounded: among candidate paths, the first whose centred extent fits the circle (or the
-    // most compact one), moved so that its bounding box centre is at `start`.
-    double best_r = 1e18;
-    for (int attempt = 0; attempt < 40; ++attempt) {
-      o.seed = DeriveSeed(seed, "procedural-area", static_cast<uint64_t>(person * 1000 + attempt));
-      // Later candidates turn more and more often, which keeps a walk compact.
-      o.max_turn_rate_deg_s = std::min(150.0, p.max_turn_rate_deg_s + 4.0 * attempt);
-      o.straight_probability = std::max(0.0, 0.4 - 0.02 * attempt);
-      MotionClip cand = SliceClip(ProceduralMotion(o), 0, frames);
-      const Eigen::Vector2d lo = cand.trans.leftCols<2>().colwise().minCoeff().transpose();
-      const Eigen::Vector2d hi = cand.trans.leftCols<2>().colwise().maxCoeff().transpose();
-      const Eigen::Vector2d mid = (lo + hi) / 2;
-      const double r = (cand.trans.leftCols<2>().rowwise() - mid.transpose()).rowwise().norm().maxCoeff();
-      if (r < best_r) {
-        best_r = r;
-        cand.trans.col(0).array() += start.x() - mid.x();
-        cand.trans.col(1).array() += start.y() - mid.y();
-        clip = cand;
-      }
-      if (r <= p.area_radius_m) break;
-    }
-    return clip;
+    // Bounded: the walker steers to stay inside the circle around the spec's `start` (the
+    // capture area); it starts at the jittered start.
+    o.area_radius_m = p.area_radius_m;
+    o.area_x_m = p.start_xy.x();
+    o.area_y_m = p.start_xy.y();
+    return SliceClip(ProceduralMotion(o), 0, frames);
   }
   if (p.motion == "clip") {
     clip = ResampleClip(ReadClipNpz(p.clip), fps);

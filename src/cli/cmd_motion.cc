@@ -1,14 +1,18 @@
 // `glamr motion import|stats|preview|procedural`.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 #include <memory>
 
+#include "src/body/default_body.h"
 #include "src/cli/registry.h"
 #include "src/core/error.h"
+#include "src/core/npy.h"
 #include "src/motion/asf_amc.h"
 #include "src/motion/bvh.h"
 #include "src/motion/clip_io.h"
+#include "src/motion/gait_stats.h"
 #include "src/motion/import.h"
 #include "src/motion/library.h"
 #include "src/motion/preview.h"
@@ -45,7 +49,40 @@ int RunImport(const ImportArgs& a) {
   return 0;
 }
 
-int RunStats(const std::string& dir) {
+void PrintGaitHeader() {
+  std::printf("%-44s %6s %7s %8s %9s %9s %9s %6s %7s\n", "clip", "frames", "speed", "ankle", "turn", "turn p99", "heading", "steps",
+              "step");
+  std::printf("%-44s %6s %7s %8s %9s %9s %9s %6s %7s\n", "", "", "m/s", "m/s", "deg/s", "deg/s", "deg", "", "m");
+}
+
+void PrintGaitRow(const std::string& name, const GaitStats& g) {
+  std::printf("%-44s %6d %7.2f %8.3f %9.1f %9.1f %9.0f %6d %7.2f\n", name.c_str(), g.frames, g.root_speed_mean_mps,
+              g.lower_ankle_speed_median_mps, g.turn_rate_mean_deg_s, g.turn_rate_p99_deg_s, g.heading_change_deg, g.steps,
+              g.step_length_median_m);
+}
+
+// Medians over clips of each gait number (the row of a group).
+GaitStats MedianGait(std::vector<GaitStats> v) {
+  GaitStats m;
+  if (v.empty()) return m;
+  auto med = [&](auto field) {
+    std::vector<double> x;
+    for (const GaitStats& g : v) x.push_back(static_cast<double>(g.*field));
+    std::sort(x.begin(), x.end());
+    return x[x.size() / 2];
+  };
+  m.frames = static_cast<int>(med(&GaitStats::frames));
+  m.root_speed_mean_mps = med(&GaitStats::root_speed_mean_mps);
+  m.lower_ankle_speed_median_mps = med(&GaitStats::lower_ankle_speed_median_mps);
+  m.turn_rate_mean_deg_s = med(&GaitStats::turn_rate_mean_deg_s);
+  m.turn_rate_p99_deg_s = med(&GaitStats::turn_rate_p99_deg_s);
+  m.heading_change_deg = med(&GaitStats::heading_change_deg);
+  m.steps = static_cast<int>(med(&GaitStats::steps));
+  m.step_length_median_m = med(&GaitStats::step_length_median_m);
+  return m;
+}
+
+void RunLibraryStats(const std::string& dir, bool per_clip) {
   const std::vector<LibraryEntry> entries = ReadLibraryIndex(dir);
   struct Acc {
     int clips = 0;
@@ -68,6 +105,61 @@ int RunStats(const std::string& dir) {
   std::printf("%-14s %-14s %6d %9.1f %10lld\n", "total", "", total.clips, total.minutes, static_cast<long long>(total.frames));
   for (const auto& [k, a] : split)
     std::printf("split %-8s %6d clips %9.1f minutes %10lld frames\n", k.c_str(), a.clips, a.minutes, static_cast<long long>(a.frames));
+  if (!per_clip) return;
+  // Gait numbers per clip and, per source group and split, their medians over clips.
+  std::printf("\n");
+  PrintGaitHeader();
+  std::map<std::string, std::vector<GaitStats>> groups;
+  for (const LibraryEntry& e : entries) {
+    const GaitStats g = MeasureGait(ReadClipNpz((std::filesystem::path(dir) / e.file).string()), DefaultBodyModel());
+    PrintGaitRow(e.name, g);
+    groups["median " + SourceGroup(e.source) + " " + e.split].push_back(g);
+  }
+  for (const auto& [k, v] : groups) PrintGaitRow(k + " (" + std::to_string(v.size()) + ")", MedianGait(v));
+}
+
+// Gait numbers of every person of a benchmark sequence (gt.npz joints_world).
+void SequenceGait(const std::string& seq_dir, const std::string& label) {
+  const std::string gt = (std::filesystem::path(seq_dir) / "gt.npz").string();
+  NpzReader r(gt);
+  const NdArray j = r.Get("joints_world");
+  if (j.ndim() != 4 || j.shape[2] != kNumJoints || j.shape[3] != 3)
+    throw MakeError(gt, ": joints_world has shape ", j.ShapeString(), ", expected (P, T, 24, 3)");
+  const double fps = r.Has("fps") ? r.Get("fps").As<double>().at(0) : 30.0;
+  const std::vector<double> v = j.As<double>();
+  const int64_t P = j.shape[0], T = j.shape[1];
+  for (int64_t p = 0; p < P; ++p) {
+    std::vector<JointMat> frames(static_cast<size_t>(T));
+    for (int64_t t = 0; t < T; ++t)
+      for (int k = 0; k < kNumJoints; ++k)
+        for (int c = 0; c < 3; ++c) frames[t](k, c) = v[static_cast<size_t>(((p * T + t) * kNumJoints + k) * 3 + c)];
+    PrintGaitRow(label + (P > 1 ? " person " + std::to_string(p) : ""), MeasureGait(frames, fps));
+  }
+}
+
+int RunStats(const std::vector<std::string>& paths, bool per_clip) {
+  namespace fs = std::filesystem;
+  for (const std::string& path : paths) {
+    if (!fs::exists(path)) throw MakeError(path, ": no such file or folder");
+    if (fs::is_directory(path) && fs::exists(fs::path(path) / "index.json")) {
+      RunLibraryStats(path, per_clip);
+    } else if (fs::is_directory(path) && fs::exists(fs::path(path) / "gt.npz")) {
+      PrintGaitHeader();
+      SequenceGait(path, fs::path(path).filename().string());
+    } else if (fs::is_directory(path)) {
+      std::vector<std::string> seqs;
+      for (const auto& e : fs::directory_iterator(path))
+        if (e.is_directory() && fs::exists(e.path() / "gt.npz")) seqs.push_back(e.path().string());
+      if (seqs.empty()) throw MakeError(path, ": neither a motion library (index.json) nor a benchmark (seq_*/gt.npz)");
+      std::sort(seqs.begin(), seqs.end());
+      PrintGaitHeader();
+      for (const std::string& s : seqs) SequenceGait(s, fs::path(s).filename().string());
+    } else {
+      const MotionClip c = ReadClipNpz(path);
+      PrintGaitHeader();
+      PrintGaitRow(c.name.empty() ? path : c.name, MeasureGait(c, DefaultBodyModel()));
+    }
+  }
   return 0;
 }
 
@@ -117,10 +209,14 @@ void RegisterMotionCommands(CLI::App& app) {
     if (RunImport(*ia) != 0) throw CLI::RuntimeError(1);
   });
 
-  auto dir = std::make_shared<std::string>();
-  CLI::App* st = motion->add_subcommand("stats", "Clips, minutes and frames of a motion library per source, licence and split");
-  st->add_option("DIR", *dir, "Library folder (with index.json)")->required();
-  st->callback([dir] { RunStats(*dir); });
+  auto paths = std::make_shared<std::vector<std::string>>();
+  auto per_clip = std::make_shared<bool>(false);
+  CLI::App* st = motion->add_subcommand(
+      "stats", "A motion library's clips, minutes and frames per source, licence and split; gait numbers (speed, foot sliding, turn rate, "
+               "steps) of clips and benchmarks");
+  st->add_option("PATH", *paths, "Library folder (index.json), clip .npz, benchmark folder (seq_*/gt.npz) or sequence folder")->required();
+  st->add_flag("--gait", *per_clip, "Libraries: also the gait numbers of every clip and their medians per source and split");
+  st->callback([paths, per_clip] { RunStats(*paths, *per_clip); });
 
   auto pa = std::make_shared<PreviewArgs>();
   CLI::App* pv = motion->add_subcommand("preview", "Filmstrip PNG of a source clip's skeleton next to its retargeted SMPL joints");
@@ -137,7 +233,12 @@ void RegisterMotionCommands(CLI::App& app) {
   pr->add_option("--seed", po->seed, "Seed")->capture_default_str();
   pr->add_option("--duration", po->duration_s, "Seconds")->capture_default_str();
   pr->add_option("--gait", po->gait, "walk, jog or mixed")->capture_default_str();
+  pr->add_option("--speed-scale", po->speed_scale, "Scales the preferred speed")->capture_default_str();
+  pr->add_option("--max-turn-rate", po->max_turn_rate_deg_s, "Peak turn rate, deg/s")->capture_default_str();
+  pr->add_option("--area-radius", po->area_radius_m, "Stay inside a circle of this radius (m) around the start (0 = unbounded)")
+      ->capture_default_str();
   pr->callback([po, pout] {
+    po->area_x_m = po->start_x_m, po->area_y_m = po->start_y_m;
     const MotionClip c = ProceduralMotion(*po);
     WriteClipNpz(c, *pout);
     std::printf("wrote %s: %d frames at %.0f fps (%s)\n", pout->c_str(), c.num_frames(), c.fps, c.name.c_str());
