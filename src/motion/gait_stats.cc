@@ -60,10 +60,10 @@ GaitStats MeasureGait(const std::vector<JointMat>& J, double fps) {
   const int half = std::max(1, static_cast<int>(std::lround(fps))) / 2;
   std::vector<double> smooth(T);
   for (int t = 0; t < T; ++t) {
-    const int a = std::max(0, t - half), b = std::min(T - 1, t + half);
-    double h = 0;
-    for (int k = a; k <= b; ++k) h += heading[k];
-    smooth[t] = h / (b - a + 1);
+    const int w = std::min({half, t, T - 1 - t});  // symmetric, shrinking at the ends
+    double sum = 0;
+    for (int k = t - w; k <= t + w; ++k) sum += heading[k];
+    smooth[t] = sum / (2 * w + 1);
   }
   std::vector<double> rate;
   for (int t = 0; t + 1 < T; ++t) {

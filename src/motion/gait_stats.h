@@ -21,8 +21,9 @@ struct GaitStats {
   double root_speed_mean_mps = 0;  // mean horizontal pelvis speed
   // The facing direction (perpendicular to the hip and shoulder lines, averaged) smoothed by
   // a centred moving average of one second (a gait cycle, so the pelvis and shoulder
-  // counter-rotation of every stride cancels), then differenced: mean and 99th percentile of
-  // its absolute rate, and the total absolute heading change.
+  // counter-rotation of every stride cancels; the window shrinks symmetrically at the ends),
+  // then differenced: mean and 99th percentile of its absolute rate, and the total absolute
+  // heading change.
   double turn_rate_mean_deg_s = 0, turn_rate_p99_deg_s = 0, heading_change_deg = 0;
   // Footfalls: runs of at least 0.1 s in which an ankle is within 4 cm of its clip's ground
   // height and moves slower than 0.3 m/s. Steps are consecutive footfalls of opposite feet;

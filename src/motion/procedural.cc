@@ -75,9 +75,11 @@ Gait GaitAt(double v, double turn_rate, const Style& st) {
   const double g = Smooth((v - 1.8) / 0.5), w = Clamp01(v / 1.3);
   Gait p;
   p.jog = g;
-  p.step_hz = st.cadence * (1.3 + 0.45 * std::min(v, 1.9) + 0.15 * std::max(0.0, v - 1.9) + 0.35 * g);
+  // Cadence rises with speed less than the step length does (real walks: about 1.45 steps/s
+  // at 0.8 m/s, 1.6 at 1.1 m/s).
+  p.step_hz = st.cadence * (0.8 + 0.65 * std::min(v, 1.9) + 0.15 * std::max(0.0, v - 1.9) + 0.35 * g);
   p.step_hz = std::max(p.step_hz, st.cadence * (1.3 + 0.3 * std::min(1.0, std::abs(turn_rate) / (90 * kDeg))));
-  p.stance = Lerp(0.62 - 0.02 * std::min(v, 1.5), 0.38, g);
+  p.stance = Lerp(0.76 - 0.1 * std::min(v, 1.4), 0.38, g);
   p.width_m = st.width * Lerp(0.12, 0.07, g);
   p.lift_m = Lerp(0.06 + 0.08 * std::min(1.0, 2 * w), 0.16, g);
   p.heel_off = Lerp(38, 30, g) * kDeg;
@@ -86,7 +88,7 @@ Gait GaitAt(double v, double turn_rate, const Style& st) {
   p.pelvis_list = Lerp(3 * w, 4, g) * kDeg;
   p.sway_m = Lerp(0.02 * w, 0.01, g);
   p.tilt = Lerp(3, 7, g) * kDeg;
-  p.arm = st.arms * Lerp(17 * std::min(1.0, 1.5 * w), 32, g) * kDeg;
+  p.arm = st.arms * Lerp(22 * std::min(1.0, 3 * w), 32, g) * kDeg;
   p.elbow = Lerp(12 + 6 * w, 85, g) * kDeg;
   p.trunk = Lerp(2 * w, 8, g) * kDeg;
   p.compress = 0.06 * g;
@@ -170,7 +172,7 @@ class PathPlanner {
     bool jog = o_.gait == "jog";
     if (o_.gait == "mixed") jog = rng_->Uniform(0, 1) < 0.5;
     // People do not get up to their cruising speed in a small room.
-    const double room = o_.area_radius_m > 0 ? std::min(1.0, std::max(0.6, 0.45 + 0.2 * o_.area_radius_m)) : 1.0;
+    const double room = o_.area_radius_m > 0 ? std::min(1.0, std::max(0.8, 0.6 + 0.15 * o_.area_radius_m)) : 1.0;
     return room * (jog ? st_.jog_speed * rng_->Uniform(0.92, 1.08) : st_.walk_speed * rng_->Uniform(0.9, 1.1));
   }
 
@@ -233,7 +235,7 @@ class PathPlanner {
     turn.steer = true;
     if (walking_turn) {
       turn.rate = rng_->Uniform(0.75, 1.0) * max_rate_;
-      turn.speed = std::min(v_, st_.walk_speed) * rng_->Uniform(0.55, 0.75);
+      turn.speed = std::min(v_, st_.walk_speed) * rng_->Uniform(0.75, 0.9);
     } else {
       Behaviour pause;
       pause.kind = Behaviour::kPause;
@@ -486,7 +488,7 @@ MotionClip ProceduralMotion(const ProceduralMotionOptions& o) {
   const double hip_height = (J(0, 1) - sole);
   const double toe_out = 5 * kDeg;
   constexpr double kMaxBehind = 0.50;  // m, farthest a stance foot stays behind the pelvis
-  constexpr double kPlacement = 0.4;   // the pelvis is over a footprint at this fraction of its stance
+  constexpr double kPlacement = 0.5;   // the pelvis is over a footprint at this fraction of its stance
 
   // 3. Gait clock and feet, frame by frame.
   const bool left_first = rng.Uniform(0, 1) < 0.5;
