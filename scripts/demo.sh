@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job on the embedded default (procedural body and motion, the committed weights; no
+# The main job on the embedded default (procedural body, the real clips of scenes/motion, the committed weights; no
 # data needed): `glamr bench` builds a Dynamic-Human3.6M-style benchmark, runs GLAMR on it,
 # scores it against the baselines and renders the overlays, writing out/demo/report.html.
 set -euo pipefail

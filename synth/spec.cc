@@ -99,7 +99,11 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
   if (p.body != "default") p.body = Resolve(p.body, c);
   if (p.library == "auto" || (p.library.empty() && p.motion == "auto")) p.library = mocap_library;
   if (!p.library.empty()) p.library = Resolve(p.library, c);
-  if (p.motion == "auto") p.motion = p.library.empty() ? "procedural" : "mocap";
+  if (p.motion == "auto") {
+    // Without a library: the real clips committed with the tool (scenes/motion).
+    if (p.library.empty()) p.library = DefaultMotionLibrary();
+    p.motion = "mocap";
+  }
   if (p.motion == "mocap" && p.library.empty())
     throw MakeError(YamlWhere(c.file, n, path), ": motion 'mocap' needs a library (the field, or glamr synth --mocap DIR)");
   if (p.motion == "clip") {
@@ -110,6 +114,8 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
 }
 
 }  // namespace
+
+std::string DefaultMotionLibrary() { return GLAMR_DEFAULT_MOTION_DIR; }
 
 SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, const std::string& base_dir,
                          const std::string& mocap_library) {

@@ -10,7 +10,9 @@
 namespace glamr::synth {
 
 struct PersonSpec {
-  // "procedural", "mocap" (a clip of a motion library) or "clip" (one clip .npz file).
+  // "procedural", "mocap" (a clip of a motion library) or "clip" (one clip .npz file); "auto"
+  // in a spec file means mocap from the given library (the field or glamr synth --mocap), or
+  // from the embedded default library DefaultMotionLibrary() when none is given.
   std::string motion = "procedural";
   std::string gait = "walk";          // procedural: walk, jog or mixed
   double speed_scale = 1.0;           // procedural
@@ -129,6 +131,10 @@ struct SynthSpec {
   std::string ground = "checker";  // checker, grid, none
   std::string scene;               // optional glTF backdrop (relative to the spec's folder)
 };
+
+// The motion library committed with the tool: ten-second real walking clips of the CMU
+// database's test split (scenes/motion, README.md there), the default of `motion: auto`.
+std::string DefaultMotionLibrary();
 
 // Parses a spec file; relative paths in it resolve against its folder. `mocap_library`
 // (may be empty) replaces people's `library: auto`.

@@ -17,6 +17,7 @@
 #include "src/motion/library.h"
 #include "src/motion/preview.h"
 #include "src/motion/procedural.h"
+#include "src/motion/stitch.h"
 
 namespace glamr::cli {
 namespace {
@@ -186,6 +187,54 @@ int RunPreview(const PreviewArgs& a) {
   return 0;
 }
 
+struct StitchArgs {
+  std::vector<std::string> clips;
+  std::string out, turns;
+  StitchOptions options;
+};
+
+int RunStitch(const StitchArgs& a) {
+  std::vector<MotionClip> parts;
+  for (const std::string& c : a.clips) parts.push_back(ReadClipNpz(c));
+  StitchOptions o = a.options;
+  for (size_t p = 0; !a.turns.empty() && p != std::string::npos;) {
+    const size_t q = a.turns.find(',', p);
+    const std::string item = a.turns.substr(p, q == std::string::npos ? std::string::npos : q - p);
+    try {
+      o.turns_deg.push_back(std::stod(item));
+    } catch (const std::exception&) {
+      throw MakeError("--turns: '", item, "' is not a number of degrees");
+    }
+    p = q == std::string::npos ? q : q + 1;
+  }
+  const MotionClip c = StitchClips(parts, o);
+  WriteClipNpz(c, a.out);
+  std::printf("wrote %s: %d frames (%.1f s) from %zu clips (%s, licence %s)\n", a.out.c_str(), c.num_frames(), c.duration_s(), parts.size(),
+              c.name.c_str(), c.licence.c_str());
+  return 0;
+}
+
+// index.json for a folder of clip files (all in one split), e.g. scenes/motion.
+int RunIndex(const std::string& dir, const std::string& split) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() == ".npz") files.push_back(fs::relative(e.path(), dir).generic_string());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw MakeError(dir, ": no clip .npz files");
+  std::vector<LibraryEntry> entries;
+  for (const std::string& f : files) {
+    const MotionClip c = ReadClipNpz((fs::path(dir) / f).string());
+    LibraryEntry e;
+    e.file = f, e.name = c.name, e.source = c.source, e.licence = c.licence, e.skeleton = c.skeleton, e.split = split;
+    e.frames = c.num_frames(), e.fps = c.fps;
+    entries.push_back(e);
+  }
+  WriteLibraryIndex(dir, entries, 0);
+  std::printf("wrote %s/index.json: %zu clips in split %s\n", dir.c_str(), entries.size(), split.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void RegisterMotionCommands(CLI::App& app);
@@ -225,6 +274,25 @@ void RegisterMotionCommands(CLI::App& app) {
   pv->add_option("--frames", pa->frames, "Number of panels")->capture_default_str();
   pv->add_option("--mapping", pa->mapping, "YAML joint mapping for a skeleton without a built-in table");
   pv->callback([pa] { RunPreview(*pa); });
+
+  auto sa = std::make_shared<StitchArgs>();
+  CLI::App* sc = motion->add_subcommand("stitch", "Join clips into one: each continues where the previous ends, turned, cross-faded where the legs agree");
+  sc->add_option("CLIP", sa->clips, "Clip .npz files, in order")->required();
+  sc->add_option("--out", sa->out, "Clip .npz to write")->required();
+  sc->add_option("--turns", sa->turns, "Heading change at each joint, degrees (comma-separated, one fewer than clips; + = left)");
+  sc->add_option("--blend", sa->options.blend_s, "Cross-fade seconds")->capture_default_str();
+  sc->add_option("--search", sa->options.search_s, "How far into each next clip the cross-fade may start, seconds")->capture_default_str();
+  sc->add_option("--name", sa->options.name, "Name of the result");
+  sc->add_option("--source", sa->options.source, "Source of the result (e.g. the files it was made from)");
+  sc->add_option("--licence", sa->options.licence, "Licence tag of the result");
+  sc->callback([sa] { RunStitch(*sa); });
+
+  auto idir = std::make_shared<std::string>();
+  auto isplit = std::make_shared<std::string>("test");
+  CLI::App* ix = motion->add_subcommand("index", "Write index.json for a folder of clip .npz files (a motion library in one split)");
+  ix->add_option("DIR", *idir, "Folder of clips")->required();
+  ix->add_option("--split", *isplit, "Split of every clip")->capture_default_str();
+  ix->callback([idir, isplit] { RunIndex(*idir, *isplit); });
 
   auto po = std::make_shared<ProceduralMotionOptions>();
   auto pout = std::make_shared<std::string>();

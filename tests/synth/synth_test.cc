@@ -13,6 +13,7 @@
 #include "src/core/npy.h"
 #include "src/core/rotation.h"
 #include "src/motion/clip_io.h"
+#include "src/motion/library.h"
 #include "synth/geometry.h"
 #include "synth/random.h"
 #include "synth/raycast.h"
@@ -320,10 +321,36 @@ TEST(Spec, PresetsParse) {
   for (const char* p : {"dynamic-h36m.yaml", "occluded-walk.yaml", "crowd.yaml"}) {
     const SynthSpec s = LoadSynthSpec(std::string(GLAMR_SOURCE_DIR) + "/scenes/" + p);
     EXPECT_EQ(s.frames, 300) << p;
-    for (const PersonSpec& ps : s.people) EXPECT_EQ(ps.motion, "procedural") << p;  // no library given
+    for (const PersonSpec& ps : s.people) {  // no library given: the committed clips
+      EXPECT_EQ(ps.motion, "mocap") << p;
+      EXPECT_EQ(ps.library, DefaultMotionLibrary()) << p;
+    }
     const SynthSpec m = LoadSynthSpec(std::string(GLAMR_SOURCE_DIR) + "/scenes/" + p, "/some/library");
-    for (const PersonSpec& ps : m.people) EXPECT_EQ(ps.motion, "mocap") << p;
+    for (const PersonSpec& ps : m.people) {
+      EXPECT_EQ(ps.motion, "mocap") << p;
+      EXPECT_EQ(ps.library, "/some/library") << p;
+    }
   }
+  // motion: procedural stays procedural.
+  EXPECT_EQ(ParseSynthSpec("people:\n  - motion: procedural\n", "s.yaml", ".").people[0].motion, "procedural");
+}
+
+TEST(Spec, DefaultMotionIsTheCommittedRealClips) {
+  // The embedded default library: real CMU clips of the test split, long enough for a
+  // 300-frame sequence, and a sequence of the default preset is built from one of them.
+  const std::vector<LibraryEntry> index = ReadLibraryIndex(DefaultMotionLibrary());
+  ASSERT_GE(index.size(), 3u);
+  for (const LibraryEntry& e : index) {
+    EXPECT_EQ(e.licence, "CMU") << e.name;
+    EXPECT_EQ(e.split, "test") << e.name;
+    EXPECT_GE(e.frames, 300) << e.name;
+  }
+  const SynthSpec spec = LoadSynthSpec(std::string(GLAMR_SOURCE_DIR) + "/scenes/dynamic-h36m.yaml");
+  const Sequence s = SimulateSequence(spec, 0, 5);
+  ASSERT_EQ(s.motion_sources.size(), 1u);
+  EXPECT_NE(s.motion_sources[0].find("test split"), std::string::npos) << s.motion_sources[0];
+  EXPECT_EQ(s.motion_licences[0], "CMU");
+  EXPECT_EQ(s.motion[0].name.rfind("embedded/", 0), 0u) << s.motion[0].name;
 }
 
 TEST(Synth, WritesCompleteResumableSequences) {
