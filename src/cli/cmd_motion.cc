@@ -140,12 +140,17 @@ void SequenceGait(const std::string& seq_dir, const std::string& label) {
 
 int RunStats(const std::vector<std::string>& paths, bool per_clip) {
   namespace fs = std::filesystem;
+  bool header = false;  // one gait table header for all clips and benchmarks
+  auto print_header = [&] {
+    if (!header) PrintGaitHeader();
+    header = true;
+  };
   for (const std::string& path : paths) {
     if (!fs::exists(path)) throw MakeError(path, ": no such file or folder");
     if (fs::is_directory(path) && fs::exists(fs::path(path) / "index.json")) {
       RunLibraryStats(path, per_clip);
     } else if (fs::is_directory(path) && fs::exists(fs::path(path) / "gt.npz")) {
-      PrintGaitHeader();
+      print_header();
       SequenceGait(path, fs::path(path).filename().string());
     } else if (fs::is_directory(path)) {
       std::vector<std::string> seqs;
@@ -153,11 +158,11 @@ int RunStats(const std::vector<std::string>& paths, bool per_clip) {
         if (e.is_directory() && fs::exists(e.path() / "gt.npz")) seqs.push_back(e.path().string());
       if (seqs.empty()) throw MakeError(path, ": neither a motion library (index.json) nor a benchmark (seq_*/gt.npz)");
       std::sort(seqs.begin(), seqs.end());
-      PrintGaitHeader();
+      print_header();
       for (const std::string& s : seqs) SequenceGait(s, fs::path(s).filename().string());
     } else {
       const MotionClip c = ReadClipNpz(path);
-      PrintGaitHeader();
+      print_header();
       PrintGaitRow(c.name.empty() ? path : c.name, MeasureGait(c, DefaultBodyModel()));
     }
   }

@@ -1,4 +1,4 @@
-// `glamr bench` end to end on the embedded default (procedural motion, committed weights), the
+// `glamr bench` end to end on the embedded default (the committed real clips of scenes/motion, committed weights), the
 // report opened in headless Chromium, and --compare failing on a degraded result.
 #include <gtest/gtest.h>
 
