@@ -6,10 +6,10 @@ fps: 30
 seed: 2022
 sequences: 4
 people:
-  - motion: auto          # mocap when glamr synth --mocap DIR is given, procedural otherwise
+  - motion: auto          # the --mocap library when given, else the committed real clips (scenes/motion)
     split: test
     start: [0, 0]
-    area_radius_m: 1.6     # procedural walks stay inside the capture area, as in Human3.6M
+    area_radius_m: 2.5     # motion: procedural walks stay inside a capture area of 5 m across
     heading_deg: 90
     start_jitter_m: 0.5
     heading_jitter_deg: 180

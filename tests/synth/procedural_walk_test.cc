@@ -57,10 +57,8 @@ TEST(ProceduralWalk, DynamicH36mPresetFeetTurnsAndArea) {
 }
 
 // The committed predictor on the true body poses: the mean speed it reads from the legs of
-// unbounded procedural walks (turns, starts, stops) is within 15 % of the truth. Inside the
-// preset's small capture area (many starts, stops, turns on the spot and slow steps) it still
-// reads too little: that gap is measured here and kept from getting worse (models/trajpred.md
-// has the numbers of real motion).
+// procedural walks (turns, starts, stops), unbounded and inside the preset's capture area, is
+// within 15 % of the truth.
 TEST(ProceduralWalk, TrajectoryPredictorReadsTheSpeedFromTheLegs) {
   const std::string model = std::string(GLAMR_SOURCE_DIR) + "/models/trajpred_run.pt";
   ASSERT_TRUE(std::filesystem::exists(model)) << model;
@@ -94,8 +92,7 @@ TEST(ProceduralWalk, TrajectoryPredictorReadsTheSpeedFromTheLegs) {
     predicted += vp;
   }
   std::printf("dynamic-h36m procedural: predicted / true mean speed %.3f\n", predicted / truth);
-  EXPECT_GT(predicted / truth, 0.5);
-  EXPECT_LT(predicted / truth, 1.15);
+  EXPECT_NEAR(predicted / truth, 1.0, 0.15);
 }
 
 }  // namespace
