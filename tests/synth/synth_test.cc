@@ -315,6 +315,10 @@ TEST(Spec, UnknownAndIllTypedFieldsAreNamed) {
   EXPECT_NE(m.find("people"), std::string::npos) << m;
   m = ErrorOf([] { ParseSynthSpec("people:\n  - motion: mocap\n", "s.yaml", "."); });
   EXPECT_NE(m.find("needs a library"), std::string::npos) << m;
+  m = ErrorOf([] { ParseSynthSpec("people:\n  - motion: procedural\n    area_radius_m: 1\n    start_jitter_m: 1\n", "s.yaml", "."); });
+  EXPECT_NE(m.find("start_jitter_m (1) must stay 0.1 m inside area_radius_m"), std::string::npos) << m;
+  m = ErrorOf([] { ParseSynthSpec("people:\n  - motion: procedural\n    max_turn_rate_deg_s: 0\n", "s.yaml", "."); });
+  EXPECT_NE(m.find("people[0].max_turn_rate_deg_s"), std::string::npos) << m;
 }
 
 TEST(Spec, PresetsParse) {
