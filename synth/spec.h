@@ -10,13 +10,16 @@
 namespace glamr::synth {
 
 struct PersonSpec {
-  // "procedural", "mocap" (a clip of a motion library) or "clip" (one clip .npz file).
+  // "procedural", "mocap" (a clip of a motion library) or "clip" (one clip .npz file); "auto"
+  // in a spec file means mocap from the given library (the field or glamr synth --mocap), or
+  // from the embedded default library DefaultMotionLibrary() when none is given.
   std::string motion = "procedural";
   std::string gait = "walk";          // procedural: walk, jog or mixed
   double speed_scale = 1.0;           // procedural
-  double max_turn_rate_deg_s = 45.0;  // procedural
-  // procedural: > 0 keeps the walk inside a circle of this radius around `start` (the path is
-  // centred there), choosing among seeded candidate paths; 0 = unbounded, starting at `start`.
+  double max_turn_rate_deg_s = 90.0;  // procedural: peak turn rate
+  // procedural: > 0 keeps the walker inside a circle of this radius around `start` by steering
+  // (turning back toward the inside near the edge, or stopping, pausing and turning on the
+  // spot); 0 = unbounded. The walk starts at `start` plus its jitter either way.
   double area_radius_m = 0;
   std::string library;                // mocap: library folder (glamr motion import output)
   std::string split = "test";         // mocap: which split to draw from
@@ -128,6 +131,10 @@ struct SynthSpec {
   std::string ground = "checker";  // checker, grid, none
   std::string scene;               // optional glTF backdrop (relative to the spec's folder)
 };
+
+// The motion library committed with the tool: ten-second real walking clips of the CMU
+// database's test split (scenes/motion, README.md there), the default of `motion: auto`.
+std::string DefaultMotionLibrary();
 
 // Parses a spec file; relative paths in it resolve against its folder. `mocap_library`
 // (may be empty) replaces people's `library: auto`.
