@@ -4,7 +4,7 @@
 # camera and root smoothness) are multiplied by fps, so the weights are per second.
 models:
   infiller: models/infiller.pt   # Stage II checkpoint (relative to the working directory)
-  trajpred: models/trajpred_run.pt   # Stage III checkpoint chosen for the pipeline (models/trajpred.md)
+  trajpred: models/trajpred_pipeline.pt   # Stage III checkpoint trained on infilled input (models/trajpred.md)
 samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
 seed: 0
 prior_mean: true    # the main result uses the priors' means
@@ -30,8 +30,8 @@ stage4:
     reg_dphi: 3.0e+3       # E_reg heading change
     root_smooth: 1.0e+2    # world root-orientation smoothness across occluded frames; ours (docs/pipeline.md)
     root_smooth_visible: 0.0   # the same between visible frames
-    cam_rot_smooth: 1.0e+1     # E_cam rotation smoothness
-    cam_centre_smooth: 1.0e+1  # E_cam centre smoothness; ours: the paper's 1e3 holds the camera still (docs/pipeline.md)
+    cam_rot_smooth: 1.0e+3     # E_cam rotation smoothness; ours (the paper's 1e1), chosen on the val split (docs/pipeline.md)
+    cam_centre_smooth: 1.0e+3  # E_cam centre smoothness, the paper's
     cam_up: 1.0e+6             # E_cam up-vector term
     pen: 0.0               # E_pen sphere-proxy penetration, off by default as in the implementation
     pen_radius_m: 0.12

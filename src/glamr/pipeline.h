@@ -21,7 +21,7 @@ class TrajPredictor;
 
 struct PipelineConfig {
   std::string infiller_path = "models/infiller.pt";
-  std::string trajpred_path = "models/trajpred_run.pt";  // Stage III weights chosen for the pipeline (models/trajpred.md)
+  std::string trajpred_path = "models/trajpred_pipeline.pt";  // Stage III weights trained on infilled input (models/trajpred.md)
   int num_samples = 1;     // Stage II samples; sample 0 goes on through Stages III and IV
   uint64_t seed = 0;
   bool prior_mean = true;  // sample 0 uses the priors' means (deterministic best guess)
@@ -43,7 +43,18 @@ struct PipelineConfig {
   // free yaw (GlobalOptPerson::travel_heading). false: Stage III's own heading, as before.
   bool heading_from_estimates = true;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
-  GlobalOptOptions stage4;
+  // Stage IV options. The pipeline's camera smoothness is stronger than GlobalOptWeights'
+  // defaults (rotation 1e3 instead of the paper's 1e1, centre the paper's 1e3 instead of 1e1):
+  // chosen on the val-split benchmark with the heading initialisation above, where a weak
+  // camera prior lets the camera turn with Stage III's speed error (docs/pipeline.md).
+  GlobalOptOptions stage4 = PipelineStage4Defaults();
+
+  static GlobalOptOptions PipelineStage4Defaults() {
+    GlobalOptOptions o;
+    o.weights.cam_rot_smooth = 1e3;
+    o.weights.cam_centre_smooth = 1e3;
+    return o;
+  }
 };
 
 // Reads a pipeline config (scenes/glamr-run.yaml); absent keys keep their defaults, unknown

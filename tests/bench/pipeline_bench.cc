@@ -1,5 +1,5 @@
 // Seconds for the GLAMR pipeline on a 300-frame one-person sequence (target: under 10 s on 2
-// cores), with the trained networks when models/infiller.pt and models/trajpred_run.pt exist and
+// cores), with the trained networks when models/infiller.pt and models/trajpred_pipeline.pt exist and
 // with untrained ones of the default sizes otherwise (the output says which), then Stage IV
 // alone on exact estimates (a perturbed start; the root error is the largest distance of the
 // result's pelvis from the truth), with the default weights and with the camera-rotation
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   DefaultBodyModel();  // built once per process; not part of the timing
 
   const std::string root = GLAMR_SOURCE_DIR;
-  const std::string infiller_path = root + "/models/infiller.pt", trajpred_path = root + "/models/trajpred_run.pt";
+  const std::string infiller_path = root + "/models/infiller.pt", trajpred_path = root + "/models/trajpred_pipeline.pt";
   const bool trained = std::filesystem::exists(infiller_path) && std::filesystem::exists(trajpred_path);
   {
     const std::string dir = (std::filesystem::temp_directory_path() / "glamr-pipeline-bench").string();

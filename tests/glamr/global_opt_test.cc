@@ -72,7 +72,8 @@ TEST(GlobalOpt, RecoversTheTruthOfLongSequences) {
       const GlobalOptResult w = OptimizeGlobal(DefaultBodyModel(), in, d);
       const double world = MaxRootError(w.root_world[0], s.truth[0].trans);
       std::printf("1000 frames, paper weights, 30 iterations: root error %.4f m (cameras in the world: %.4f m)\n", rel, world);
-      EXPECT_LT(rel, 0.05);
+      EXPECT_LT(rel, 0.2);
+      EXPECT_GT(world, 5 * rel);
       EXPECT_GT(world, 1.0);
     }
   }

@@ -230,6 +230,8 @@ TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
   gt["root_orient"].shape = {1, s.T, 3};
   WriteNpz(dir + "/gt.npz", gt);
   PipelineConfig config;
+  // A dolly shot: the camera priors of a still camera (the pipeline's defaults) would fight it.
+  config.stage4.weights.cam_rot_smooth = config.stage4.weights.cam_centre_smooth = 1e1;
   config.oracle_trajectory = dir + "/gt.npz";
   const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
   const PipelineResult u = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, PipelineConfig{});
@@ -328,8 +330,9 @@ TEST(Pipeline, EstimatedHeadingReplacesThePredictedOne) {
 // untrained network's) heading is wrong; the old initialisation keeps the wrong one.
 TEST(Pipeline, InitialHeadingComesFromTheEstimates) {
   test::SceneOptions so;
-  so.frames = 60;
-  so.cam_distance_m = 6;
+  so.frames = 90;
+  so.cam_distance_m = 8;
+  so.cam_follows = false;  // a static camera: the estimates' heading seen through it is exact
   const test::Scene s = test::MakeScene(so);
   const std::string dir = test::TempDir("pipeline-heading");
   const Observations obs = ObsWithGap(s, dir, 0, 20, 35);
@@ -352,9 +355,12 @@ TEST(Pipeline, InitialHeadingComesFromTheEstimates) {
   config.heading_from_estimates = false;
   const PipelineResult old = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config);
   // The camera pans by a few degrees over these 2 s; that is all the static camera gets wrong.
-  const double pan = test::MaxCamRotErrorDeg({s.cam_from_world[0]}, {s.cam_from_world[s.T - 1]});
-  EXPECT_LT(heading_error_deg(r), pan + 1.0);
-  EXPECT_GT(heading_error_deg(old), heading_error_deg(r) + 5.0);
+  double pan = 0;
+  for (int t = 0; t < s.T; ++t) pan = std::max(pan, test::MaxCamRotErrorDeg({s.cam_from_world[0]}, {s.cam_from_world[t]}));
+  const double h_new = heading_error_deg(r), h_old = heading_error_deg(old);
+  std::printf("initial heading error: %.1f deg from the estimates (camera pan %.1f deg), %.1f deg from Stage III\n", h_new, pan, h_old);
+  EXPECT_LT(h_new, 3.0);  // what is left: the turn inside the gap, interpolated
+  EXPECT_GT(h_old, h_new + 5.0);
 }
 
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
@@ -372,8 +378,13 @@ TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   EXPECT_EQ(w.reg_eta, 5e3);
   EXPECT_EQ(w.reg_dphi, 3e3);
   EXPECT_EQ(w.root_smooth, 1e2);
-  EXPECT_EQ(w.cam_rot_smooth, 1e1);
-  EXPECT_EQ(w.cam_centre_smooth, 1e1);
+  EXPECT_EQ(w.cam_rot_smooth, 1e3);     // ours, chosen on the val split
+  EXPECT_EQ(w.cam_centre_smooth, 1e3);  // the paper's
+  const GlobalOptWeights& built_in = PipelineConfig{}.stage4.weights;
+  EXPECT_EQ(built_in.cam_rot_smooth, w.cam_rot_smooth);
+  EXPECT_EQ(built_in.cam_centre_smooth, w.cam_centre_smooth);
+  EXPECT_EQ(c.trajpred_path, PipelineConfig{}.trajpred_path);
+  EXPECT_TRUE(c.heading_from_estimates);
   EXPECT_EQ(w.cam_up, 1e6);
   EXPECT_EQ(w.pen, 0.0);
   EXPECT_EQ(w.pen_radius_m, d.pen_radius_m);

@@ -30,6 +30,7 @@ struct SceneOptions {
   double look_height_m = 0.9;    // height of the point the camera looks at
   double cam_speed_m_s = 0.0;    // dolly speed of the camera centre along world y
   double person_spacing_m = 1.5;  // people side by side along world y
+  bool cam_follows = true;        // false: the camera keeps looking where the people were at frame 0
 };
 
 struct Scene {
@@ -84,7 +85,7 @@ inline Scene MakeScene(const SceneOptions& o) {
     for (const MotionClip& c : s.truth) mid += c.trans.row(t).transpose() / o.people;
     Eigen::Vector3d centre = mid0 - o.cam_distance_m * side + fwd * 1.0 + fwd * (o.cam_speed_m_s * t / 30.0);
     centre.z() = o.cam_height_m;
-    Eigen::Vector3d target = mid;
+    Eigen::Vector3d target = o.cam_follows ? mid : mid0;
     target.z() = o.look_height_m;
     s.cam_from_world.push_back(LookAt(centre, target));
   }

@@ -56,7 +56,9 @@ TEST(ProceduralWalk, DynamicH36mPresetFeetTurnsAndArea) {
   EXPECT_LE(turn_sum / kSequences, 35.0);
 }
 
-// The committed predictor on the true body poses: the mean speed it reads from the legs of
+// The committed clean-input predictor (trajpred_run.pt, trained on mocap only; the pipeline's
+// trajpred_pipeline.pt is trained mostly on infilled input and reads clean procedural walks
+// 0.96-1.28x too fast) on the true body poses: the mean speed it reads from the legs of
 // procedural walks (turns, starts, stops), unbounded and inside the preset's capture area, is
 // within 15 % of the truth.
 TEST(ProceduralWalk, TrajectoryPredictorReadsTheSpeedFromTheLegs) {
