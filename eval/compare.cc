@@ -27,7 +27,9 @@ std::vector<MetricDelta> CompareTables(const MetricTable& old_table, const Metri
       if (std::isnan(d.old_value)) continue;
       d.delta = d.new_value - d.old_value;
       d.rel_delta = d.old_value != 0 ? d.delta / std::abs(d.old_value) : std::numeric_limits<double>::quiet_NaN();
-      if (std::isnan(d.new_value)) {
+      if (!col.ranked) {
+        d.regression = false;
+      } else if (std::isnan(d.new_value)) {
         d.regression = true;
       } else {
         const double worse = col.lower_is_better ? d.delta : -d.delta;

@@ -156,7 +156,7 @@ void RenderText(std::ostringstream& html, const std::string& text) {
 std::string ColumnHeader(const MetricColumn& c) {
   std::string h = HtmlEscape(c.title);
   if (!c.unit.empty()) h += " <span class=\"unit\">(" + HtmlEscape(c.unit) + ")</span>";
-  h += c.lower_is_better ? " \xE2\x86\x93" : " \xE2\x86\x91";  // ↓ / ↑
+  if (c.ranked) h += c.lower_is_better ? " \xE2\x86\x93" : " \xE2\x86\x91";  // ↓ / ↑
   return h;
 }
 
@@ -171,7 +171,8 @@ void RenderTable(std::ostringstream& html, const MetricTable& table, int id) {
        << HtmlEscape(table.title) << "</caption>\n<thead><tr><th scope=\"col\">Method</th>";
   for (const MetricColumn& c : table.columns) {
     html << "<th scope=\"col\" data-key=\"" << HtmlEscape(c.key) << "\" title=\""
-         << (c.lower_is_better ? "lower is better" : "higher is better") << "\">" << ColumnHeader(c) << "</th>";
+         << (!c.ranked ? "not ranked" : c.lower_is_better ? "lower is better" : "higher is better") << "\">" << ColumnHeader(c)
+         << "</th>";
   }
   html << "</tr></thead>\n";
   for (const std::string& seq : sequences) {
@@ -196,7 +197,7 @@ void RenderTable(std::ostringstream& html, const MetricTable& table, int id) {
         const std::string text = FormatValue(r.values[c], dec);
         if (!std::isfinite(r.values[c])) {
           html << "<td class=\"na\">-</td>";
-        } else if (text == FormatValue(best[c], dec)) {
+        } else if (table.columns[c].ranked && text == FormatValue(best[c], dec)) {
           html << "<td class=\"best\"><b>" << text << "</b></td>";
         } else {
           html << "<td>" << text << "</td>";

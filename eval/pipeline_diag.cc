@@ -92,10 +92,10 @@ MetricTable DiagnosticTable(const std::vector<TrajectoryDiagnostic>& rows) {
   t.title = "Trajectory diagnostics (initial = Stage III after the heading initialisation, final = after Stage IV)";
   t.columns = {{"init_heading_err", "heading error, initial", "deg", 1, true},
                {"final_heading_err", "heading error, final", "deg", 1, true},
-               {"true_speed", "true speed", "m/s", 2, false},
-               {"init_speed", "speed, initial", "m/s", 2, false},
-               {"final_speed", "speed, final", "m/s", 2, false},
-               {"init_speed_ratio", "speed ratio, initial", "", 2, false},
+               {"true_speed", "true speed", "m/s", 2, false, false},
+               {"init_speed", "speed, initial", "m/s", 2, false, false},
+               {"final_speed", "speed, final", "m/s", 2, false, false},
+               {"init_speed_ratio", "speed ratio, initial", "", 2, false, false},
                {"init_root_err", "root error, initial", "mm", 0, true},
                {"final_root_err", "root error, final", "mm", 0, true}};
   auto values = [](const std::vector<const TrajectoryDiagnostic*>& v) {
@@ -108,23 +108,23 @@ MetricTable DiagnosticTable(const std::vector<TrajectoryDiagnostic>& rows) {
     x[5] = x[2] > 1e-9 ? x[3] / x[2] : std::nan("");
     return x;
   };
-  std::vector<std::string> order;
+  // Rows in first-appearance order of (sequence, method), then one overall row per method.
+  std::vector<std::pair<std::string, std::string>> order;
   std::map<std::pair<std::string, std::string>, std::vector<const TrajectoryDiagnostic*>> groups;
-  std::map<std::string, std::vector<const TrajectoryDiagnostic*>> by_method;
-  std::vector<std::string> methods;
   for (const TrajectoryDiagnostic& d : rows) {
     auto& g = groups[{d.sequence, d.method}];
-    if (g.empty()) order.push_back(d.sequence + "\n" + d.method);
+    if (g.empty()) order.emplace_back(d.sequence, d.method);
     g.push_back(&d);
-    if (by_method[d.method].empty()) methods.push_back(d.method);
-    by_method[d.method].push_back(&d);
   }
-  for (const std::string& k : order) {
-    const size_t nl = k.find('\n');
-    const std::string seq = k.substr(0, nl), method = k.substr(nl + 1);
-    t.rows.push_back({seq, method, values(groups[{seq, method}])});
+  std::vector<std::string> methods;
+  std::map<std::string, std::vector<const TrajectoryDiagnostic*>> by_method;
+  for (const auto& key : order) {
+    t.rows.push_back({key.first, key.second, values(groups[key])});
+    auto& m = by_method[key.second];
+    if (m.empty()) methods.push_back(key.second);
+    m.insert(m.end(), groups[key].begin(), groups[key].end());
   }
-  for (const std::string& mth : methods) t.rows.push_back({"overall", mth, values(by_method[mth])});
+  for (const std::string& m : methods) t.rows.push_back({"overall", m, values(by_method[m])});
   return t;
 }
 

@@ -108,7 +108,7 @@ std::string TableToMarkdown(const MetricTable& table) {
   for (const std::string& n : table.notes) md << "\n" << MarkdownCell(n) << "\n";
   for (const std::string& seq : sequences) {
     md << "\n### " << MarkdownCell(seq) << "\n\n| Method |";
-    for (const MetricColumn& c : table.columns) md << ' ' << MarkdownCell(ColumnHeader(c)) << (c.lower_is_better ? " ↓" : " ↑") << " |";
+    for (const MetricColumn& c : table.columns) md << ' ' << MarkdownCell(ColumnHeader(c)) << (!c.ranked ? "" : c.lower_is_better ? " ↓" : " ↑") << " |";
     md << "\n|---|";
     for (size_t c = 0; c < table.columns.size(); ++c) md << "---:|";
     md << "\n";
@@ -127,7 +127,8 @@ std::string TableToMarkdown(const MetricTable& table) {
       md << "| " << MarkdownCell(r.method) << " |";
       for (size_t c = 0; c < table.columns.size(); ++c) {
         const std::string text = FormatValue(r.values[c], table.columns[c].decimals);
-        const bool is_best = std::isfinite(r.values[c]) && text == FormatValue(best[c], table.columns[c].decimals);
+        const bool is_best = table.columns[c].ranked && std::isfinite(r.values[c]) &&
+                             text == FormatValue(best[c], table.columns[c].decimals);
         md << ' ' << (is_best ? "**" + text + "**" : text) << " |";
       }
       md << "\n";
@@ -161,6 +162,7 @@ std::string TableToJson(const MetricTable& table) {
                             {"unit", c.unit},
                             {"decimals", c.decimals},
                             {"lower_is_better", c.lower_is_better}});
+    if (!c.ranked) j["columns"].back()["ranked"] = false;  // absent when ranked: older files read the same
   }
   j["rows"] = nlohmann::json::array();
   for (const MetricRow& r : table.rows) {
@@ -206,6 +208,10 @@ MetricTable TableFromJson(const std::string& json_text, const std::string& sourc
     const nlohmann::json& lower = need(cols[c], "lower_is_better", where);
     if (!lower.is_boolean()) throw MakeError(source, ": field ", where, "lower_is_better must be true or false");
     col.lower_is_better = lower.get<bool>();
+    if (cols[c].contains("ranked")) {
+      if (!cols[c]["ranked"].is_boolean()) throw MakeError(source, ": field ", where, "ranked must be true or false");
+      col.ranked = cols[c]["ranked"].get<bool>();
+    }
     table.columns.push_back(col);
   }
   const nlohmann::json& rows = need(j, "rows", "");

@@ -13,6 +13,9 @@ struct MetricColumn {
   std::string unit;   // e.g. "mm", "%", "10 m/s^3"; "" for unitless
   int decimals = 1;
   bool lower_is_better = true;
+  // false: a quantity with no better direction (a speed, a count); no arrow, no best value
+  // marked, never a regression in comparisons.
+  bool ranked = true;
 };
 
 struct MetricRow {

@@ -42,17 +42,6 @@ std::string ResolveSpec(const std::string& spec) {
   return fs::exists(in_tree) ? in_tree.string() : spec;
 }
 
-std::string GitCommit() {
-  FILE* p = popen(("git -C '" + std::string(GLAMR_SOURCE_DIR) + "' rev-parse --short HEAD 2>/dev/null").c_str(), "r");
-  if (!p) return "";
-  char buf[64] = {0};
-  const bool ok = std::fgets(buf, sizeof(buf), p) != nullptr;
-  pclose(p);
-  std::string s = ok ? buf : "";
-  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
-  return s;
-}
-
 std::string Fixed(double x, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.*f", decimals, x);
@@ -169,7 +158,7 @@ void RunBench(const BenchArgs& a) {
                {"FID reference", fid_reference->path + " (" + std::to_string(fid_reference->num_windows) + " windows of " +
                                      std::to_string(fid_reference->window) + " frames, " + std::to_string(fid_reference->num_clips) +
                                      " clips)"},
-               {"commit", GitCommit()},
+               {"commit", SourceTreeCommit()},
                {"date", date}};
   std::string tline;
   for (const auto& [k, s] : timings) tline += (tline.empty() ? "" : ", ") + k + " " + Fixed(s, 1) + " s";

@@ -15,6 +15,7 @@
 #include "src/body/default_body.h"
 #include "src/cli/cli_groups.h"
 #include "src/cli/registry.h"
+#include "src/cli/steps.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/motion/import.h"
@@ -29,17 +30,6 @@ struct FidReferenceArgs {
   std::vector<std::string> licences;
   eval::FidReferenceOptions o;
 };
-
-std::string CommitOfTree() {
-  FILE* p = popen(("git -C '" + std::string(GLAMR_SOURCE_DIR) + "' rev-parse --short HEAD 2>/dev/null").c_str(), "r");
-  if (!p) return "";
-  char buf[64] = {0};
-  const bool ok = std::fgets(buf, sizeof(buf), p) != nullptr;
-  pclose(p);
-  std::string s = ok ? buf : "";
-  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
-  return s;
-}
 
 // Windows of every clip held at their first frame until the last one, which snaps back: what
 // a last-pose infill looks like to the features.
@@ -95,7 +85,7 @@ void Run(const FidReferenceArgs& a) {
   }
   cmd << " --out " << a.out;
   prov["command"] = cmd.str();
-  prov["commit"] = CommitOfTree();
+  prov["commit"] = SourceTreeCommit();
   const std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof(date), "%Y-%m-%d", std::gmtime(&now));

@@ -207,4 +207,15 @@ int WriteTrajectoryDiagnostics(const EvalRequest& req, const std::string& out_di
   return n;
 }
 
+std::string SourceTreeCommit() {
+  FILE* p = popen(("git -C '" + std::string(GLAMR_SOURCE_DIR) + "' rev-parse --short HEAD 2>/dev/null").c_str(), "r");
+  if (!p) return "";
+  char buf[64] = {0};
+  const bool ok = std::fgets(buf, sizeof(buf), p) != nullptr;
+  pclose(p);
+  std::string s = ok ? buf : "";
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+  return s;
+}
+
 }  // namespace glamr::cli

@@ -28,6 +28,10 @@ struct RunOverrides {
 // predictor is only required when use_trajpred is on.
 PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who);
 
+// The short commit hash of the source tree the binary was built from, or "" when it is not a
+// git checkout (recorded in provenance: report facts, the FID reference).
+std::string SourceTreeCommit();
+
 // Runs the pipeline on SEQ_DIR/obs.npz (or an obs.npz path) and writes OUT_DIR/result.npz.
 // Loads the weights named in `config` (cached between calls with the same paths).
 PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_dir, const PipelineConfig& config,

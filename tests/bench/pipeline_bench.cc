@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
   GlobalOptOptions one;
   one.max_iterations = 1;
   const double truth_cost = OptimizeGlobal(DefaultBodyModel(), at_truth, one).initial_cost;
+  one.weights.cam_rot_smooth = 0;
+  const double truth_cost_no_rot = OptimizeGlobal(DefaultBodyModel(), at_truth, one).initial_cost;
   // The last run switches off the camera-rotation smoothness, the one prior that the truth
   // does not satisfy here (the camera pans to follow the walker): the optimum is then the truth.
   for (int run = 0; run < 3; ++run) {
@@ -80,8 +82,7 @@ int main(int argc, char** argv) {
                 "(the truth's %.6g)\n",
                 frames, solver, run == 2 ? ", camera rotation smoothness 0" : "", threads, s, r.iterations,
                 test::MaxRootError(r.root_world[0], scene.truth[0].trans), r.initial_cost, r.final_cost,
-                run == 2 ? OptimizeGlobal(DefaultBodyModel(), at_truth, [&] { GlobalOptOptions x = one; x.weights.cam_rot_smooth = 0; return x; }()).initial_cost
-                         : truth_cost);
+                run == 2 ? truth_cost_no_rot : truth_cost);
   }
   return 0;
 }

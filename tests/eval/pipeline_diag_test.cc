@@ -87,6 +87,8 @@ TEST(PipelineDiag, ExactAndKnownErrors) {
   ASSERT_EQ(table.rows.size(), 2u);
   EXPECT_EQ(table.rows[1].sequence, "overall");
   EXPECT_NEAR(table.rows[0].values[table.ColumnIndex("init_speed_ratio")], 0.0, 1e-9);
+  EXPECT_FALSE(table.columns[table.ColumnIndex("true_speed")].ranked);  // a speed is not better for being higher
+  EXPECT_TRUE(table.columns[table.ColumnIndex("final_root_err")].ranked);
   // A heading that wraps through +-pi is unwrapped, not counted as a jump of 2 pi.
   const std::vector<double> h = UnwrappedHeadings(o);
   for (int t = 1; t < T; ++t) EXPECT_LT(std::abs(h[t] - h[t - 1]), 0.1) << t;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "eval/compare.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "tests/test_util.h"
@@ -49,6 +50,32 @@ TEST(ReportTable, MarkdownHasOneTablePerSequenceWithTheBestInBold) {
   // 40.04 and 39.96 both print as 40.0: a tie at the printed precision, both bold.
   EXPECT_NE(md.find("| GLAMR | **700.0** | **40.0** | 0.10 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| estimates + last pose | 1318.1 | **40.0** | **0.20** |"), std::string::npos) << md;
+}
+
+// A column without a better direction: no arrow, nothing bold, kept through JSON, and a change
+// of it is never a regression.
+TEST(ReportTable, UnrankedColumnsAreNeitherBoldNorRegressions) {
+  MetricTable t;
+  t.title = "Diagnostics";
+  t.columns = {{"err", "error", "mm", 1, true}, {"speed", "speed", "m/s", 2, false, false}};
+  t.rows = {{"overall", "A", {10.0, 0.5}}, {"overall", "B", {20.0, 0.9}}};
+  const std::string md = TableToMarkdown(t);
+  EXPECT_NE(md.find("**10.0**"), std::string::npos) << md;
+  EXPECT_EQ(md.find("**0.90**"), std::string::npos) << md;
+  EXPECT_EQ(md.find("**0.50**"), std::string::npos) << md;
+  EXPECT_NE(md.find("speed (m/s) |"), std::string::npos) << md;  // no arrow after the header
+  const MetricTable back = TableFromJson(TableToJson(t));
+  EXPECT_TRUE(back.columns[0].ranked);
+  EXPECT_FALSE(back.columns[1].ranked);
+  MetricTable worse = t;
+  worse.rows[0].values = {30.0, 0.1};
+  bool err_regressed = false, speed_regressed = false;
+  for (const MetricDelta& d : CompareTables(t, worse)) {
+    if (d.key == "err" && d.method == "A") err_regressed = d.regression;
+    if (d.key == "speed") speed_regressed = speed_regressed || d.regression;
+  }
+  EXPECT_TRUE(err_regressed);
+  EXPECT_FALSE(speed_regressed);
 }
 
 TEST(ReportTable, CsvQuotesAndLeavesNaNEmpty) {

@@ -13,6 +13,7 @@
 #include "src/core/rotation.h"
 #include "src/motion/ego_trajectory.h"
 #include "src/motion/procedural.h"
+#include "src/nn/infiller.h"
 #include "src/nn/trajpred_train.h"
 #include "tests/test_util.h"
 
@@ -200,6 +201,82 @@ TEST(TrajTraining, NoEgoVariantTrains) {
   // Too-short clips only: a clear error.
   o.seq_len = 1000;
   EXPECT_THROW(TrainTrajPredictor({Walk(20, 4)}, {}, o), Error);
+}
+
+TEST(TrajTraining, RandomOcclusionMaskKeepsItsRanges) {
+  const std::vector<bool> m = RandomOcclusionMask(600, 5, 40, 10, 20, 7);
+  EXPECT_EQ(m, RandomOcclusionMask(600, 5, 40, 10, 20, 7));
+  EXPECT_NE(m, RandomOcclusionMask(600, 5, 40, 10, 20, 8));
+  // Every run lies in its range, except the ones cut by the ends of the sequence.
+  int begin = 0, runs = 0;
+  for (int t = 1; t <= 600; ++t) {
+    if (t < 600 && m[t] == m[begin]) continue;
+    const int len = t - begin;
+    if (begin > 0 && t < 600) {
+      if (m[begin]) EXPECT_TRUE(len >= 10 && len <= 20) << "visible run of " << len;
+      else EXPECT_TRUE(len >= 5 && len <= 40) << "occluded run of " << len;
+    }
+    ++runs, begin = t;
+  }
+  EXPECT_GT(runs, 10);
+  // A sequence shorter than any visible stretch still has a visible frame.
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    const std::vector<bool> s = RandomOcclusionMask(3, 50, 60, 50, 60, seed);
+    EXPECT_TRUE(s[0] || s[1] || s[2]) << seed;
+  }
+  EXPECT_THROW(RandomOcclusionMask(10, 0, 5, 1, 2, 0), Error);
+}
+
+// The visibility input: clean input is all ones, and the flags change the prediction. Training
+// on infilled input from another model's weights (--init-from) with a zero learning rate keeps
+// that model's predictions on clean input: the widened column starts at zero.
+TEST(TrajTraining, VisibilityInputAndInitFrom) {
+  const std::string dir = test::TempDir("trajpred-vis");
+  TrajPredConfig plain = Tiny(true);
+  TrajPredictor(plain, 3).Save(dir + "/plain.pt");
+  Infiller(InfillerConfig{}, 5).Save(dir + "/infiller.pt");
+  TrajTrainOptions o;
+  o.config = plain;
+  o.config.visibility_input = true;
+  o.out = dir + "/vis.pt";
+  o.iterations = 2;
+  o.batch = 2;
+  o.seq_len = 60;
+  o.lr = o.lr_final = 0.0;
+  o.quiet = true;
+  o.infiller = dir + "/infiller.pt";
+  o.init_from = dir + "/plain.pt";
+  o.occlusion_variants = 1;
+  o.gap_min = 10, o.gap_max = 30;
+  TrainTrajPredictor({Walk(3, 4)}, {}, o);
+  const TrajPredictor vis = TrajPredictor::Load(o.out), base = TrajPredictor::Load(dir + "/plain.pt");
+  EXPECT_TRUE(vis.config().visibility_input);
+  EXPECT_EQ(vis.num_parameters(), base.num_parameters() + plain.mlp_hidden1);
+  const MotionClip c = Walk(9, 3);
+  TrajPredictOptions p;
+  p.prior_mean = true;
+  const Eigen::MatrixXd a = PredictTrajectory(base, c.pose_body, p).at(0).ego;
+  EXPECT_LT((PredictTrajectory(vis, c.pose_body, p).at(0).ego - a).cwiseAbs().maxCoeff(), 1e-5);
+  p.visible.assign(c.num_frames(), true);
+  for (int t = 20; t < 50; ++t) p.visible[t] = false;
+  // Random weights on a zero column: the flags only matter once the column is trained.
+  const TrajPredictor fresh(o.config, 11);
+  TrajPredictOptions all = p;
+  all.visible.clear();
+  EXPECT_GT((PredictTrajectory(fresh, c.pose_body, p).at(0).ego - PredictTrajectory(fresh, c.pose_body, all).at(0).ego)
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-6);
+  p.visible.resize(5);
+  EXPECT_THROW(PredictTrajectory(fresh, c.pose_body, p), Error);
+  // Infilled input needs the visibility column; other sizes cannot start from the model.
+  o.config.visibility_input = false;
+  EXPECT_THROW(TrainTrajPredictor({Walk(3, 4)}, {}, o), Error);
+  o.config = plain;
+  o.config.visibility_input = true;
+  o.config.latent = 4;
+  o.out = dir + "/other.pt";
+  EXPECT_THROW(TrainTrajPredictor({Walk(3, 4)}, {}, o), Error);
 }
 
 }  // namespace
