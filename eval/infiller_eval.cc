@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -32,13 +33,49 @@ PointSeq BodyJoints(const BodyPoser& poser, const Eigen::MatrixXd& pose_body) {
   return out;
 }
 
+// World joints of the frames [begin, end): the clip's true root orientation and translation
+// with the given body pose (rows of the window starting at clip frame w0).
+PointSeq WorldJoints(const BodyPoser& poser, const MotionClip& clip, int w0, const Eigen::MatrixXd& pose_body, int begin,
+                     int end) {
+  PointSeq out;
+  for (int t = begin; t < end; ++t) {
+    JointMat pose = JointMat::Zero();
+    pose.row(0) = clip.root_orient.row(w0 + t);
+    for (int j = 1; j < kNumJoints; ++j) pose.row(j) = pose_body.block<1, 3>(t, 3 * (j - 1));
+    out.push_back(poser.Joints(pose, clip.trans.row(w0 + t).transpose()));
+  }
+  return out;
+}
+
 PointSeq Slice(const PointSeq& s, int begin, int end) { return PointSeq(s.begin() + begin, s.begin() + end); }
+
+// Sum over the steps t -> t+1 inside [begin, end) of the mean joint displacement, m.
+double JointPathLength(const PointSeq& s, int begin, int end) {
+  double sum = 0;
+  for (int t = begin; t + 1 < end; ++t) sum += (s[t + 1] - s[t]).rowwise().norm().mean();
+  return sum;
+}
+
+// Sum over frames [begin, end) of the mean joint distance between a and b, m.
+double FrameDistanceSum(const PointSeq& a, const PointSeq& b, int begin, int end) {
+  double sum = 0;
+  for (int t = begin; t < end; ++t) sum += (a[t] - b[t]).rowwise().norm().mean();
+  return sum;
+}
 
 struct Accumulator {
   double pa_sum = 0, accel_sum = 0;
   int pa_n = 0, accel_n = 0;
   std::vector<Eigen::VectorXd> features;
+  // Joint path lengths of the prediction and the truth (all gaps, long gaps).
+  double path = 0, gt_path = 0, path_long = 0, gt_path_long = 0;
+  // Pairwise sample distances summed over frames, and the frame-pairs counted.
+  double apd = 0, apd_long = 0;
+  int64_t apd_n = 0, apd_long_n = 0;
+  double slide_sum = 0, slide_n = 0;  // per-frame foot sliding (mm) and frames, sample-weighted
 };
+
+double Ratio(double num, double den) { return den > 0 ? num / den : std::numeric_limits<double>::quiet_NaN(); }
 
 }  // namespace
 
@@ -83,6 +120,7 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
         io.num_samples = o.num_samples;
         io.temperature = o.temperature;
         io.bidirectional = o.bidirectional;
+        io.blend = o.blend;
         io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
         const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
         io.prior_mean = true;
@@ -99,6 +137,50 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
         // side). FID: the infilled frames only; with the visible frames beside the gap the jump
         // with which a held pose rejoins the truth would count as motion (docs/metrics.md).
         const int f0 = start - 1, f1 = start + gap + 1;
+        const bool long_gap = gap >= kLongGap;
+        const double gt_path = JointPathLength(gt, start, start + gap);
+        // Foot sliding: world joints over the gap plus the visible frame after it.
+        const PointSeq gt_world = WorldJoints(poser, clip, w0, gt_pose, start, start + gap + 1);
+        auto add_motion = [&](Accumulator& a, const std::vector<const Eigen::MatrixXd*>& poses,
+                              const std::vector<const PointSeq*>& joints) {
+          for (size_t k = 0; k < joints.size(); ++k) {
+            const double w = 1.0 / static_cast<double>(joints.size());
+            const double p = w * JointPathLength(*joints[k], start, start + gap);
+            a.path += p;
+            a.gt_path += w * gt_path;
+            if (long_gap) {
+              a.path_long += p;
+              a.gt_path_long += w * gt_path;
+            }
+            const FrameErrors fs = FootSliding(WorldJoints(poser, clip, w0, *poses[k], start, start + gap + 1), gt_world);
+            // Contacts come from the truth, so every sample has the same frames.
+            for (double v : fs.per_frame) a.slide_sum += w * v;
+            a.slide_n += w * static_cast<double>(fs.per_frame.size());
+          }
+          for (size_t i = 0; i < joints.size(); ++i)
+            for (size_t j = i + 1; j < joints.size(); ++j) {
+              const double d = FrameDistanceSum(*joints[i], *joints[j], start, start + gap);
+              a.apd += d;
+              a.apd_n += gap;
+              if (long_gap) {
+                a.apd_long += d;
+                a.apd_long_n += gap;
+              }
+            }
+        };
+        {
+          std::vector<const Eigen::MatrixXd*> sp;
+          std::vector<const PointSeq*> sj;
+          for (size_t k = 0; k < samples.samples.size(); ++k) {
+            sp.push_back(&samples.samples[k]);
+            sj.push_back(&sample_joints[k]);
+          }
+          add_motion(acc[0], sp, sj);
+          const Eigen::MatrixXd slerp = SlerpInfill(gt_pose, vis), last = LastPoseInfill(gt_pose, vis);
+          add_motion(acc[1], {&mean.samples[0]}, {&preds[1]});
+          add_motion(acc[2], {&slerp}, {&preds[2]});
+          add_motion(acc[3], {&last}, {&preds[3]});
+        }
         for (int m = 0; m < 4; ++m) {
           const bool best_of = m == 0;
           const PaMpjpeResult pa = PaMpjpe(preds[m], gt, vis, best_of ? sample_joints : std::vector<PointSeq>{});
@@ -135,6 +217,12 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
     s.pa_mpjpe_mm = acc[m].pa_sum / std::max(1, acc[m].pa_n);
     s.accel_mm = acc[m].accel_n ? acc[m].accel_sum / acc[m].accel_n : std::numeric_limits<double>::quiet_NaN();
     s.fid = s.fid_raw = std::numeric_limits<double>::quiet_NaN();
+    s.speed_ratio = Ratio(acc[m].path, acc[m].gt_path);
+    s.speed_ratio_long = Ratio(acc[m].path_long, acc[m].gt_path_long);
+    s.apd_mm = acc[m].apd_n ? 1000.0 * acc[m].apd / static_cast<double>(acc[m].apd_n) : std::numeric_limits<double>::quiet_NaN();
+    s.apd_long_mm =
+        acc[m].apd_long_n ? 1000.0 * acc[m].apd_long / static_cast<double>(acc[m].apd_long_n) : std::numeric_limits<double>::quiet_NaN();
+    s.foot_sliding_mm = acc[m].slide_n > 0 ? acc[m].slide_sum / acc[m].slide_n : std::numeric_limits<double>::quiet_NaN();
     if (o.fid_reference) {
       const FidResult f = ComputeFid(StackFeatures(acc[m].features), gtf, *o.fid_reference, FidSpace::kBody, o.fid);
       s.fid = f.fid;
@@ -156,15 +244,21 @@ MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerE
                {"accel", "Accel (infilled)", "mm/frame^2", 2, true},
                {"fid", "FID (kinetic)", "", 2, true},
                {"fid_raw", "FID raw units", "", 3, true},
-               {"windows", "windows", "", 0, false},
-               {"frames", "infilled frames", "", 0, false}};
+               {"speed_ratio", "joint speed / truth", "", 2, false, false},
+               {"speed_ratio_long", "joint speed / truth (gaps >= " + std::to_string(kLongGap) + ")", "", 2, false, false},
+               {"apd", "APD of samples", "mm", 1, false},
+               {"apd_long", "APD (gaps >= " + std::to_string(kLongGap) + ")", "mm", 1, false},
+               {"foot_sliding", "foot sliding (infilled)", "mm/frame", 2, true},
+               {"windows", "windows", "", 0, false, false},
+               {"frames", "infilled frames", "", 0, false, false}};
   if (reference)
     t.notes.push_back("FID: kinetic features of the body pose (body space; the pelvis and its children, fixed by construction, dropped) of the infilled frames of "
                       "each gap, normalised by the fixed reference " + reference->path + " (" +
                       std::to_string(reference->num_windows) + " windows of " + std::to_string(reference->window) + " frames)");
   for (const auto& [label, r] : labelled)
     for (const InfillerMethodScore& m : r.methods) {
-      t.rows.push_back({label, m.method, {m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, static_cast<double>(r.windows),
+      t.rows.push_back({label, m.method, {m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, m.speed_ratio, m.speed_ratio_long, m.apd_mm,
+                                          m.apd_long_mm, m.foot_sliding_mm, static_cast<double>(r.windows),
                                           static_cast<double>(r.infilled_frames)}});
       if (!m.fid_note.empty()) {
         const std::string line = label + ", " + m.method + ": " + m.fid_note;
@@ -175,6 +269,12 @@ MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerE
 }
 
 void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sweep, const std::string& path) {
+  WriteGapSweepPlot(sweep, path, [](const InfillerMethodScore& m) { return m.pa_mpjpe_mm; },
+                    "PA-MPJPE of infilled frames (mm) vs occlusion length (frames)");
+}
+
+void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sweep, const std::string& path,
+                       const std::function<double(const InfillerMethodScore&)>& value, const std::string& title) {
   if (sweep.empty()) throw Error("WriteGapSweepPlot: no sweep points");
   const int Wpx = 900, Hpx = 540, left = 70, right = 260, top = 40, bottom = 50;
   cv::Mat img(Hpx, Wpx, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -183,16 +283,19 @@ void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sw
   for (const auto& [gap, r] : sweep) {
     gmax = std::max(gmax, gap);
     for (const InfillerMethodScore& m : r.methods)
-      if (std::isfinite(m.pa_mpjpe_mm)) ymax = std::max(ymax, m.pa_mpjpe_mm);
+      if (std::isfinite(value(m))) ymax = std::max(ymax, value(m));
   }
-  ymax = std::ceil(ymax / 20.0) * 20.0;
+  const double step = ymax > 20.0 ? 20.0 : ymax > 2.0 ? 1.0 : 0.25;
+  ymax = std::ceil(ymax / step) * step;
   auto X = [&](double g) { return left + static_cast<int>((Wpx - left - right) * g / gmax); };
   auto Y = [&](double v) { return top + static_cast<int>((Hpx - top - bottom) * (1.0 - v / ymax)); };
   cv::rectangle(img, {left, top}, {Wpx - right, Hpx - bottom}, cv::Scalar(0, 0, 0));
   for (int k = 0; k <= 4; ++k) {
     const double v = ymax * k / 4;
     cv::line(img, {left, Y(v)}, {Wpx - right, Y(v)}, cv::Scalar(225, 225, 225));
-    cv::putText(img, std::to_string(static_cast<int>(v)), {10, Y(v) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0));
+    char label[32];
+    std::snprintf(label, sizeof(label), step >= 1.0 ? "%.0f" : "%.2f", v);
+    cv::putText(img, label, {10, Y(v) + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0));
   }
   for (const auto& [gap, r] : sweep) {
     cv::line(img, {X(gap), Hpx - bottom}, {X(gap), Hpx - bottom + 5}, cv::Scalar(0, 0, 0));
@@ -203,7 +306,7 @@ void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sw
   for (size_t m = 0; m < nm; ++m) {
     std::vector<cv::Point> pts;
     for (const auto& [gap, r] : sweep)
-      if (m < r.methods.size() && std::isfinite(r.methods[m].pa_mpjpe_mm)) pts.emplace_back(X(gap), Y(r.methods[m].pa_mpjpe_mm));
+      if (m < r.methods.size() && std::isfinite(value(r.methods[m]))) pts.emplace_back(X(gap), Y(value(r.methods[m])));
     const cv::Scalar col = colors[m % 4];
     if (pts.size() >= 2) cv::polylines(img, pts, false, col, 2, cv::LINE_AA);
     for (const cv::Point& p : pts) cv::circle(img, p, 4, col, -1, cv::LINE_AA);
@@ -212,7 +315,7 @@ void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sw
     cv::putText(img, sweep.front().second.methods[m].method, {Wpx - right + 45, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
                 cv::Scalar(0, 0, 0));
   }
-  cv::putText(img, "PA-MPJPE of infilled frames (mm) vs occlusion length (frames)", {left, 25}, cv::FONT_HERSHEY_SIMPLEX,
+  cv::putText(img, title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX,
               0.55, cv::Scalar(0, 0, 0));
   std::vector<uint8_t> png;
   if (!cv::imencode(".png", img, png)) throw MakeError(path, ": PNG encoding failed");

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,6 +28,7 @@ struct InfillerEvalOptions {
   int num_samples = 5;
   double temperature = 1.0;  // of the samples (nn::InfillOptions::temperature)
   bool bidirectional = true;  // nn::InfillOptions::bidirectional, for the samples and the prior mean
+  nn::InfillOptions::Blend blend = nn::InfillOptions::Blend::kBestMatch;  // how the two passes meet
   uint64_t seed = 0;
   int max_windows = 0;  // 0: every window of every clip (counts window-occlusion pairs)
   // Each window is scored this many times, each with its own seeded occlusion (1: the
@@ -46,7 +48,23 @@ struct InfillerMethodScore {
   double fid = 0;          // FID of kinetic features of the infilled frames, reference-normalised
   double fid_raw = 0;      // the same distance in raw units
   std::string fid_note;    // ComputeFid's note (n/a reason, shrinkage), "" when none
+  // Motion that keeps going: the mean local joint speed (pelvis-centred joints of the default
+  // body, frame-to-frame steps inside each gap, m/s) of the infilled frames over the truth's,
+  // over all gaps and over gaps of at least kLongGap frames (NaN when there is none). For the
+  // sampled method, the mean over the samples.
+  double speed_ratio = 0, speed_ratio_long = 0;
+  // Sample diversity (sampled method only, NaN otherwise): the average pairwise distance
+  // between the N samples, mean over infilled frames and joints of ||a - b||, mm; all gaps
+  // and gaps of at least kLongGap frames.
+  double apd_mm = 0, apd_long_mm = 0;
+  // Foot sliding of the infilled frames, mm a frame: the world joints (true root orientation and
+  // translation, infilled body pose) at the foot points the truth holds still (FootSliding);
+  // for the sampled method, the mean over the samples.
+  double foot_sliding_mm = 0;
 };
+
+// Gaps of at least this many frames count as long in speed_ratio_long and apd_long_mm.
+inline constexpr int kLongGap = 60;
 
 struct InfillerEvalResult {
   std::vector<InfillerMethodScore> methods;  // GLAMR best-of-N, GLAMR prior mean, slerp, last pose
@@ -72,5 +90,8 @@ MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerE
 
 // A PNG plot of PA-MPJPE against gap length, one line per method.
 void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sweep, const std::string& path);
+// The same for any per-method value (NaN points are left out), with the plot's title.
+void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sweep, const std::string& path,
+                       const std::function<double(const InfillerMethodScore&)>& value, const std::string& title);
 
 }  // namespace glamr::eval

@@ -2,6 +2,7 @@
 // eval/infiller_eval.h); markdown, CSV and JSON tables, and with --sweep a PNG of error
 // against occlusion length.
 #include <cstdio>
+#include <map>
 #include <memory>
 
 #include "eval/infiller_eval.h"
@@ -28,8 +29,9 @@ void Print(const eval::InfillerEvalResult& r, const std::string& label, int occl
               occlusions > 1 ? (" (" + std::to_string(occlusions) + " occlusions each)").c_str() : "", r.clips_used,
               r.infilled_frames, r.infill_seconds);
   for (const eval::InfillerMethodScore& m : r.methods)
-    std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f  (raw units %8.3f)\n", m.method.c_str(), m.pa_mpjpe_mm,
-                m.accel_mm, m.fid, m.fid_raw);
+    std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f  (raw units %8.3f)  speed/truth %5.2f (long %5.2f)  APD %6.1f mm (long %6.1f)  foot sliding %5.2f mm\n",
+                m.method.c_str(), m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, m.speed_ratio, m.speed_ratio_long, m.apd_mm,
+                m.apd_long_mm, m.foot_sliding_mm);
   for (const eval::InfillerMethodScore& m : r.methods)
     if (!m.fid_note.empty()) std::printf("  %s: %s\n", m.method.c_str(), m.fid_note.c_str());
 }
@@ -58,7 +60,11 @@ int Run(EvalInfillerArgs& a) {
       sweep.emplace_back(gap, r);
     }
     eval::WriteGapSweepPlot(sweep, a.out + "_sweep.png");
-    std::printf("wrote %s_sweep.png\n", a.out.c_str());
+    eval::WriteGapSweepPlot(sweep, a.out + "_sweep_speed.png", [](const eval::InfillerMethodScore& m) { return m.speed_ratio; },
+                            "mean joint speed of infilled frames / truth's vs occlusion length (frames)");
+    eval::WriteGapSweepPlot(sweep, a.out + "_sweep_apd.png", [](const eval::InfillerMethodScore& m) { return m.apd_mm; },
+                            "APD of the samples (mm) vs occlusion length (frames)");
+    std::printf("wrote %s_sweep.png, %s_sweep_speed.png, %s_sweep_apd.png\n", a.out.c_str(), a.out.c_str(), a.out.c_str());
   }
   const eval::MetricTable t = eval::InfillerEvalTable(
       rows, "Motion infilling on the " + a.split + " split of " + a.motions + " (model " + a.model + ")", a.o.fid_reference.get());
@@ -89,6 +95,10 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   c->add_flag("--bidirectional,!--one-way", a->o.bidirectional,
               "Blend a forward and a time-reversed pass across every gap (the default; --one-way: the forward pass only)");
+  c->add_option("--blend", a->o.blend, "How the two passes meet in a gap: best-match (switch where they agree) or linear")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, nn::InfillOptions::Blend>{
+                      {"best-match", nn::InfillOptions::Blend::kBestMatch}, {"linear", nn::InfillOptions::Blend::kLinear}}))
+      ->default_str("best-match");
   c->add_option("--occlusions", a->o.occlusions_per_window,
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
       ->capture_default_str()->check(CLI::PositiveNumber);

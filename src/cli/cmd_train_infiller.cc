@@ -68,6 +68,25 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
   c->add_option("--extrapolate-prob", o.extrapolate_prob,
                 "Probability that an occlusion runs to the window's end (no look-ahead), as inside long gaps")
       ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  c->add_option("--inference-mask-prob", o.inference_mask_prob,
+                "Probability that a window takes the visibility pattern of a sliding-inference window (gaps of "
+                "--inference-gap-min..max frames in 300-frame sequences) instead of the occlusion above")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  c->add_option("--inference-gap-min", o.inference_gap_min, "Shortest gap of those patterns, frames")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  c->add_option("--inference-gap-max", o.inference_gap_max, "Longest gap of those patterns, frames")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  c->add_option("--rollout-prob", o.rollout_prob,
+                "Probability that a continuation window's self-filled context comes from the network's own output one window "
+                "earlier (as at inference) instead of the truth")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  c->add_option("--time-warp-prob", o.time_warp_prob, "Probability of resampling a window at a random speed")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  c->add_option("--time-warp-max", o.time_warp_max, "Largest speed factor of the time warp (rates in [1/max, max])")
+      ->capture_default_str()->check(CLI::Range(1.0, 4.0));
+  c->add_option("--reverse-prob", o.reverse_prob, "Probability of playing a window backwards (the two-pass inference does)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  c->add_option("--init-from", o.init_from, "Start from these infiller weights (same sizes) instead of random ones");
   c->add_option("--seed", o.seed, "Seed of initialisation, data sampling and dropout")->capture_default_str();
   c->add_option("--threads", o.threads, "Torch threads")->capture_default_str();
   c->add_option("--val-every", o.val_every, "Validation and checkpoint interval, steps")->capture_default_str();

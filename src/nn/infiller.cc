@@ -1,6 +1,8 @@
 #include "src/nn/infiller.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "src/core/error.h"
 #include "src/core/mask.h"
@@ -91,16 +93,39 @@ Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::Ma
 
 namespace {
 
-// Blends the forward pass into the (already un-reversed) reversed pass across every gap: the
-// reversed pass's weight rises linearly from 0 at the visible frame before the gap to 1 at the
-// one after it; a gap at the start takes the reversed pass, one at the end the forward pass.
-Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& bwd, const std::vector<bool>& visible) {
+// Blends the forward pass into the (already un-reversed) reversed pass across every gap; a gap
+// at the start takes the reversed pass, one at the end the forward pass. Between two visible
+// frames, the reversed pass's weight u(t) rises linearly from 0 at the visible frame before
+// the gap to 1 at the one after it (kLinear, and short gaps), or from 0 to 1 over blend_frames
+// frames centred on the best-matching frame (kBestMatch, InfillOptions).
+Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& bwd, const std::vector<bool>& visible,
+                            const InfillOptions& o) {
   const int T = static_cast<int>(visible.size());
   Eigen::MatrixXd out = fwd;
   for (const auto& [a, b] : FalseRuns(visible)) {
     const int L = a - 1, R = b < T ? b : -1;
+    const bool best_match = o.blend == InfillOptions::Blend::kBestMatch && L >= 0 && R >= 0 && b - a > 2 * o.blend_frames;
+    double centre = 0, half = 0;
+    if (best_match) {
+      const int len = b - a;
+      double best = std::numeric_limits<double>::infinity();
+      for (int t = a + len / 4; t < b - len / 4; ++t) {
+        double d = 0;
+        for (int j = 0; j < kBodyJoints; ++j) {
+          const Quat qf = rot::AxisAngleToQuat<double>(fwd.block<1, 3>(t, 3 * j).transpose());
+          const Quat qb = rot::AxisAngleToQuat<double>(bwd.block<1, 3>(t, 3 * j).transpose());
+          d += 2.0 * std::acos(std::min(1.0, std::abs(qf.dot(qb))));
+        }
+        if (d < best) best = d, centre = t;
+      }
+      half = 0.5 * o.blend_frames;
+    }
     for (int t = a; t < b; ++t) {
-      const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : (R >= 0 ? 1.0 : 0.0);
+      double u;
+      if (best_match)
+        u = std::clamp((t - (centre - half)) / (2.0 * half), 0.0, 1.0);
+      else
+        u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : (R >= 0 ? 1.0 : 0.0);
       if (u == 0.0) continue;
       for (int j = 0; j < kBodyJoints; ++j) {
         const Quat qf = rot::AxisAngleToQuat<double>(fwd.block<1, 3>(t, 3 * j).transpose());
@@ -123,6 +148,7 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
   if (static_cast<int>(visible.size()) != T)
     throw MakeError("Infill: visible has ", visible.size(), " entries for ", T, " frames");
   if (!(options.temperature >= 0)) throw MakeError("Infill: temperature ", options.temperature, " must be >= 0");
+  if (options.blend_frames < 1) throw MakeError("Infill: blend_frames ", options.blend_frames, " must be at least 1");
   if (options.num_samples < 1 && !options.prior_mean)
     throw MakeError("Infill: num_samples ", options.num_samples, " must be at least 1");
   const int N = options.prior_mean ? 1 : options.num_samples;
@@ -141,7 +167,7 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
     InfillResult bwd = Infill(infiller, rev_pose, rev_vis, one);
     result.windows_run = fwd.windows_run + bwd.windows_run;
     for (int i = 0; i < N; ++i)
-      result.samples.push_back(BlendPasses(fwd.samples[i], bwd.samples[i].colwise().reverse(), visible));
+      result.samples.push_back(BlendPasses(fwd.samples[i], bwd.samples[i].colwise().reverse(), visible, options));
     return result;
   }
 

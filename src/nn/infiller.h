@@ -77,6 +77,15 @@ struct InfillOptions {
   // pass draws its samples with seeds seed + i + kReverseSeedOffset. Doubles the network work;
   // measured in docs/infiller.md (false: the paper's single forward pass).
   bool bidirectional = true;
+  // How the two passes meet inside a gap. kLinear: the reversed pass's weight rises linearly
+  // across the whole gap; two gaits out of phase then average to a standing pose in the middle
+  // of a long gap. kBestMatch: in gaps longer than 2 * blend_frames, the passes switch where
+  // they are closest (the frame of the middle half of the gap with the smallest summed joint
+  // rotation angle between them), cross-fading over blend_frames frames centred there; shorter
+  // gaps blend linearly.
+  enum class Blend { kLinear, kBestMatch };
+  Blend blend = Blend::kBestMatch;
+  int blend_frames = 10;
 };
 
 inline constexpr uint64_t kReverseSeedOffset = 0x5DEECE66DULL;

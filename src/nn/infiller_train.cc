@@ -48,13 +48,33 @@ class WindowSource {
   size_t num_clips() const { return poses_.size(); }
 
   // Copies a random window into dst (W, 138); mirrored with probability 1/2 when enabled.
-  void Sample(NormalStream& rng, float* dst) const {
-    const int64_t g = static_cast<int64_t>(rng.Uniform() * static_cast<double>(total_));
-    const size_t c = static_cast<size_t>(std::upper_bound(cumulative_.begin(), cumulative_.end(), g) - cumulative_.begin());
-    const int64_t start = g - (c == 0 ? 0 : cumulative_[c - 1]);
-    const bool mirror = mirrored_[c].defined() && rng.Uniform() < 0.5;
-    const torch::Tensor& src = mirror ? mirrored_[c] : poses_[c];
-    std::copy_n(src.data_ptr<float>() + start * kPose6D, static_cast<size_t>(window_) * kPose6D, dst);
+  void Sample(NormalStream& rng, float* dst) const { Sample(rng, dst, window_, 1.0, false); }
+
+  // Copies `frames` frames into dst (frames, 138), the clip resampled at `rate` source frames a
+  // frame (linear interpolation of the 6D features; 1: a plain copy), played backwards when
+  // `reverse`, mirrored with probability 1/2 when enabled. Clips too short for the request are
+  // redrawn; throws when no clip is long enough.
+  void Sample(NormalStream& rng, float* dst, int frames, double rate, bool reverse) const {
+    const int64_t need = static_cast<int64_t>(std::ceil((frames - 1) * rate)) + 1;
+    for (int attempt = 0; attempt < 1000; ++attempt) {
+      const int64_t g = static_cast<int64_t>(rng.Uniform() * static_cast<double>(total_));
+      const size_t c = static_cast<size_t>(std::upper_bound(cumulative_.begin(), cumulative_.end(), g) - cumulative_.begin());
+      const int64_t len = poses_[c].size(0);
+      if (len < need) continue;
+      const int64_t start = std::min(g - (c == 0 ? 0 : cumulative_[c - 1]), len - need);
+      const bool mirror = mirrored_[c].defined() && rng.Uniform() < 0.5;
+      const float* src = (mirror ? mirrored_[c] : poses_[c]).data_ptr<float>() + start * kPose6D;
+      for (int i = 0; i < frames; ++i) {
+        const int k = reverse ? frames - 1 - i : i;
+        const double pos = k * rate;
+        const int64_t i0 = std::min<int64_t>(static_cast<int64_t>(pos), need - 1), i1 = std::min<int64_t>(i0 + 1, need - 1);
+        const float u = static_cast<float>(pos - static_cast<double>(i0));
+        float* d = dst + static_cast<size_t>(i) * kPose6D;
+        for (int j = 0; j < kPose6D; ++j) d[j] = (1.0f - u) * src[i0 * kPose6D + j] + u * src[i1 * kPose6D + j];
+      }
+      return;
+    }
+    throw MakeError("train infiller: no training clip has the ", need, " frames a window needs (time warp ", rate, ")");
   }
 
  private:
@@ -65,14 +85,25 @@ class WindowSource {
 };
 
 struct Batch {
-  torch::Tensor pose6d;   // (W, B, 138)
+  torch::Tensor pose6d;   // (W, B, 138) the truth (posterior input and target)
   torch::Tensor visible;  // (B, W) bool
+  torch::Tensor input;    // (W, B, 138) what the context encoder reads (= pose6d but for rollout windows)
+  // Rollout windows: their batch indices, the truth of the window one stride earlier
+  // (W, R, 138), its known flags (R, W), and which of this window's frames take its output.
+  std::vector<int64_t> rollout;
+  torch::Tensor prev_pose6d, prev_visible, filled;
 };
 
 // The occlusion distribution of training and validation, as stored in checkpoints.
 nlohmann::json OcclusionKey(const InfillerTrainOptions& o, double extrapolate_prob) {
-  return {{"min", o.min_occlusion}, {"max", o.max_occlusion}, {"start_prob", o.start_occlusion_prob},
-          {"extrapolate_prob", extrapolate_prob}};
+  nlohmann::json k = {{"min", o.min_occlusion}, {"max", o.max_occlusion}, {"start_prob", o.start_occlusion_prob},
+                      {"extrapolate_prob", extrapolate_prob}};
+  // Keys of the later options only when used, so that older checkpoints compare equal.
+  if (o.inference_mask_prob > 0)
+    k["inference_mask"] = {o.inference_mask_prob, o.inference_gap_min, o.inference_gap_max};
+  if (o.time_warp_prob > 0) k["time_warp"] = {o.time_warp_prob, o.time_warp_max};
+  if (o.reverse_prob > 0) k["reverse_prob"] = o.reverse_prob;
+  return k;
 }
 
 }  // namespace
@@ -89,32 +120,140 @@ std::pair<int, int> SampleOcclusion(const InfillerTrainOptions& o, NormalStream&
   return {rng.UniformInt(first, W - len), len};
 }
 
+std::vector<InferenceWindowPattern> InferenceWindowPatterns(const InfillerConfig& c, int gap_min, int gap_max, int count,
+                                                            uint64_t seed) {
+  constexpr int T = 300, kMargin = 10;
+  const int W = c.window(), C = c.context, I = c.infill;
+  gap_max = std::min(gap_max, T - 2 * kMargin);
+  if (gap_min < 1 || gap_max < gap_min)
+    throw MakeError("train infiller: inference gap lengths [", gap_min, ", ", gap_max, "] are invalid");
+  NormalStream rng(seed);
+  std::vector<InferenceWindowPattern> out;
+  for (int k = 0; k < count; ++k) {
+    const int gap = rng.UniformInt(gap_min, gap_max);
+    const int g0 = rng.UniformInt(kMargin, T - kMargin - gap);
+    std::vector<bool> visible(T, true);
+    for (int t = g0; t < g0 + gap; ++t) visible[t] = false;
+    std::vector<bool> done = visible;  // known frames: visible, or written by an earlier window
+    std::vector<bool> last_known;
+    int last_w0 = -1;
+    // The loop of Infill (src/nn/infiller.cc): which windows run, and what each one knows.
+    for (int w0 = 0;; w0 += I) {
+      const int lo = w0 == 0 ? 0 : w0 + C;
+      const bool last = w0 + C + I >= T;
+      const int hi = last ? T : std::min(T, w0 + C + I);
+      if (lo >= T) break;
+      bool any_missing = false;
+      for (int t = lo; t < hi; ++t) any_missing |= !done[t];
+      if (any_missing) {
+        InferenceWindowPattern p;
+        p.known.assign(W, false);
+        p.filled.assign(W, false);
+        bool any_filled = false;
+        for (int i = 0; i < W; ++i) {
+          const int t = w0 + i;
+          p.known[i] = t < T && done[t];
+          if (i < C && t < T && done[t] && !visible[t]) p.filled[i] = any_filled = true;
+        }
+        if (any_filled && last_w0 == w0 - I) p.prev_known = last_known;
+        if (any_filled && p.prev_known.empty()) std::fill(p.filled.begin(), p.filled.end(), false);
+        out.push_back(p);
+        last_known = p.known;
+        last_w0 = w0;
+      }
+      for (int t = lo; t < hi; ++t) done[t] = true;
+      if (last) break;
+    }
+  }
+  return out;
+}
+
 namespace {
 
-Batch MakeBatch(const WindowSource& source, const InfillerTrainOptions& o, int batch, uint64_t seed) {
-  const int W = o.model.window();
+Batch MakeBatch(const WindowSource& source, const InfillerTrainOptions& o, int batch, uint64_t seed,
+                const std::vector<InferenceWindowPattern>& patterns, bool allow_rollout) {
+  const int W = o.model.window(), I = o.model.infill;
   NormalStream rng(seed);
   std::vector<float> buf(static_cast<size_t>(batch) * W * kPose6D);
+  std::vector<float> prev_buf, window_buf(static_cast<size_t>(W + I) * kPose6D);
+  std::vector<uint8_t> prev_vis, filled;
   torch::Tensor visible = torch::ones({batch, W}, torch::kBool);
   auto vis = visible.accessor<bool, 2>();
+  Batch out;
   for (int b = 0; b < batch; ++b) {
-    source.Sample(rng, buf.data() + static_cast<size_t>(b) * W * kPose6D);
-    const auto [start, len] = SampleOcclusion(o, rng);
-    for (int t = start; t < start + len; ++t) vis[b][t] = false;
+    const InferenceWindowPattern* pat = nullptr;
+    if (!patterns.empty() && rng.Uniform() < o.inference_mask_prob)
+      pat = &patterns[static_cast<size_t>(rng.UniformInt(0, static_cast<int>(patterns.size()) - 1))];
+    const bool rollout = allow_rollout && pat && pat->any_filled() && rng.Uniform() < o.rollout_prob;
+    double rate = 1.0;
+    if (o.time_warp_prob > 0 && rng.Uniform() < o.time_warp_prob)
+      rate = std::exp((2.0 * rng.Uniform() - 1.0) * std::log(o.time_warp_max));
+    const bool reverse = o.reverse_prob > 0 && rng.Uniform() < o.reverse_prob;
+    float* dst = buf.data() + static_cast<size_t>(b) * W * kPose6D;
+    if (!rollout) {
+      source.Sample(rng, dst, W, rate, reverse);
+    } else {
+      // W + I frames: the earlier window is [0, W), this one [I, I + W).
+      source.Sample(rng, window_buf.data(), W + I, rate, reverse);
+      std::copy_n(window_buf.data() + static_cast<size_t>(I) * kPose6D, static_cast<size_t>(W) * kPose6D, dst);
+      prev_buf.insert(prev_buf.end(), window_buf.begin(), window_buf.begin() + static_cast<size_t>(W) * kPose6D);
+      for (int t = 0; t < W; ++t) {
+        prev_vis.push_back(pat->prev_known[t] ? 1 : 0);
+        filled.push_back(pat->filled[t] ? 1 : 0);
+      }
+      out.rollout.push_back(b);
+    }
+    if (pat) {
+      for (int t = 0; t < W; ++t) vis[b][t] = pat->known[t];
+    } else {
+      const auto [start, len] = SampleOcclusion(o, rng);
+      for (int t = start; t < start + len; ++t) vis[b][t] = false;
+    }
   }
   // (B, W, 138) -> (W, B, 138)
-  torch::Tensor x = torch::from_blob(buf.data(), {batch, W, kPose6D}, torch::kFloat32).transpose(0, 1).contiguous();
-  return {x, visible};
+  out.pose6d = torch::from_blob(buf.data(), {batch, W, kPose6D}, torch::kFloat32).transpose(0, 1).contiguous();
+  out.visible = visible;
+  out.input = out.pose6d;
+  if (!out.rollout.empty()) {
+    const int64_t R = static_cast<int64_t>(out.rollout.size());
+    out.prev_pose6d = torch::from_blob(prev_buf.data(), {R, W, kPose6D}, torch::kFloat32).transpose(0, 1).contiguous();
+    out.prev_visible = torch::from_blob(prev_vis.data(), {R, W}, torch::kUInt8).to(torch::kBool);
+    out.filled = torch::from_blob(filled.data(), {R, W}, torch::kUInt8).to(torch::kBool);
+  }
+  return out;
+}
+
+// Rollout windows: infills the earlier window (no gradient, inference mode, a prior sample, as
+// Infill does) and writes its output into this window's context frames that the inference
+// would have filled itself.
+void ApplyRollout(InfillerNetImpl& net, Batch* b, int infill) {
+  if (b->rollout.empty()) return;
+  torch::NoGradGuard no_grad;
+  const bool was_training = net.is_training();
+  net.eval();
+  auto [memory, mask] = net.EncodeContext(b->prev_pose6d, b->prev_visible);
+  const GaussianParams prior = net.Prior(memory, mask);
+  const torch::Tensor z = prior.mu + torch::exp(0.5 * prior.logvar) * torch::randn_like(prior.mu);
+  const torch::Tensor prev_out = net.Decode(z, memory, mask);  // (W, R, 138)
+  if (was_training) net.train();
+  const int64_t W = b->pose6d.size(0);
+  torch::Tensor input = b->pose6d.clone();
+  auto f = b->filled.accessor<bool, 2>();
+  for (size_t r = 0; r < b->rollout.size(); ++r)
+    for (int64_t t = 0; t + infill < W; ++t)
+      if (f[static_cast<int64_t>(r)][t]) input[t][b->rollout[r]].copy_(prev_out[t + infill][static_cast<int64_t>(r)]);
+  b->input = input;
 }
 
 struct Losses {
   torch::Tensor total, rec, kl, occluded_rec;
+  torch::Tensor kl_dims;  // (latent) KL of each latent dimension, mean over windows
 };
 
 // rec: squared 6D error summed over the pose, mean over frames and windows; kl summed over
 // the latent, mean over windows. occluded_rec: rec restricted to the occluded frames.
 Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, double kl_weight, bool sample_z) {
-  auto [memory, mask] = net.EncodeContext(b.pose6d, b.visible);
+  auto [memory, mask] = net.EncodeContext(b.input, b.visible);
   const GaussianParams q = net.Posterior(b.pose6d, memory, mask);
   const GaussianParams p = net.Prior(memory, mask);
   torch::Tensor z = q.mu;
@@ -123,7 +262,11 @@ Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, double kl_weight, boo
   const torch::Tensor err = (y - b.pose6d).pow(2).sum(-1);  // (W, B)
   Losses l;
   l.rec = err.mean();
-  l.kl = GaussianKl(q.mu, q.logvar, p.mu, p.logvar).mean();
+  {
+    const torch::Tensor d = q.mu - p.mu;
+    l.kl_dims = (0.5 * (p.logvar - q.logvar + (torch::exp(q.logvar) + d * d) * torch::exp(-p.logvar) - 1.0)).mean(0);
+  }
+  l.kl = l.kl_dims.sum();
   l.total = l.rec + kl_weight * l.kl;
   const torch::Tensor occ = b.visible.logical_not().transpose(0, 1).to(torch::kFloat32);
   l.occluded_rec = (err * occ).sum() / occ.sum().clamp_min(1.0);
@@ -132,7 +275,11 @@ Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, double kl_weight, boo
 
 struct ValResult {
   double loss = 0, rec = 0, kl = 0, prior_occluded_rec = 0;
+  std::vector<double> kl_dims;  // KL of each latent dimension (posterior collapse shows as dims near 0)
 };
+
+// Latent dimensions carrying more than this KL (nats) count as active.
+constexpr double kActiveDimKl = 0.05;
 
 // Posterior-mean reconstruction + KL (the selection criterion), and the occluded-frame error
 // when z is the prior mean (what inference with --prior-mean does).
@@ -153,6 +300,9 @@ ValResult Validate(InfillerNetImpl& net, const std::vector<Batch>& batches, doub
     r.rec += w * l.rec.item<double>();
     r.kl += w * l.kl.item<double>();
     r.prior_occluded_rec += w * ((err * occ).sum() / occ.sum().clamp_min(1.0)).item<double>();
+    const torch::Tensor kd = l.kl_dims.to(torch::kFloat64).contiguous();
+    if (r.kl_dims.empty()) r.kl_dims.assign(static_cast<size_t>(kd.numel()), 0.0);
+    for (int64_t k = 0; k < kd.numel(); ++k) r.kl_dims[static_cast<size_t>(k)] += w * kd.data_ptr<double>()[k];
     n += w;
   }
   net.train();
@@ -160,6 +310,7 @@ ValResult Validate(InfillerNetImpl& net, const std::vector<Batch>& batches, doub
   r.rec /= n;
   r.kl /= n;
   r.prior_occluded_rec /= n;
+  for (double& v : r.kl_dims) v /= n;
   return r;
 }
 
@@ -297,10 +448,19 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   const WindowSource val_src(val.empty() ? train : val, W, false);
   if (val_src.num_clips() == 0) throw MakeError("train infiller: no validation clip has at least ", W, " frames");
   if (val.empty()) say("warning: no validation clips; validating on training windows");
+  if (!(o.inference_mask_prob >= 0 && o.inference_mask_prob <= 1 && o.rollout_prob >= 0 && o.rollout_prob <= 1 &&
+        o.time_warp_prob >= 0 && o.time_warp_prob <= 1 && o.reverse_prob >= 0 && o.reverse_prob <= 1))
+    throw MakeError("train infiller: inference_mask_prob ", o.inference_mask_prob, ", rollout_prob ", o.rollout_prob,
+                    ", time_warp_prob ", o.time_warp_prob, " and reverse_prob ", o.reverse_prob, " must lie in [0, 1]");
+  if (!(o.time_warp_max >= 1.0 && o.time_warp_max <= 4.0))
+    throw MakeError("train infiller: time_warp_max ", o.time_warp_max, " must lie in [1, 4]");
+  std::vector<InferenceWindowPattern> patterns;
+  if (o.inference_mask_prob > 0)
+    patterns = InferenceWindowPatterns(o.model, o.inference_gap_min, o.inference_gap_max, 4000, Mix(o.seed, 0x50415454ULL));
   std::vector<Batch> val_batches;
   for (int done = 0, k = 0; done < o.val_windows; ++k) {
     const int n = std::min(o.batch_size, o.val_windows - done);
-    val_batches.push_back(MakeBatch(val_src, o, n, Mix(o.seed ^ 0x56414cULL, static_cast<uint64_t>(k))));
+    val_batches.push_back(MakeBatch(val_src, o, n, Mix(o.seed ^ 0x56414cULL, static_cast<uint64_t>(k)), patterns, false));
     done += n;
   }
 
@@ -320,11 +480,22 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   double elapsed = 0.0, best_val = std::numeric_limits<double>::infinity();
   int best_step = 0;
   std::vector<LogRow> rows;
+  std::string kl_csv;  // per-dimension KL at every validation (kl_per_dim.csv)
   const std::string config_json = InfillerConfigToJson(o.model);
   // The occlusion distribution of training and validation; when a resumed run changes it, the
   // validation losses are no longer comparable, so selection of the best weights starts over.
   const nlohmann::json occlusion_key = OcclusionKey(o, o.extrapolate_prob);
 
+  if (!o.init_from.empty() && !(o.resume && std::filesystem::exists(rep.checkpoint))) {
+    const Infiller src = Infiller::Load(o.init_from);
+    if (InfillerConfigToJson(src.config()) != config_json)
+      throw MakeError(o.init_from, ": --init-from model's sizes ", InfillerConfigToJson(src.config()), " differ from this run's ",
+                      config_json);
+    torch::NoGradGuard no_grad;
+    const auto from = src.impl().net->named_parameters();
+    for (auto& kv : net.named_parameters()) kv.value().copy_(from[kv.key()]);
+    say("weights initialised from " + o.init_from);
+  }
   if (o.resume && std::filesystem::exists(rep.checkpoint)) {
     torch::serialize::InputArchive a;
     LoadArchive(rep.checkpoint, &a);
@@ -343,6 +514,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     best_val = st.at("best_val_loss").get<double>();
     best_step = st.at("best_step").get<int>();
     rows = ParseCsv(ReadArchiveString(a, "log_csv", rep.checkpoint), rep.checkpoint);
+    c10::IValue kl_text;  // absent in checkpoints from before the per-dimension log
+    if (a.try_read("kl_csv", kl_text) && kl_text.isString()) kl_csv = kl_text.toStringRef();
     say("resumed from " + rep.checkpoint + " at step " + std::to_string(step));
     // Checkpoints from before extrapolate_prob existed were trained without it.
     const nlohmann::json old_key = st.value("occlusion", OcclusionKey(o, 0.0));
@@ -365,6 +538,12 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                         {"grad_clip", o.grad_clip},
                         {"occlusion", {o.min_occlusion, o.max_occlusion}},
                         {"extrapolate_prob", o.extrapolate_prob},
+                        {"inference_mask_prob", o.inference_mask_prob},
+                        {"inference_gaps", {o.inference_gap_min, o.inference_gap_max}},
+                        {"rollout_prob", o.rollout_prob},
+                        {"time_warp", {o.time_warp_prob, o.time_warp_max}},
+                        {"reverse_prob", o.reverse_prob},
+                        {"init_from", o.init_from},
                         {"mirror", o.mirror},
                         {"val_loss", val_loss},
                         {"train_clips", train_src.num_clips()},
@@ -385,12 +564,28 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                          {"occlusion", occlusion_key}};
     a.write("state", c10::IValue(st.dump()));
     a.write("log_csv", c10::IValue(CsvText(rows)));
+    a.write("kl_csv", c10::IValue(kl_csv));
     SaveArchive(a, rep.checkpoint);
     AtomicWriteFile(rep.log_csv, CsvText(rows));
+    AtomicWriteFile(work + "/kl_per_dim.csv", kl_csv);
     WritePlot(rows, rep.plot_png);
   };
   auto validate = [&](const LogRow& base) {
     const ValResult v = Validate(net, val_batches, o.kl_weight);
+    if (kl_csv.empty()) {
+      kl_csv = "step";
+      for (size_t k = 0; k < v.kl_dims.size(); ++k) kl_csv += ",kl_" + std::to_string(k);
+      kl_csv += "\n";
+    }
+    kl_csv += std::to_string(step);
+    int active = 0;
+    double kl_max = 0;
+    for (double d : v.kl_dims) {
+      kl_csv += "," + Num(d);
+      active += d > kActiveDimKl ? 1 : 0;
+      kl_max = std::max(kl_max, d);
+    }
+    kl_csv += "\n";
     LogRow r = base;
     r.val_loss = v.loss;
     r.val_rec = v.rec;
@@ -403,8 +598,11 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
       model.Save(o.out, metadata(step, v.loss));
     }
     char b[256];
-    std::snprintf(b, sizeof(b), "step %d  %.0f s  train %.4f  val %.4f (rec %.4f kl %.2f)  prior-mean occluded %.4f%s", step,
-                  elapsed, base.train_loss, v.loss, v.rec, v.kl, v.prior_occluded_rec, best_step == step ? "  *best" : "");
+    std::snprintf(b, sizeof(b),
+                  "step %d  %.0f s  train %.4f  val %.4f (rec %.4f kl %.2f; %d of %zu latent dims above %.2f nats, largest %.2f)  "
+                  "prior-mean occluded %.4f%s",
+                  step, elapsed, base.train_loss, v.loss, v.rec, v.kl, active, v.kl_dims.size(), kActiveDimKl, kl_max,
+                  v.prior_occluded_rec, best_step == step ? "  *best" : "");
     say(b);
     save_checkpoint();
   };
@@ -417,7 +615,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     const double lr = InfillerLearningRate(o, step);
     for (auto& g : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
     torch::manual_seed(Mix(o.seed, static_cast<uint64_t>(step) + 1));
-    const Batch b = MakeBatch(train_src, o, o.batch_size, Mix(o.seed, static_cast<uint64_t>(step)));
+    Batch b = MakeBatch(train_src, o, o.batch_size, Mix(o.seed, static_cast<uint64_t>(step)), patterns, true);
+    ApplyRollout(net, &b, o.model.infill);
     adam.zero_grad();
     const Losses l = ComputeLosses(net, b, o.kl_weight, /*sample_z=*/true);
     l.total.backward();

@@ -34,6 +34,25 @@ struct InfillerTrainOptions {
   // while the length-limited occlusions above leave visible look-ahead frames almost always.
   // Off by default: 0.25 for 5222 more steps made long gaps worse (models/infiller.md).
   double extrapolate_prob = 0.0;
+  // Probability that a training window takes the visibility pattern of a window of the sliding
+  // inference (InferenceWindowPatterns) instead of the occlusion above: inside a gap longer than
+  // the window, inference mostly sees windows occluded from the context to the end, which the
+  // U[min, max] occlusions almost never give.
+  double inference_mask_prob = 0.0;
+  int inference_gap_min = 5, inference_gap_max = 200;  // gap lengths of those patterns, frames
+  // Probability that a window whose context the inference would have filled itself (a
+  // continuation inside a gap) gets that context from the network: the window one stride
+  // earlier is infilled first (no gradient, a prior sample) and its output replaces the
+  // occluded context frames, so training sees its own output where inference does.
+  double rollout_prob = 0.0;
+  // Probability of time-warping a window: the clip is resampled at a rate drawn uniformly from
+  // [1 / time_warp_max, time_warp_max] (linear interpolation of the 6D features).
+  double time_warp_prob = 0.0;
+  double time_warp_max = 1.25;
+  // Probability of playing a window backwards (the two-pass inference feeds the network the
+  // time-reversed sequence, InfillOptions::bidirectional).
+  double reverse_prob = 0.0;
+  std::string init_from;  // start from these weights (same sizes) instead of random ones
   bool mirror = true;  // left-right mirroring augmentation
   uint64_t seed = 1;
   int threads = 1;
@@ -59,6 +78,23 @@ struct InfillerTrainReport {
 // One training occlusion (first frame, length) inside a window of o.model.window() frames,
 // drawn from the distribution the options describe.
 std::pair<int, int> SampleOcclusion(const InfillerTrainOptions& o, NormalStream& rng);
+
+// One window of the sliding inference (src/nn/infiller.h: windows of config.window() frames
+// sliding by config.infill) as the network sees it: which frames are known (visible, or
+// infilled by an earlier window), and which of the known context frames the inference filled
+// itself (gap frames written by the window one stride earlier, whose pattern is `prev`).
+struct InferenceWindowPattern {
+  std::vector<bool> known;          // window() flags
+  std::vector<bool> filled;         // window() flags, true only at context frames inside the gap
+  std::vector<bool> prev_known;     // the earlier window's `known` (empty when nothing is filled)
+  bool any_filled() const { return !prev_known.empty(); }
+};
+
+// The windows the sliding inference runs on 300-frame sequences with one gap of
+// U[gap_min, gap_max] frames (at least 10 visible frames on each side, as in `glamr eval
+// infiller`), `count` sequences, seeded. Frames past a sequence's end are unknown.
+std::vector<InferenceWindowPattern> InferenceWindowPatterns(const InfillerConfig& config, int gap_min, int gap_max, int count,
+                                                            uint64_t seed);
 
 // Trains on `train`, selects by the validation loss on `val` (a fixed seeded set of windows),
 // writes options.out. Clips shorter than one window are skipped; throws when none is left.

@@ -96,6 +96,44 @@ TEST(InfillerEval, FidAgainstTheReferenceRanksAFrozenPoseBelowTheExactMotion) {
   EXPECT_GE(t.ColumnIndex("fid_raw"), 0);
 }
 
+// Motion measures: a held pose does not move (speed ratio 0); slerp of a constant-speed motion
+// moves at the truth's speed (ratio 1); one sample has no diversity, two differ; the speed
+// ratio and APD appear in the table, unranked and ranked as they should.
+TEST(InfillerEval, SpeedRatioDiversityAndFootSliding) {
+  const nn::Infiller untrained(nn::InfillerConfig{}, 3);
+  const std::vector<MotionClip> clips = {FastLinearClip(300, "a"), FastLinearClip(650, "b")};
+  InfillerEvalOptions o;
+  o.min_gap = 60;  // FastLinearClip turns under pi in 60 frames: slerp follows it exactly
+  o.max_gap = 60;
+  o.num_samples = 3;
+  const InfillerEvalResult r = EvaluateInfiller(untrained, clips, o);
+  const InfillerMethodScore &best = r.methods[0], &mean = r.methods[1], &slerp = r.methods[2], &last = r.methods[3];
+  EXPECT_NEAR(slerp.speed_ratio, 1.0, 1e-6);
+  EXPECT_NEAR(slerp.speed_ratio_long, 1.0, 1e-6);  // every gap is >= 60 frames
+  EXPECT_NEAR(last.speed_ratio, 0.0, 1e-12);
+  EXPECT_TRUE(std::isfinite(best.speed_ratio));
+  EXPECT_GT(best.apd_mm, 0.0);
+  EXPECT_DOUBLE_EQ(best.apd_mm, best.apd_long_mm);
+  EXPECT_TRUE(std::isnan(mean.apd_mm));
+  EXPECT_TRUE(std::isnan(slerp.apd_mm));
+  // The feet of this motion do not move in the world (zero root, turning knees and elbows):
+  // the truth holds them still wherever slerp follows it exactly, so slerp slides not at all.
+  EXPECT_TRUE(std::isnan(slerp.foot_sliding_mm) || slerp.foot_sliding_mm < 1e-6) << slerp.foot_sliding_mm;
+  o.min_gap = 5;
+  o.max_gap = 20;
+  const InfillerEvalResult s = EvaluateInfiller(untrained, clips, o);
+  EXPECT_TRUE(std::isnan(s.methods[2].speed_ratio_long));  // no long gap
+  EXPECT_TRUE(std::isnan(s.methods[0].apd_long_mm));
+  const MetricTable t = InfillerEvalTable({{"gaps", r}}, "t");
+  const int sc = t.ColumnIndex("speed_ratio"), ac = t.ColumnIndex("apd");
+  ASSERT_GE(sc, 0);
+  ASSERT_GE(ac, 0);
+  EXPECT_FALSE(t.columns[sc].ranked);
+  EXPECT_TRUE(t.columns[ac].ranked);
+  EXPECT_FALSE(t.columns[ac].lower_is_better);
+  EXPECT_NEAR(t.rows[2].values[sc], 1.0, 1e-6);
+}
+
 TEST(InfillerEval, BadOptionsAreErrors) {
   const nn::Infiller untrained(nn::InfillerConfig{}, 3);
   const std::vector<MotionClip> clips = {LinearClip(300, "a")};

@@ -179,6 +179,7 @@ TEST(Infiller, BidirectionalBlendsForwardAndReversedPasses) {
   o.num_samples = 2;
   o.seed = 9;
   ASSERT_TRUE(o.bidirectional);  // the default
+  o.blend = InfillOptions::Blend::kLinear;
   const InfillResult bi = Infill(inf, clip.pose_body, vis, o);
   o.bidirectional = false;
   const InfillResult fwd = Infill(inf, clip.pose_body, vis, o);
@@ -210,6 +211,73 @@ TEST(Infiller, BidirectionalBlendsForwardAndReversedPasses) {
     // Not a no-op: the two passes differ inside the middle gap.
     EXPECT_GT((b.middleRows(40, 20) - f.middleRows(40, 20)).norm(), 1e-3);
   }
+}
+
+// Summed joint rotation angle between two axis-angle pose rows.
+double PoseAngle(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, int t) {
+  double d = 0;
+  for (int j = 0; j < 23; ++j) {
+    const Vec4 qa = rot::AxisAngleToQuat<double>(a.block<1, 3>(t, 3 * j).transpose());
+    const Vec4 qb = rot::AxisAngleToQuat<double>(b.block<1, 3>(t, 3 * j).transpose());
+    d += 2.0 * std::acos(std::min(1.0, std::abs(qa.dot(qb))));
+  }
+  return d;
+}
+
+// The default blend: inside a long gap the output is the forward pass up to a cross-fade of
+// blend_frames frames centred on the frame of the gap's middle half where the two passes
+// agree best, and the reversed pass after it (no averaging of two gaits across the gap);
+// gaps no longer than 2 x blend_frames blend linearly.
+TEST(Infiller, BestMatchBlendSwitchesPassesWhereTheyAgree) {
+  const Infiller inf(TinyConfig(), 5);
+  const int T = 140;
+  const MotionClip clip = SyntheticClip(T, 3);
+  std::vector<bool> vis(T, true);
+  for (int t = 20; t < 100; ++t) vis[t] = false;   // 80 frames, visible 19 and 100
+  for (int t = 115; t < 130; ++t) vis[t] = false;  // 15 frames: linear
+  InfillOptions o;
+  o.num_samples = 1;
+  o.seed = 4;
+  ASSERT_EQ(o.blend, InfillOptions::Blend::kBestMatch);  // the default
+  const InfillResult bi = Infill(inf, clip.pose_body, vis, o);
+  o.bidirectional = false;
+  const Eigen::MatrixXd f = Infill(inf, clip.pose_body, vis, o).samples[0];
+  o.seed = 4 + kReverseSeedOffset;
+  const Eigen::MatrixXd r =
+      Infill(inf, clip.pose_body.colwise().reverse(), std::vector<bool>(vis.rbegin(), vis.rend()), o).samples[0].colwise().reverse();
+  const Eigen::MatrixXd& b = bi.samples[0];
+  int best = -1;
+  double best_d = 1e300;
+  for (int t = 20 + 20; t < 100 - 20; ++t)
+    if (PoseAngle(f, r, t) < best_d) best_d = PoseAngle(f, r, t), best = t;
+  ASSERT_GE(best, 0);
+  int fwd_frames = 0, rev_frames = 0;
+  for (int t = 20; t < 100; ++t) {
+    if (t < best - 5) {
+      EXPECT_EQ(b.row(t), f.row(t)) << t;
+      ++fwd_frames;
+    } else if (t > best + 5) {
+      EXPECT_LT(PoseAngle(b, r, t), 1e-6) << t;
+      ++rev_frames;
+    }
+  }
+  EXPECT_GT(fwd_frames, 25);
+  EXPECT_GT(rev_frames, 25);
+  // Frames of the cross-fade lie between the passes.
+  EXPECT_LE(PoseAngle(b, f, best) + PoseAngle(b, r, best), PoseAngle(f, r, best) + 1e-6);
+  // The short gap: linear, as before.
+  for (int t = 115; t < 130; ++t) {
+    const double u = (t - 114) / 16.0;
+    for (int j = 0; j < 23; ++j) {
+      const Vec4 qf = rot::AxisAngleToQuat<double>(f.block<1, 3>(t, 3 * j).transpose());
+      const Vec4 qr = rot::AxisAngleToQuat<double>(r.block<1, 3>(t, 3 * j).transpose());
+      const Mat3 want = rot::QuatToMatrix<double>(rot::Slerp<double>(qf, qr, u));
+      EXPECT_LT((want - rot::AxisAngleToMatrix<double>(b.block<1, 3>(t, 3 * j).transpose())).cwiseAbs().maxCoeff(), 1e-9);
+    }
+  }
+  o = {};
+  o.blend_frames = 0;
+  EXPECT_THROW(Infill(inf, clip.pose_body, vis, o), Error);
 }
 
 TEST(Infiller, SaveLoadRoundTrip) {
@@ -269,6 +337,46 @@ TEST(Infiller, TrainingOcclusionsCoverTheEndOfTheWindow) {
   const int none = count_to_end(0.0, 0.0), quarter = count_to_end(0.25, 0.0);
   EXPECT_LT(none, 2000 * 0.15);  // only occlusions that happen to reach the end
   EXPECT_GT(quarter, none + 2000 * 0.15);  // expected: 0.25 * 2000 + 0.75 * none
+}
+
+// The sliding inference's windows as training patterns: what each window knows, which of its
+// context frames the inference filled itself, and the earlier window that filled them.
+TEST(InfillerTrain, InferenceWindowPatternsMatchTheSlidingInference) {
+  const InfillerConfig c;
+  const int W = c.window(), C = c.context, I = c.infill;
+  const std::vector<InferenceWindowPattern> pats = InferenceWindowPatterns(c, 5, 200, 300, 7);
+  ASSERT_GT(pats.size(), 300u);
+  int blind = 0, with_filled = 0, first_windows = 0;
+  for (const InferenceWindowPattern& p : pats) {
+    ASSERT_EQ(p.known.size(), static_cast<size_t>(W));
+    ASSERT_EQ(p.filled.size(), static_cast<size_t>(W));
+    bool context_known = true, rest_unknown = true, any_unknown = false;
+    for (int t = 0; t < W; ++t) {
+      if (t < C) context_known &= p.known[t];
+      if (t >= C) rest_unknown &= !p.known[t];
+      any_unknown |= !p.known[t];
+      if (p.filled[t]) {
+        EXPECT_LT(t, C);
+        EXPECT_TRUE(p.known[t]);
+        ASSERT_EQ(p.prev_known.size(), static_cast<size_t>(W));
+        EXPECT_FALSE(p.prev_known[t + I]) << "a filled context frame was a gap frame of the earlier window";
+      }
+    }
+    EXPECT_TRUE(any_unknown);  // windows without a gap frame are skipped
+    first_windows += context_known ? 0 : 1;
+    blind += context_known && rest_unknown;
+    with_filled += p.any_filled();
+  }
+  // Inside long gaps the network sees its context and nothing else: a large share of windows,
+  // which U[10, 40] training occlusions almost never produce.
+  EXPECT_GT(blind, static_cast<int>(pats.size()) / 4);
+  EXPECT_GT(with_filled, static_cast<int>(pats.size()) / 4);
+  EXPECT_LT(first_windows, static_cast<int>(pats.size()) / 10);
+  // Seeded.
+  const std::vector<InferenceWindowPattern> again = InferenceWindowPatterns(c, 5, 200, 300, 7);
+  ASSERT_EQ(again.size(), pats.size());
+  for (size_t k = 0; k < pats.size(); ++k) EXPECT_EQ(again[k].known, pats[k].known);
+  EXPECT_THROW(InferenceWindowPatterns(c, 0, 10, 5, 1), Error);
 }
 
 // Mean squared axis-angle error on the selected frames.
@@ -342,6 +450,66 @@ TEST(InfillerTrain, LossFallsResumesAndReproducesVisibleFrames) {
   const double err_trained = FrameError(Infill(trained, clip.pose_body, vis, io).samples[0], clip.pose_body, vis, true);
   const double err_fresh = FrameError(Infill(fresh, clip.pose_body, vis, io).samples[0], clip.pose_body, vis, true);
   EXPECT_LT(err_trained, 0.25 * err_fresh) << err_trained << " vs " << err_fresh;
+}
+
+// Training with the inference's window patterns, one-step rollout of the context, time warp
+// and reversal: runs, is reproducible, logs the KL of every latent dimension; --init-from with
+// a zero learning rate leaves the source weights as they were.
+TEST(InfillerTrain, InferencePatternsRolloutWarpAndInitFrom) {
+  const std::string dir = test::TempDir("infiller_train_opts");
+  std::vector<MotionClip> train, val;
+  for (int i = 0; i < 4; ++i) train.push_back(SyntheticClip(160, i));
+  val.push_back(SyntheticClip(160, 10));
+  InfillerTrainOptions o;
+  o.model = TinyConfig();
+  o.batch_size = 8;
+  o.max_steps = 6;
+  o.val_every = 3;
+  o.val_windows = 8;
+  o.warmup_steps = 2;
+  o.inference_mask_prob = 0.8;
+  o.rollout_prob = 1.0;
+  o.time_warp_prob = 0.5;
+  o.reverse_prob = 0.5;
+  o.seed = 5;
+  auto run = [&](const std::string& name) {
+    InfillerTrainOptions oo = o;
+    oo.out = dir + "/" + name + ".pt";
+    return TrainInfiller(train, val, oo);
+  };
+  const InfillerTrainReport a = run("a"), b = run("b");
+  EXPECT_EQ(a.steps, 6);
+  EXPECT_TRUE(std::isfinite(a.best_val_loss));
+  EXPECT_DOUBLE_EQ(a.best_val_loss, b.best_val_loss);
+  std::ifstream kl(dir + "/a.pt.train/kl_per_dim.csv");
+  std::string header, row;
+  std::getline(kl, header);
+  EXPECT_EQ(header.rfind("step,kl_0,", 0), 0u) << header;
+  EXPECT_NE(header.find("kl_" + std::to_string(o.model.latent - 1)), std::string::npos);
+  int rows = 0;
+  while (std::getline(kl, row)) ++rows;
+  EXPECT_EQ(rows, 2);
+
+  // --init-from: lr 0 keeps the source weights.
+  InfillerTrainOptions z = o;
+  z.lr = z.lr_final = 0.0;
+  z.max_steps = 1;
+  z.init_from = dir + "/a.pt";
+  z.out = dir + "/z.pt";
+  TrainInfiller(train, val, z);
+  const Infiller src = Infiller::Load(dir + "/a.pt"), copy = Infiller::Load(dir + "/z.pt");
+  const MotionClip clip = SyntheticClip(90, 21);
+  InfillOptions io;
+  io.prior_mean = true;
+  EXPECT_EQ(Infill(src, clip.pose_body, GapMask(90, 30, 30), io).samples[0],
+            Infill(copy, clip.pose_body, GapMask(90, 30, 30), io).samples[0]);
+  z.init_from = dir + "/missing.pt";
+  z.out = dir + "/z2.pt";
+  EXPECT_THROW(TrainInfiller(train, val, z), Error);
+  InfillerTrainOptions bad = o;
+  bad.out = dir + "/bad.pt";
+  bad.rollout_prob = 1.5;
+  EXPECT_THROW(TrainInfiller(train, val, bad), Error);
 }
 
 }  // namespace
