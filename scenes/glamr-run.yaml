@@ -8,6 +8,7 @@ models:
 samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
 seed: 0
 prior_mean: true    # the main result uses the priors' means
+infill_sample: false  # true: Stage II sample 0 is a seeded prior sample (Stage III keeps its prior mean; docs/pipeline.md)
 use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (static level camera, no E_reg)
 trajpred_candidates: 1  # >1: also Stage III samples, each through Stage IV; the lowest energy wins
 heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)
@@ -28,6 +29,7 @@ stage4:
     reg_z: 1.0e+2          # E_reg root height
     reg_eta: 5.0e+3        # E_reg tilt (6D)
     reg_dphi: 3.0e+3       # E_reg heading change
+    reg_dxy_visible_scale: 1.0   # reg_dxy times this between two visible frames; ours (docs/pipeline.md)
     root_smooth: 1.0e+2    # world root-orientation smoothness across occluded frames; ours (docs/pipeline.md)
     root_smooth_visible: 0.0   # the same between visible frames
     cam_rot_smooth: 1.0e+3     # E_cam rotation smoothness; ours (the paper's 1e1), chosen on the val split (docs/pipeline.md)

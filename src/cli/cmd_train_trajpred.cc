@@ -53,6 +53,9 @@ void RegisterTrainTrajpredCommands(CLI::App& app) {
   c->add_flag("--no-mirror", a->no_mirror, "No left-right mirroring augmentation");
   c->add_flag("--visibility-input", a->o.config.visibility_input,
               "Give the network the per-frame visibility of the body pose as a 70th input (needed by --infiller)");
+  c->add_flag("--infill-sample", a->o.infill_sample,
+              "The infilled variants take a seeded prior sample of the infiller, not its prior mean (as glamr run with "
+              "infill_sample: true)");
   c->add_option("--infiller", a->o.infiller,
                 "Also train on infilled input: seeded occlusions of every clip filled by this Stage II model (prior mean), as "
                 "glamr run feeds Stage III");

@@ -624,9 +624,13 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   ew.eta = std::sqrt(W.reg_eta / NT);
   ew.dphi = std::sqrt(W.reg_dphi / NT) * fs;
   const bool use_reg = W.reg_dxy > 0 || W.reg_z > 0 || W.reg_eta > 0 || W.reg_dphi > 0;
+  EgoWeights ew_seen = ew;  // steps between two visible frames
+  ew_seen.dxy *= std::sqrt(W.reg_dxy_visible_scale);
   for (int i = 0; i < P; ++i) {
     const Eigen::MatrixXd& ego = input.people[i].ego_pred;
+    const std::vector<bool>& seen = input.people[i].visible;
     for (int t = 0; t < T && use_reg; ++t) {
+      const EgoWeights& ew_t = t > 0 && static_cast<int>(seen.size()) == T && seen[t - 1] && seen[t] ? ew_seen : ew;
       EgoTarget target;
       for (int k = 0; k < kEgoDim; ++k) target.psi[k] = ego(t, k);
       // Clean targets: eta orthonormalised, (cos, sin) of unit length.
@@ -639,11 +643,11 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EgoFirstCost, 7, 4, 3>(new EgoFirstCost{target, ew}), nullptr,
                                  &q_root[i][0], &p_root[i][0]);
       } else if (input.people[i].travel_heading.size() != 0) {
-        EgoStepPathCost c{target, ew, input.people[i].travel_heading(t - 1)};
+        EgoStepPathCost c{target, ew_t, input.people[i].travel_heading(t - 1)};
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EgoStepPathCost, 9, 1, 3, 4, 3>(new EgoStepPathCost(c)), nullptr,
                                  &delta[i], &p_root[i][3 * (t - 1)], &q_root[i][4 * t], &p_root[i][3 * t]);
       } else {
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EgoStepCost, 11, 4, 3, 4, 3>(new EgoStepCost{target, ew}),
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EgoStepCost, 11, 4, 3, 4, 3>(new EgoStepCost{target, ew_t}),
                                  nullptr, &q_root[i][4 * (t - 1)], &p_root[i][3 * (t - 1)], &q_root[i][4 * t],
                                  &p_root[i][3 * t]);
       }

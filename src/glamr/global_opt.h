@@ -46,6 +46,10 @@ struct GlobalOptWeights {
   double reg_z = 1e2;            // ego root height
   double reg_eta = 5e3;          // ego tilt (6D)
   double reg_dphi = 3e3;         // ego heading change (cos, sin; per (rad/s)^2 after fps scaling)
+  // reg_dxy is multiplied by this on steps between two visible frames (ours; 1: the paper's
+  // E_reg everywhere). Below 1 the keypoints and camera-frame estimates, not Stage III's speed,
+  // set the steps where the person is seen, and Stage III fills the gaps.
+  double reg_dxy_visible_scale = 1.0;
   double root_smooth = 1e2;      // world root-orientation smoothness across occluded frames (ours; the implementation has 1e3 everywhere)
   double root_smooth_visible = 0.0;  // the same between two visible frames (0: E_traj alone holds them)
   double cam_rot_smooth = 1e1;   // camera rotation smoothness

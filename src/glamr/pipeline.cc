@@ -56,7 +56,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   PipelineConfig c;
   if (!root || root.IsNull()) return c;
   CheckYamlKeys(root,
-                {"models", "samples", "seed", "prior_mean", "use_trajpred", "trajpred_candidates", "oracle_trajectory",
+                {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "oracle_trajectory",
                  "heading_from_estimates", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
@@ -68,6 +68,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   if (c.num_samples < 1) throw MakeError(YamlWhere(path, root["samples"], "samples"), ": must be >= 1");
   c.seed = YamlGet<uint64_t>(root, "seed", c.seed, path, "");
   c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
+  c.infill_sample = YamlGet<bool>(root, "infill_sample", c.infill_sample, path, "");
   c.use_trajpred = YamlGet<bool>(root, "use_trajpred", c.use_trajpred, path, "");
   c.trajpred_candidates = YamlGet<int>(root, "trajpred_candidates", c.trajpred_candidates, path, "");
   c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
@@ -102,6 +103,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
           {"reg_z", &W.reg_z},
           {"reg_eta", &W.reg_eta},
           {"reg_dphi", &W.reg_dphi},
+          {"reg_dxy_visible_scale", &W.reg_dxy_visible_scale},
           {"root_smooth", &W.root_smooth},
           {"root_smooth_visible", &W.root_smooth_visible},
           {"cam_rot_smooth", &W.cam_rot_smooth},
@@ -257,7 +259,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     nn::InfillOptions io;
     io.seed = config.seed + 1000 * static_cast<uint64_t>(i);
     io.num_samples = config.num_samples;
-    if (config.prior_mean) {
+    if (config.prior_mean && !config.infill_sample) {
       nn::InfillOptions mean = io;
       mean.prior_mean = true;
       mean.num_samples = 1;

@@ -66,7 +66,8 @@ ClipData PrepareClip(const MotionClip& c, const InfillSetup& inf, uint64_t clip_
     const std::vector<bool> mask =
         RandomOcclusionMask(c.num_frames(), o.gap_min, o.gap_max, o.visible_min, o.visible_max, clip_seed * 131 + k);
     InfillOptions io;
-    io.prior_mean = true;
+    io.prior_mean = !o.infill_sample;
+    io.seed = clip_seed * 131 + k;
     const Eigen::MatrixXd pose = Infill(*inf.infiller, c.pose_body, mask, io).samples.at(0);
     d.inputs.push_back(NetInput(pose, &mask, vis));
   }
@@ -441,6 +442,7 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
                         {"data", o.data_description}};
     if (!o.infiller.empty())
       j["infilled_input"] = {{"infiller", o.infiller},
+                             {"infill_sample", o.infill_sample},
                              {"occlusion_variants", o.occlusion_variants},
                              {"clean_fraction", o.clean_fraction},
                              {"gaps", {o.gap_min, o.gap_max}},

@@ -50,6 +50,9 @@ struct TrajTrainOptions {
   // uses the clean clip with probability clean_fraction, else one infilled variant. Validation
   // then uses one infilled variant of every validation clip. Needs config.visibility_input.
   std::string infiller;
+  // The infilled variants take a seeded prior sample of the infiller instead of its prior mean
+  // (what `glamr run` does with `infill_sample: true`).
+  bool infill_sample = false;
   int occlusion_variants = 2;
   double clean_fraction = 0.25;
   int gap_min = 5, gap_max = 200;          // occluded stretches, frames (the benchmarks' range)
