@@ -221,6 +221,26 @@ TEST(GlobalOpt, InvisibleFramesFollowThePrediction) {
   EXPECT_LT(MaxRootError(r.root_world[0], s.truth[0].trans), 0.08) << r.report;
 }
 
+// reg_dxy_visible_scale: with a prediction that walks at half the true pace, E_reg on the
+// visible steps drags the solution toward it; scaled down there, the evidence sets the steps.
+TEST(GlobalOpt, VisibleStepScaleLetsTheEvidenceSetTheSpeed) {
+  test::SceneOptions so;
+  so.cam_speed_m_s = 0.0;
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  for (int t = 1; t < in.people[0].ego_pred.rows(); ++t)
+    in.people[0].ego_pred.block<1, 2>(t, kEgoDxy) *= 0.5;
+  GlobalOptOptions o;
+  const GlobalOptResult full = OptimizeGlobal(DefaultBodyModel(), in, o);
+  o.weights.reg_dxy_visible_scale = 1e-3;
+  const GlobalOptResult scaled = OptimizeGlobal(DefaultBodyModel(), in, o);
+  const double e_full = MaxRootError(full.root_world[0], s.truth[0].trans);
+  const double e_scaled = MaxRootError(scaled.root_world[0], s.truth[0].trans);
+  std::printf("half-speed prediction: root error %.3f m with E_reg on every step, %.3f m scaled on visible steps\n", e_full,
+              e_scaled);
+  EXPECT_LT(e_scaled, 0.5 * e_full);
+}
+
 TEST(GlobalOpt, PenetrationTermPushesOverlappingPeopleApart) {
   test::SceneOptions so;
   so.people = 2;

@@ -195,6 +195,17 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   EXPECT_EQ(r3.stage4_final_cost, lowest);
   EXPECT_EQ(r3.stage4_candidate_costs[r3.stage4_candidate], lowest);
 
+  // infill_sample: Stage II's sample 0 is a seeded prior sample; visible frames keep the
+  // estimate, the gap differs from the prior mean's, and the seed reproduces it.
+  PipelineConfig sampled = config;
+  sampled.infill_sample = true;
+  const PipelineResult rs = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, sampled);
+  const PipelineResult rs2 = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, sampled);
+  EXPECT_EQ(rs.people[1].pose_body.row(10), r.people[1].pose_body.row(10));
+  EXPECT_GT((rs.people[1].pose_body.row(25) - r.people[1].pose_body.row(25)).norm(), 1e-6);
+  EXPECT_EQ(rs.people[1].pose_body, rs2.people[1].pose_body);
+  EXPECT_EQ(rs.people[1].pose_body, rs.people[1].pose_body_samples.at(0));
+
   WriteResultNpz(dir + "/res/result.npz", r);
   const NpzMap m = ReadNpz(dir + "/res/result.npz");
   for (const char* name : {"trans", "root_orient", "pose_body", "betas", "betas_per_frame", "joints_world", "cam_from_world",
@@ -393,6 +404,8 @@ TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   EXPECT_EQ(c.flip_threshold_rad, PipelineConfig{}.flip_threshold_rad);
   EXPECT_EQ(c.infiller_path, "models/infiller.pt");
   EXPECT_EQ(c.stage4.linear_solver, "sparse_normal_cholesky");
+  EXPECT_EQ(w.reg_dxy_visible_scale, 1.0);  // E_reg on every step, as the paper
+  EXPECT_EQ(c.infill_sample, PipelineConfig{}.infill_sample);
 }
 
 TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
