@@ -8,7 +8,7 @@ models:
 samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
 seed: 0
 prior_mean: true    # the main result uses the priors' means
-infill_sample: false  # true: Stage II sample 0 is a seeded prior sample (Stage III keeps its prior mean; docs/pipeline.md)
+infill_sample: true   # Stage II sample 0 is a seeded prior sample; Stage III keeps its prior mean (ours; docs/pipeline.md)
 use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (static level camera, no E_reg)
 trajpred_candidates: 1  # >1: also Stage III samples, each through Stage IV; the lowest energy wins
 heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)

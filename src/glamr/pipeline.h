@@ -28,7 +28,7 @@ struct PipelineConfig {
   // Stage II's sample 0 is a seeded prior sample even when prior_mean is set (Stage III keeps
   // its prior mean): the prior mean of the infiller is the average of the motions it could
   // fill, which moves at a fraction of the truth's speed (docs/infiller.md).
-  bool infill_sample = false;
+  bool infill_sample = true;
   // false: the ablation "GLAMR w/o trajectory predictor" (paper Table 5): Stage III is
   // skipped; trajectories come from the camera-frame estimates seen by a level static camera
   // (LevelStaticCamera), interpolated over occlusions, and Stage IV runs without E_reg with the cameras held.

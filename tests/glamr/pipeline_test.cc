@@ -195,14 +195,16 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   EXPECT_EQ(r3.stage4_final_cost, lowest);
   EXPECT_EQ(r3.stage4_candidate_costs[r3.stage4_candidate], lowest);
 
-  // infill_sample: Stage II's sample 0 is a seeded prior sample; visible frames keep the
-  // estimate, the gap differs from the prior mean's, and the seed reproduces it.
-  PipelineConfig sampled = config;
-  sampled.infill_sample = true;
-  const PipelineResult rs = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, sampled);
-  const PipelineResult rs2 = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, sampled);
-  EXPECT_EQ(rs.people[1].pose_body.row(10), r.people[1].pose_body.row(10));
-  EXPECT_GT((rs.people[1].pose_body.row(25) - r.people[1].pose_body.row(25)).norm(), 1e-6);
+  // infill_sample (the default): Stage II's sample 0 is a seeded prior sample; visible frames
+  // keep the estimate, the gap differs from the prior mean's, and the seed reproduces it.
+  ASSERT_TRUE(config.infill_sample);
+  PipelineConfig mean_cfg = config;
+  mean_cfg.infill_sample = false;
+  const PipelineResult& rs = r;
+  const PipelineResult rs2 = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
+  const PipelineResult rm = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, mean_cfg);
+  EXPECT_EQ(rs.people[1].pose_body.row(10), rm.people[1].pose_body.row(10));
+  EXPECT_GT((rs.people[1].pose_body.row(25) - rm.people[1].pose_body.row(25)).norm(), 1e-6);
   EXPECT_EQ(rs.people[1].pose_body, rs2.people[1].pose_body);
   EXPECT_EQ(rs.people[1].pose_body, rs.people[1].pose_body_samples.at(0));
 
