@@ -43,3 +43,6 @@ foreach(src ${bench_srcs})
   glamr_test_flags(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+if(TARGET render_test)
+  target_link_libraries(render_test PRIVATE TinyGLTF::TinyGLTF)  # tests/render/gltf_export_test.cc reads files back
+endif()
