@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 struct BenchArgs {
-  std::string spec = "scenes/dynamic-h36m.yaml", out, mocap, compare, config;
+  std::string spec = "scenes/dynamic-h36m.yaml", out, mocap, compare, config, body;
   std::string fid_reference = "models/fid_reference.npz";
   int sequences = -1, frames = 0;
   long long seed = -1;
@@ -53,6 +53,7 @@ void RunBench(const BenchArgs& a) {
   const std::string spec_path = ResolveSpec(a.spec);
   synth::SynthSpec spec = synth::LoadSynthSpec(spec_path, a.mocap);
   if (a.frames > 0) spec.frames = a.frames;
+  for (synth::PersonSpec& p : spec.people) p.body = a.body.empty() ? p.body : a.body == "default" ? a.body : fs::absolute(a.body).string();
   const fs::path out(a.out);
   const std::string bench_dir = (out / "bench").string(), res_root = (out / "results" / "glamr").string();
   const std::string eval_dir = (out / "eval").string();
@@ -234,6 +235,7 @@ void RegisterBenchCommands(CLI::App& app) {
   c->add_option("SPEC", a->spec, "Benchmark spec (YAML)")->capture_default_str();
   c->add_option("--out", a->out, "Output folder: bench/, results/, eval/, videos/, report.html")->required();
   c->add_option("--mocap", a->mocap, "Motion library for people with motion 'auto' (default: procedural motion)");
+  c->add_option("--body", a->body, "Body of every person in the benchmark: 'default' or an SMPL-layout .npz (overrides the spec's)");
   c->add_option("--sequences", a->sequences, "Number of sequences (default: the spec's)");
   c->add_option("--frames", a->frames, "Frames per sequence (default: the spec's)")->check(CLI::PositiveNumber);
   c->add_option("--seed", a->seed, "Override the spec's seed");
