@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <filesystem>
 
 #include "src/body/body_io.h"
@@ -81,11 +82,11 @@ TEST_F(MakeHuman, JointsFollowTheSmplTreeInTPose) {
   // T-pose: shoulder, elbow and wrist level, arms along +-x (MakeHuman's rest is an A-pose).
   EXPECT_NEAR(report_->arm_angle_deg[0], 50, 5);
   for (int j : {18, 19, 20, 21}) EXPECT_NEAR(J(j, 1), J(16, 1), 0.005) << kSmplJointNames[j];
-  EXPECT_LT(report_->regressor_rest_error_mm, 3.0);
-  EXPECT_LT(report_->regressor_shape_error_mm, 20.0);
+  EXPECT_LT(report_->regressor_rest_error_mm, 2.0);
+  EXPECT_LT(report_->regressor_shape_error_mm, 5.0);
 }
 
-TEST_F(MakeHuman, ShapeDirectionsChangeHeightGenderAndWeight) {
+TEST_F(MakeHuman, ShapeDirectionsChangeTheSurface) {
   const BodyModel& m = *model_;
   auto height = [&](int k, double b) {
     Eigen::VectorXd beta = Eigen::VectorXd::Zero(m.num_betas());
@@ -95,7 +96,14 @@ TEST_F(MakeHuman, ShapeDirectionsChangeHeightGenderAndWeight) {
   };
   EXPECT_GT(height(3, 1) - height(3, -1), 0.2);  // beta 3: height
   EXPECT_EQ(report_->shape_names[3], "height (+1 max, -1 min)");
-  EXPECT_GT(height(0, -1), height(0, 1));  // beta 0: +1 female (shorter), -1 male
+  // Every direction moves the surface by centimetres somewhere (gender keeps the height: the
+  // macro targets leave it to the height targets).
+  for (int k = 0; k < m.num_betas(); ++k) {
+    double most = 0;
+    for (Eigen::Index i = 0; i < m.num_vertices(); ++i) most = std::max(most, m.shapedirs.block<3, 1>(3 * i, k).norm());
+    EXPECT_GT(most, 0.01) << report_->shape_names[k];
+    EXPECT_LT(most, 0.5) << report_->shape_names[k];
+  }
 }
 
 TEST_F(MakeHuman, SavedModelLoadsBackUnchanged) {

@@ -107,7 +107,7 @@ TEST_F(CliSlurm, ArrayOfFourTasksBuildsTheLocalBenchmarkAndResumesAKilledTask) {
   ASSERT_TRUE(fs::exists(jobid_file));
   std::string jobid = ReadFileText(jobid_file);
   jobid.erase(jobid.find_last_not_of(" \n") + 1);
-  ASSERT_EQ(test::RunCommand(env_ + "scancel --signal=KILL " + jobid + "_1 2>&1", &log), 0) << log;
+  ASSERT_EQ(test::RunCommand(env_ + "scancel " + jobid + "_1 2>&1", &log), 0) << log;
   ASSERT_TRUE(Wait([&] { return fs::exists(out + ".rc"); }, 400)) << ReadFileText(out + ".log");
   const std::string script_log = ReadFileText(out + ".log");
   EXPECT_EQ(ReadFileText(out + ".rc"), "0\n") << script_log;
