@@ -3,7 +3,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <initializer_list>
+#include <type_traits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -30,12 +32,26 @@ T YamlGet(const YAML::Node& node, const std::string& key, const T& fallback, con
           const std::string& field_path) {
   const YAML::Node v = node[key];
   if (!v || v.IsNull()) return fallback;
+  T out;
   try {
-    return v.as<T>();
+    out = v.as<T>();
   } catch (const YAML::Exception&) {
     throw MakeError(YamlWhere(file, v, field_path.empty() ? key : field_path + "." + key), ": cannot read '",
                     YAML::Dump(v), "' as the expected type");
   }
+  // Numbers from YAML must be finite (".nan", ".inf" and 1e999 are rejected here, once for all
+  // readers); ranges are the caller's.
+  if constexpr (std::is_floating_point_v<T>) {
+    if (!std::isfinite(out))
+      throw MakeError(YamlWhere(file, v, field_path.empty() ? key : field_path + "." + key), ": '", YAML::Dump(v),
+                      "' is not a finite number");
+  } else if constexpr (std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<float>>) {
+    for (size_t i = 0; i < out.size(); ++i)
+      if (!std::isfinite(out[i]))
+        throw MakeError(YamlWhere(file, v, field_path.empty() ? key : field_path + "." + key), ": element ", i,
+                        " is not a finite number");
+  }
+  return out;
 }
 
 // Writes pretty JSON atomically.

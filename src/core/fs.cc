@@ -11,16 +11,20 @@
 #include <sstream>
 
 #include "src/core/error.h"
+#include "src/core/validate.h"
 
 namespace glamr {
 namespace fs = std::filesystem;
 
 std::vector<uint8_t> ReadFileBytes(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw MakeError(path, ": is a folder, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw MakeError(path, ": cannot open: ", std::strerror(errno));
   in.seekg(0, std::ios::end);
   const std::streamoff n = in.tellg();
   in.seekg(0, std::ios::beg);
+  RequireAllocatable(static_cast<double>(n), 1, path + ": file size");
   std::vector<uint8_t> data(static_cast<size_t>(std::max<std::streamoff>(n, 0)));
   if (n > 0 && !in.read(reinterpret_cast<char*>(data.data()), n)) throw MakeError(path, ": read error");
   return data;

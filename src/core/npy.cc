@@ -2,11 +2,14 @@
 
 #include <zip.h>
 
+#include <climits>
+#include <cstdint>
 #include <cstring>
 #include <sstream>
 
 #include "src/core/error.h"
 #include "src/core/fs.h"
+#include "src/core/validate.h"
 
 namespace glamr {
 namespace {
@@ -70,7 +73,7 @@ std::vector<int64_t> ParseShape(const std::string& s, const std::string& where) 
     while (!tok.empty() && (tok.back() == ' ' || tok.back() == 'L')) tok.pop_back();
     char* end = nullptr;
     long long v = std::strtoll(tok.c_str(), &end, 10);
-    if (end == tok.c_str() || *end != '\0' || v < 0) throw MakeError(where, ": bad npy shape ", s);
+    if (end == tok.c_str() || *end != '\0' || v < 0 || v == LLONG_MAX) throw MakeError(where, ": bad npy shape ", s);
     shape.push_back(v);
   }
   return shape;
@@ -102,7 +105,7 @@ NdArray ParseNpy(const std::vector<uint8_t>& data, const std::string& where) {
                     "' (supported: float32/64, int8/16/32/64, uint8/16/32/64, bool, unicode, little-endian)");
   if (a.dtype == DType::kUnicode) {
     a.str_chars = std::strtoll(descr.c_str() + 2, nullptr, 10);
-    if (a.str_chars <= 0) throw MakeError(where, ": bad unicode dtype '", descr, "'");
+    if (a.str_chars <= 0 || a.str_chars > (int64_t(1) << 24)) throw MakeError(where, ": bad unicode dtype '", descr, "'");
   }
   const std::string fortran = HeaderValue(header, "fortran_order", where);
   if (fortran == "True") throw MakeError(where, ": Fortran-order arrays are not supported (save with np.ascontiguousarray)");
@@ -110,8 +113,21 @@ NdArray ParseNpy(const std::vector<uint8_t>& data, const std::string& where) {
   const std::string shape = HeaderValue(header, "shape", where);
   if (shape.empty() || shape.front() != '(') throw MakeError(where, ": bad npy shape '", shape, "'");
   a.shape = ParseShape(shape, where);
-  const size_t need = static_cast<size_t>(a.size()) * a.ItemSize();
   const size_t have = data.size() - offset - header_len;
+  // The element count, overflow-safe: a header may claim any shape.
+  size_t need = a.ItemSize();
+  for (int64_t d : a.shape) {
+    if (d != 0 && need > have / static_cast<size_t>(d)) {
+      need = SIZE_MAX;
+      break;
+    }
+    need *= static_cast<size_t>(d);
+  }
+  for (int64_t d : a.shape)
+    if (d == 0) need = 0;
+  if (need == SIZE_MAX)
+    throw MakeError(where, ": truncated .npy data: shape ", a.ShapeString(), " of ", DTypeName(a.dtype),
+                    " needs more bytes than the file's ", have);
   if (have < need)
     throw MakeError(where, ": truncated .npy data: shape ", a.ShapeString(), " of ", DTypeName(a.dtype), " needs ", need,
                     " bytes, file has ", have);
@@ -236,6 +252,17 @@ NdArray NpzReader::Get(const std::string& name) const {
   if (zip_stat(impl_->za, member.c_str(), 0, &st) != 0) throw MakeError(path_, ": has no array '", name, "'");
   zip_file_t* zf = zip_fopen(impl_->za, member.c_str(), 0);
   if (!zf) throw MakeError(where, ": cannot open: ", zip_strerror(impl_->za));
+  try {
+    // The sizes come from the archive's headers: deflate expands at most ~1032:1, and a stored
+    // member is as large as its data, so a larger claim is a corrupt (or hostile) archive.
+    if ((st.valid & ZIP_STAT_COMP_SIZE) && (st.valid & ZIP_STAT_SIZE) &&
+        static_cast<double>(st.size) > 1100.0 * static_cast<double>(st.comp_size) + 4096)
+      throw MakeError(where, ": corrupt archive: ", st.size, " bytes claimed from ", st.comp_size, " compressed");
+    RequireAllocatable(static_cast<double>(st.size), 1, where + ": uncompressed size");
+  } catch (...) {
+    zip_fclose(zf);
+    throw;
+  }
   std::vector<uint8_t> data(static_cast<size_t>(st.size));
   zip_int64_t got = data.empty() ? 0 : zip_fread(zf, data.data(), data.size());
   zip_fclose(zf);
