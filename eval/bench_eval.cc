@@ -13,6 +13,7 @@
 #include "src/core/error.h"
 #include "src/core/mask.h"
 #include "src/core/npy.h"
+#include "src/core/validate.h"
 #include "src/core/rotation.h"
 #include "src/glamr/pipeline.h"
 #include "src/motion/resample.h"
@@ -34,6 +35,9 @@ std::vector<Eigen::MatrixXd> PerPerson(const NpzReader& r, const std::string& na
   const NdArray a = r.Get(name);
   if (a.ndim() < 3 || a.shape[0] != P || a.shape[1] != T)
     throw MakeError(r.path(), ": field '", name, "' has shape ", a.ShapeString(), ", expected (", P, ", ", T, ", ...)");
+  // Positions in metres, rotations in radians, shape coefficients: NaN or 1e300 would pass
+  // into the metrics and show as "-" or as an error that names no file.
+  RequireFiniteArray(a, r.path() + ": field '" + name + "'", 1e4);
   return a.ToMatricesXd();
 }
 
@@ -294,7 +298,9 @@ SequenceTruth LoadSequenceTruth(const std::string& seq_dir) {
   const auto trans = PerPerson(r, "trans", P, T), orient = PerPerson(r, "root_orient", P, T), pose = PerPerson(r, "pose_body", P, T);
   const auto joints = PerPerson(r, "joints_world", P, T);
   if (!r.Has("betas")) throw MakeError(gt_path, ": field 'betas' is missing");
-  const Eigen::MatrixXd betas = r.Get("betas").ToMatrixXd();
+  const NdArray betas_a = r.Get("betas");
+  RequireFiniteArray(betas_a, gt_path + ": field 'betas'", 1e4);
+  const Eigen::MatrixXd betas = betas_a.ToMatrixXd();
   if (betas.rows() != P) throw MakeError(gt_path, ": field 'betas' has ", betas.rows(), " rows, expected ", P);
   for (int i = 0; i < P; ++i) {
     if (pose[i].cols() != 69) throw MakeError(gt_path, ": field 'pose_body' must be (P, T, 69)");
@@ -325,6 +331,7 @@ std::vector<WorldMotion> LoadResultMotion(const std::string& path, int P, int T)
   }
   if (r.Has("pose_body_samples")) {
     const NdArray a = r.Get("pose_body_samples");
+    RequireFiniteArray(a, path + ": field 'pose_body_samples'", 1e4);
     if (a.ndim() != 4 || a.shape[1] != P || a.shape[2] != T || a.shape[3] != 69)
       throw MakeError(path, ": field 'pose_body_samples' has shape ", a.ShapeString(), ", expected (N, ", P, ", ", T, ", 69)");
     const std::vector<double> v = a.As<double>();

@@ -4,9 +4,13 @@
 
 #include "src/core/config.h"
 #include "src/core/fs.h"
+#include "src/core/validate.h"
 
 namespace glamr::synth {
 namespace {
+
+// Any number of a spec (metres, degrees, pixels): larger magnitudes are typos or corrupt files.
+constexpr double kMaxSpecValue = 1e6;
 
 struct Ctx {
   std::string file;
@@ -31,6 +35,7 @@ void GetVec(const YAML::Node& n, const char* key, Eigen::Matrix<double, N, 1>* o
     } catch (const YAML::Exception&) {
       throw MakeError(YamlWhere(c.file, v[i], Join(path, key)), ": '", YAML::Dump(v[i]), "' is not a number");
     }
+    RequireInRange((*out)[i], -kMaxSpecValue, kMaxSpecValue, YamlWhere(c.file, v[i], Join(path, key)) + " element " + std::to_string(i));
   }
 }
 
@@ -45,6 +50,7 @@ void GetNumbers(const YAML::Node& n, const char* key, std::vector<double>* out, 
     } catch (const YAML::Exception&) {
       throw MakeError(YamlWhere(c.file, e, Join(path, key)), ": '", YAML::Dump(e), "' is not a number");
     }
+    RequireInRange(out->back(), -kMaxSpecValue, kMaxSpecValue, YamlWhere(c.file, e, Join(path, key)));
   }
 }
 
@@ -59,7 +65,15 @@ void OneOf(const YAML::Node& n, const char* key, const std::string& value, std::
 
 void Positive(const YAML::Node& n, const char* key, double v, const Ctx& c, const std::string& path, bool allow_zero = false) {
   if (allow_zero ? v < 0 : v <= 0)
-    throw MakeError(YamlWhere(c.file, n[key] ? n[key] : n, Join(path, key)), ": must be ", allow_zero ? ">= 0" : "> 0", ", got ", v);
+    throw MakeError(YamlWhere(c.file, n[key] ? n[key] : n, Join(path, key)), ": must be ", allow_zero ? ">= 0" : "> 0", ", got ",
+                    ShortNumber(v));
+}
+
+// Upper bounds: sizes that the machine could not hold and values that no scene has.
+void AtMost(const YAML::Node& n, const char* key, double v, double hi, const Ctx& c, const std::string& path) {
+  if (v > hi)
+    throw MakeError(YamlWhere(c.file, n[key] ? n[key] : n, Join(path, key)), ": ", ShortNumber(v), " is more than the largest supported, ",
+                    ShortNumber(hi));
 }
 
 std::string Resolve(const std::string& p, const Ctx& c) {
@@ -130,11 +144,14 @@ SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, cons
   s.text = text;
   Get(root, "frames", &s.frames, c, "");
   Positive(root, "frames", s.frames, c, "");
+  AtMost(root, "frames", s.frames, 1e6, c, "");
   Get(root, "fps", &s.fps, c, "");
   Positive(root, "fps", s.fps, c, "");
+  AtMost(root, "fps", s.fps, 1000, c, "");
   Get(root, "seed", &s.seed, c, "");
   Get(root, "sequences", &s.sequences, c, "");
   Positive(root, "sequences", s.sequences, c, "");
+  AtMost(root, "sequences", s.sequences, 1e5, c, "");
   Get(root, "ground", &s.ground, c, "");
   OneOf(root, "ground", s.ground, {"checker", "grid", "none"}, c, "");
   Get(root, "scene", &s.scene, c, "");
@@ -156,10 +173,13 @@ SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, cons
     OneOf(n, "type", k.type, {"static", "orbit", "handheld", "pan"}, c, p);
     Get(n, "width", &k.width, c, p);
     Positive(n, "width", k.width, c, p);
+    AtMost(n, "width", k.width, 16384, c, p);
     Get(n, "height", &k.height, c, p);
     Positive(n, "height", k.height, c, p);
+    AtMost(n, "height", k.height, 16384, c, p);
     Get(n, "focal_px", &k.focal_px, c, p);
     Positive(n, "focal_px", k.focal_px, c, p);
+    AtMost(n, "focal_px", k.focal_px, kMaxSpecValue, c, p);
     Get(n, "fov_deg", &k.fov_deg, c, p);
     GetVec<3>(n, "position", &k.position, c, p);
     GetVec<3>(n, "look_at", &k.look_at, c, p);
@@ -225,7 +245,16 @@ SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, cons
         if (!path.IsSequence()) throw MakeError(YamlWhere(where, path, p + ".path"), ": expected a list of [x, y] points");
         for (const auto& w : path) {
           if (!w.IsSequence() || w.size() != 2) throw MakeError(YamlWhere(where, w, p + ".path"), ": expected [x, y]");
-          o.path.emplace_back(w[0].as<double>(), w[1].as<double>());
+          double xy[2];
+          for (int k = 0; k < 2; ++k) {
+            try {
+              xy[k] = w[k].as<double>();
+            } catch (const YAML::Exception&) {
+              throw MakeError(YamlWhere(where, w[k], p + ".path"), ": '", YAML::Dump(w[k]), "' is not a number");
+            }
+            RequireInRange(xy[k], -kMaxSpecValue, kMaxSpecValue, YamlWhere(where, w[k], p + ".path"));
+          }
+          o.path.emplace_back(xy[0], xy[1]);
         }
       }
       Get(n, "speed_mps", &o.speed_mps, c, p);

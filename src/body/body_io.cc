@@ -80,6 +80,9 @@ BodyModel LoadBodyModelNpz(const std::string& path) {
   const NdArray f = Need(r, "f");
   CheckShape(path, "f", f, {-1, 3});
   const std::vector<int64_t> fi = f.As<int64_t>();
+  for (size_t i = 0; i < fi.size(); ++i)
+    if (fi[i] < 0 || fi[i] >= n)
+      throw MakeError(path, ": field 'f': face ", i / 3, " names vertex ", fi[i], ", outside [0, ", n, ")");
   m.faces.resize(f.shape[0], 3);
   for (int64_t t = 0; t < f.shape[0]; ++t)
     for (int c = 0; c < 3; ++c) m.faces(t, c) = static_cast<int>(fi[static_cast<size_t>(3 * t + c)]);

@@ -1,5 +1,7 @@
 #include "src/body/body_model.h"
 
+#include "src/core/validate.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -35,6 +37,18 @@ std::vector<std::string> CheckBodyModel(const BodyModel& m) {
   auto add = [&](const std::string& s) { problems.push_back(s); };
   const Eigen::Index n = m.v_template.rows();
   if (n == 0) add("v_template is empty");
+  // Every number must be finite: NaN in one array passes every shape test and poses to a mesh
+  // of NaN.
+  auto finite = [&](const char* name, const Eigen::MatrixXd& a) {
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = a;
+    const std::string bad = FirstBadElement(r.data(), r.rows(), r.cols(), 1e6);
+    if (!bad.empty()) add(std::string(name) + ": " + bad);
+  };
+  finite("v_template", m.v_template);
+  finite("shapedirs", m.shapedirs);
+  finite("posedirs", m.posedirs);
+  finite("J_regressor", m.j_regressor);
+  finite("weights", m.weights);
   if (m.shapedirs.rows() != 3 * n) add("shapedirs has " + std::to_string(m.shapedirs.rows() / 3) + " vertices, v_template " + std::to_string(n));
   if (m.posedirs.size() && (m.posedirs.rows() != 3 * n || m.posedirs.cols() != kNumPoseBlend))
     add("posedirs is not (N, 3, 207)");

@@ -4,6 +4,7 @@
 
 #include "src/core/error.h"
 #include "src/core/npy.h"
+#include "src/core/validate.h"
 #include "src/core/rotation.h"
 
 namespace glamr {
@@ -24,16 +25,59 @@ NdArray Require(const NpzReader& r, const std::string& name, const std::vector<i
   return a;
 }
 
+// Visible frames must hold finite values of a plausible magnitude (`max_abs`: metres, pixels or
+// radians); hidden frames may hold anything (they are not read).
 void CheckFinite(const std::string& path, const std::string& field, const std::vector<Eigen::MatrixXd>& m,
-                 const std::vector<std::vector<bool>>& visible) {
+                 const std::vector<std::vector<bool>>& visible, double max_abs) {
   for (size_t i = 0; i < m.size(); ++i)
-    for (int t = 0; t < m[i].rows(); ++t)
-      if (visible[i][t] && !m[i].row(t).allFinite())
+    for (int t = 0; t < m[i].rows(); ++t) {
+      if (!visible[i][t]) continue;
+      if (!m[i].row(t).allFinite())
         throw MakeError(path, ": field '", field, "' has a non-finite value at person ", i, ", frame ", t,
                         " (a visible frame)");
+      const double worst = m[i].row(t).cwiseAbs().maxCoeff();
+      if (worst > max_abs)
+        throw MakeError(path, ": field '", field, "' person ", i, ", frame ", t, " holds ", ShortNumber(worst),
+                        ", beyond the plausible magnitude ", ShortNumber(max_abs));
+    }
 }
 
 }  // namespace
+
+void CheckObservations(const Observations& o) {
+  const std::string& path = o.path;
+  const int P = o.num_people, T = o.num_frames;
+  RequireInRange(o.fps, 1e-3, 1e5, path + ": field 'fps'");
+  auto sized = [&](const char* field, const std::vector<Eigen::MatrixXd>& m, int cols) {
+    bool ok = static_cast<int>(m.size()) == P;
+    for (size_t i = 0; ok && i < m.size(); ++i) ok = m[i].rows() == T && (cols < 0 || m[i].cols() == cols);
+    if (!ok) throw MakeError(path, ": field '", field, "' does not hold ", P, " people x ", T, " frames");
+  };
+  if (P < 1 || T < 1 || static_cast<int>(o.visible.size()) != P || static_cast<int>(o.K.size()) != T)
+    throw MakeError(path, ": observations of ", P, " people and ", T, " frames with ", o.visible.size(), " visibility rows and ",
+                    o.K.size(), " intrinsics");
+  for (const auto& v : o.visible)
+    if (static_cast<int>(v.size()) != T) throw MakeError(path, ": field 'visible' rows must hold ", T, " frames");
+  sized("keypoints_2d", o.keypoints_px, 72);
+  sized("est_root_cam", o.est_root_cam, 3);
+  sized("est_root_orient_cam", o.est_orient_cam, 3);
+  sized("est_pose_body", o.est_pose_body, 69);
+  sized("est_betas", o.est_betas, -1);
+  for (int t = 0; t < T; ++t)
+    if (!o.K[t].allFinite() || !(o.K[t](0, 0) > 0) || !(o.K[t](1, 1) > 0) || o.K[t](2, 2) != 1.0 ||
+        o.K[t].cwiseAbs().maxCoeff() > 1e7)
+      throw MakeError(path, ": field 'K' frame ", t, " is not an intrinsic matrix (fx, fy > 0, K[2][2] = 1, finite, |values| <= 1e7)");
+  CheckFinite(path, "keypoints_2d", o.keypoints_px, o.visible, 1e6);      // pixels
+  CheckFinite(path, "est_root_cam", o.est_root_cam, o.visible, 1e4);       // metres from the camera
+  CheckFinite(path, "est_root_orient_cam", o.est_orient_cam, o.visible, 1e3);  // radians
+  CheckFinite(path, "est_pose_body", o.est_pose_body, o.visible, 1e3);
+  CheckFinite(path, "est_betas", o.est_betas, o.visible, 1e3);
+  for (int i = 0; i < P; ++i)
+    for (int t = 0; t < T; ++t)
+      if (o.visible[i][t] && !(o.est_root_cam[i](t, 2) > 0))
+        throw MakeError(path, ": field 'est_root_cam' person ", i, ", frame ", t, ": depth ", ShortNumber(o.est_root_cam[i](t, 2)),
+                        " is not in front of the camera");
+}
 
 Observations LoadObservations(const std::string& path) {
   NpzReader r(path);
@@ -42,6 +86,8 @@ Observations LoadObservations(const std::string& path) {
   if (!r.Has("visible")) throw MakeError(path, ": field 'visible' is missing (see docs/estimates-format.md)");
   const NdArray vis = r.Get("visible");
   if (vis.ndim() != 2) throw MakeError(path, ": field 'visible' has shape ", ShapeOf(vis.shape), ", expected (P, T)");
+  if (vis.shape[0] > 10000 || vis.shape[1] > 10000000)
+    throw MakeError(path, ": field 'visible' has shape ", ShapeOf(vis.shape), ": more than 10000 people or 1e7 frames");
   const int P = static_cast<int>(vis.shape[0]), T = static_cast<int>(vis.shape[1]);
   if (P < 1 || T < 1) throw MakeError(path, ": field 'visible' has shape ", ShapeOf(vis.shape), ": no people or no frames");
   o.num_people = P;
@@ -53,7 +99,7 @@ Observations LoadObservations(const std::string& path) {
 
   const NdArray fps = Require(r, "fps", {});
   o.fps = fps.As<double>().at(0);
-  if (!(o.fps > 0) || !std::isfinite(o.fps)) throw MakeError(path, ": field 'fps' is ", o.fps, ", expected > 0");
+  RequireInRange(o.fps, 1e-3, 1e5, path + ": field 'fps'");
 
   if (!r.Has("K")) throw MakeError(path, ": field 'K' is missing (see docs/estimates-format.md)");
   const NdArray K = r.Get("K");
@@ -69,9 +115,6 @@ Observations LoadObservations(const std::string& path) {
   } else {
     throw MakeError(path, ": field 'K' has shape ", ShapeOf(K.shape), ", expected (", T, ", 3, 3) or (3, 3)");
   }
-  for (int t = 0; t < T; ++t)
-    if (!o.K[t].allFinite() || !(o.K[t](0, 0) > 0) || !(o.K[t](1, 1) > 0) || o.K[t](2, 2) != 1.0)
-      throw MakeError(path, ": field 'K' frame ", t, " is not an intrinsic matrix (fx, fy > 0, K[2][2] = 1)");
 
   o.keypoints_px = Require(r, "keypoints_2d", {P, T, 24, 3}).ToMatricesXd();
   o.est_root_cam = Require(r, "est_root_cam", {P, T, 3}).ToMatricesXd();
@@ -83,16 +126,7 @@ Observations LoadObservations(const std::string& path) {
     throw MakeError(path, ": field 'est_betas' has shape ", ShapeOf(betas.shape), ", expected (", P, ", ", T, ", B)");
   o.est_betas = betas.ToMatricesXd();
 
-  CheckFinite(path, "keypoints_2d", o.keypoints_px, o.visible);
-  CheckFinite(path, "est_root_cam", o.est_root_cam, o.visible);
-  CheckFinite(path, "est_root_orient_cam", o.est_orient_cam, o.visible);
-  CheckFinite(path, "est_pose_body", o.est_pose_body, o.visible);
-  CheckFinite(path, "est_betas", o.est_betas, o.visible);
-  for (int i = 0; i < P; ++i)
-    for (int t = 0; t < T; ++t)
-      if (o.visible[i][t] && !(o.est_root_cam[i](t, 2) > 0))
-        throw MakeError(path, ": field 'est_root_cam' person ", i, ", frame ", t, ": depth ", o.est_root_cam[i](t, 2),
-                        " is not in front of the camera");
+  CheckObservations(o);
   return o;
 }
 

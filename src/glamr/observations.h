@@ -26,6 +26,13 @@ struct Observations {
 // naming the file, the field and what is wrong (e.g. "obs.npz: field 'est_betas' is missing").
 Observations LoadObservations(const std::string& obs_npz_path);
 
+// The value checks of LoadObservations on observations from anywhere (the pipeline's entry
+// calls it): consistent sizes, fps in (0, 1e5], intrinsics finite with fx, fy > 0, and in
+// visible frames finite estimates of plausible magnitude (root within 10 km of the camera and
+// in front of it, keypoints within 1e6 px, rotations and shapes within 1e3). Throws naming
+// o.path, the field, the person and the frame.
+void CheckObservations(const Observations& o);
+
 // Clean-up of the camera-frame estimates: a visible frame whose root orientation is more than
 // `max_jump_rad` from the last kept visible frame is dropped (a flipped estimate). After
 // `reanchor_after` consecutive drops the estimate is trusted again (a real change of view).

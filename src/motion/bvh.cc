@@ -1,9 +1,11 @@
 #include "src/motion/bvh.h"
 
 #include <cmath>
+#include <limits>
 
 #include "src/core/fs.h"
 #include "src/core/rotation.h"
+#include "src/core/validate.h"
 #include "src/motion/text_scan.h"
 
 namespace glamr {
@@ -104,12 +106,16 @@ SourceMotion ParseBvh(const std::string& text, const std::string& where) {
   Expect(s, "MOTION");
   Expect(s, "Frames:");
   const double frames_d = s.Number(s.TokenOnLine(), "the frame count");
-  if (frames_d < 0 || frames_d != std::floor(frames_d)) throw MakeError(s.At(), ": bad frame count ", frames_d);
-  const int T = static_cast<int>(frames_d);
+  const int64_t declared = RequireWholeNumber(frames_d, 0, std::numeric_limits<int>::max(), s.At() + ": the frame count");
+  const int frames_line = s.line();
   Expect(s, "Frame");
   Expect(s, "Time:");
   const double dt = s.Number(s.TokenOnLine(), "the frame time");
-  if (!(dt > 0)) throw MakeError(s.At(), ": frame time must be positive, got ", dt);
+  // 1 fps to 100 kHz: a frame time outside is a unit mistake (Frame Time: 100 would resample to
+  // hundreds of thousands of frames).
+  if (!(dt > 0)) throw MakeError(s.At(), ": frame time must be positive, got ", ShortNumber(dt));
+  if (dt > 1.0 || dt < 1e-5)
+    throw MakeError(s.At(), ": frame time ", ShortNumber(dt), " s is outside [1e-05, 1] s (1 fps to 100 kHz; it is seconds per frame)");
   m.fps = 1.0 / dt;
   // Round rates like 1/0.0083333 to 120.
   if (std::abs(m.fps - std::round(m.fps)) < 1e-3 * m.fps) m.fps = std::round(m.fps);
@@ -118,28 +124,42 @@ SourceMotion ParseBvh(const std::string& text, const std::string& where) {
   const int J = m.num_joints();
   int values_per_frame = 0;
   for (const BvhChannels& c : channels) values_per_frame += static_cast<int>(c.kind.size());
-  m.local_quat.resize(T, 4 * J);
-  m.local_trans.resize(T, 3 * J);
+  // Frames are counted as read, not trusted from the header: files that declare one frame
+  // fewer or more than they hold exist (assimp's Boxing_Toes.bvh); the text bounds the count.
+  std::vector<double> values;
   std::vector<double> v(values_per_frame);
-  for (int t = 0; t < T; ++t) {
-    // Skip blank lines between frames.
-    while (!s.AtEnd() && s.LineDone()) s.NextLine();
-    if (s.AtEnd())
-      throw MakeError(s.At(), ": truncated: the header says ", T, " frames but the file ends after ", t);
+  int T = 0;
+  while (true) {
+    while (!s.AtEnd() && s.LineDone()) s.NextLine();  // blank lines between frames
+    if (s.AtEnd()) break;
     for (int k = 0; k < values_per_frame; ++k) {
       const std::string_view tk = s.TokenOnLine();
       if (tk.empty())
-        throw MakeError(s.At(), ": frame ", t, " has ", k, " values, expected ", values_per_frame, " (the channels of ", J, " joints)");
+        throw MakeError(s.At(), ": frame ", T, " has ", k, " values, expected ", values_per_frame, " (the channels of ", J, " joints)");
       v[k] = s.Number(tk, "a channel value");
     }
-    if (!s.LineDone()) throw MakeError(s.At(), ": frame ", t, " has more than ", values_per_frame, " values");
+    if (!s.LineDone()) throw MakeError(s.At(), ": frame ", T, " has more than ", values_per_frame, " values");
     s.NextLine();
-    int k = 0;
+    values.insert(values.end(), v.begin(), v.end());
+    ++T;
+  }
+  if (T == 0) throw MakeError(s.At(), ": no frame data (the header declares ", declared, " frames)");
+  if (T != declared) {
+    const std::string w = where + ":" + std::to_string(frames_line) + ": the header declares " + std::to_string(declared) +
+                          " frames, the file holds " + std::to_string(T) + (T < declared ? " (truncated?)" : "") +
+                          "; reading the " + std::to_string(T) + " complete frames";
+    m.warnings.push_back(w);
+    Warn(w);
+  }
+  m.local_quat.resize(T, 4 * J);
+  m.local_trans.resize(T, 3 * J);
+  for (int t = 0; t < T; ++t) {
+    int k = t * values_per_frame;
     for (int j = 0; j < J; ++j) {
       Vec3 tr = m.joints[j].offset;
       Quat q(1, 0, 0, 0);
       for (int kind : channels[j].kind) {
-        const double x = v[k++];
+        const double x = values[k++];
         if (kind < 3) {
           tr[kind] = x;
         } else {
@@ -153,7 +173,6 @@ SourceMotion ParseBvh(const std::string& text, const std::string& where) {
       m.local_trans.block<1, 3>(t, 3 * j) = tr.transpose();
     }
   }
-  if (!s.AtEnd()) throw MakeError(s.At(), ": more frame data than the ", T, " frames the header declares");
   return m;
 }
 

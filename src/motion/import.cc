@@ -1,5 +1,7 @@
 #include "src/motion/import.h"
 
+#include "src/core/config.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -160,6 +162,27 @@ ImportSummary ImportMotionLibrary(const ImportOptions& o) {
   SkeletonMapping user;
   const bool have_user = !o.mapping_yaml.empty();
   if (have_user) user = LoadMappingYaml(o.mapping_yaml);
+  // An existing library is never silently orphaned: its index would be replaced and its clips
+  // left behind, unlisted.
+  std::vector<LibraryEntry> old_entries;
+  const fs::path old_index = fs::path(o.out_dir) / "index.json";
+  if (fs::exists(old_index)) {
+    old_entries = ReadLibraryIndex(o.out_dir);
+    if (o.existing == ImportOptions::Existing::kRefuse)
+      throw MakeError("motion import: ", o.out_dir, " already holds a motion library (", old_entries.size(),
+                      " clips in index.json); pass --merge to add these files to it, --force to replace it, or choose another --out");
+    if (o.existing == ImportOptions::Existing::kMerge) {
+      const nlohmann::json j = ReadJsonFile(old_index.string());
+      const uint64_t old_seed = j.value("split_seed", uint64_t(0));
+      if (old_seed != o.split.seed)
+        throw MakeError("motion import --merge: ", old_index.string(), " was split with seed ", old_seed, ", this import uses ",
+                        o.split.seed, "; give --seed ", old_seed);
+    } else {
+      for (const LibraryEntry& e : old_entries) fs::remove(fs::path(o.out_dir) / e.file);
+      fs::remove(old_index);
+      old_entries.clear();
+    }
+  }
   fs::create_directories(o.out_dir);
   ImportSummary s;
   std::vector<LibraryEntry> entries;
@@ -202,6 +225,18 @@ ImportSummary ImportMotionLibrary(const ImportOptions& o) {
     progress.Advance();
   }
   progress.Finish();
+  if (!old_entries.empty()) {
+    // Merge: the old clips first, those re-imported under the same file replaced by the new.
+    std::vector<LibraryEntry> merged;
+    for (const LibraryEntry& e : old_entries) {
+      bool replaced = false;
+      for (const LibraryEntry& n : entries) replaced |= n.file == e.file;
+      if (!replaced) merged.push_back(e);
+    }
+    std::printf("motion import: merged into %s: %zu clips kept, %zu imported\n", o.out_dir.c_str(), merged.size(), entries.size());
+    merged.insert(merged.end(), entries.begin(), entries.end());
+    entries = std::move(merged);
+  }
   WriteLibraryIndex(o.out_dir, entries, o.split.seed);
   std::ostringstream tsv;
   tsv << "name\tgroup\tskeleton\tlicence\tsplit\tframes\tbones\tbone_mean_deg\tbone_max_deg\tworst_bone_p95_deg\t"

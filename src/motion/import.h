@@ -41,6 +41,11 @@ struct ImportOptions {
   LibrarySplitOptions split;
   double fps = 30.0;
   bool verbose = false;      // one line per clip on stdout
+  // When out_dir already holds a library (index.json): kRefuse throws (naming --merge and
+  // --force), kMerge keeps its clips and adds or replaces the imported ones (same split seed
+  // required), kReplace deletes the clips its index lists and writes a new library.
+  enum class Existing { kRefuse, kMerge, kReplace };
+  Existing existing = Existing::kRefuse;
 };
 
 struct ImportedClip {

@@ -6,13 +6,14 @@
 #include "src/core/error.h"
 #include "src/core/mask.h"
 #include "src/core/rotation.h"
+#include "src/core/validate.h"
 
 namespace glamr {
 namespace {
 
 void CheckRates(double fps_in, double fps_out) {
   if (!(fps_in > 0) || !(fps_out > 0) || !std::isfinite(fps_in) || !std::isfinite(fps_out))
-    throw MakeError("resample: frame rates must be positive (got ", fps_in, " -> ", fps_out, ")");
+    throw MakeError("resample: frame rates must be positive (got ", ShortNumber(fps_in), " -> ", ShortNumber(fps_out), ")");
 }
 
 // Input position of output frame k: index i and fraction u in [0, 1).
@@ -34,7 +35,12 @@ int ResampledFrameCount(int frames_in, double fps_in, double fps_out) {
   CheckRates(fps_in, fps_out);
   if (frames_in <= 0) return 0;
   const double span = (frames_in - 1) / fps_in;
-  return static_cast<int>(std::floor(span * fps_out + 1e-9)) + 1;
+  const double n = std::floor(span * fps_out + 1e-9) + 1;
+  // A million frames at 30 fps is over nine hours: more is a wrong frame rate, not a recording.
+  if (n > 1e7)
+    throw MakeError("resample: ", frames_in, " frames at ", ShortNumber(fps_in), " fps would become ", ShortNumber(n), " frames at ",
+                    ShortNumber(fps_out), " fps (over the limit of 1e+07)");
+  return static_cast<int>(n);
 }
 
 Eigen::MatrixXd ResampleLinear(const Eigen::MatrixXd& rows, double fps_in, double fps_out) {

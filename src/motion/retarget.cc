@@ -9,6 +9,7 @@
 #include "src/body/default_body.h"
 #include "src/core/config.h"
 #include "src/core/error.h"
+#include "src/core/validate.h"
 #include "src/core/rotation.h"
 #include "src/motion/foot_ground.h"
 
@@ -129,6 +130,14 @@ void CheckMapping(const SkeletonMapping& map, const SourceMotion& m) {
                         " onto '", *n, "', which the skeleton does not have");
   }
   if (map.up_axis != "y" && map.up_axis != "z") throw MakeError(map.where, ": up_axis must be y or z, got '", map.up_axis, "'");
+  // Two SMPL joints on one source point make a zero-length bone, which the quality flags; but
+  // the hips on one point leave the pelvis without a left-right axis, and the solve would give
+  // NaN for every frame: refuse that mapping.
+  const SourcePoint& lh = map.points[kLHip];
+  const SourcePoint& rh = map.points[kRHip];
+  if (!lh.joint.empty() && lh.joint == rh.joint && lh.toward == rh.toward && lh.t == rh.t)
+    throw MakeError(map.where, ": mapping '", map.skeleton, "' maps SMPL joints L_hip and R_hip onto the same source point '", lh.joint,
+                    "'; the hips need two distinct source joints (the pelvis's left-right axis runs through them)");
 }
 
 const SkeletonMapping& DetectMapping(const SourceMotion& m) {
@@ -416,6 +425,11 @@ RetargetResult Retarget(const SourceMotion& src_in, const SkeletonMapping& map, 
   for (int j = 0; j < NJ; ++j) world.col(3 * j + 2) -= shift;
   for (int j = 0; j < kNumJoints; ++j) mapped.col(3 * j + 2) -= shift;
   const double g = plane.z0;
+  // The solve must give numbers: a NaN here (degenerate source geometry) would otherwise end
+  // as a clip of NaN and a quality line of "nan mm" that never flags.
+  RequireAllFinite(clip.trans, src.file + ": retargeted root translation (degenerate source skeleton or mapping '" + map.skeleton + "')");
+  RequireAllFinite(clip.root_orient, src.file + ": retargeted root orientation (mapping '" + map.skeleton + "')");
+  RequireAllFinite(clip.pose_body, src.file + ": retargeted body pose (mapping '" + map.skeleton + "')");
 
   res.quality = MeasureQuality(clip, mapped, body);
   res.quality.leg_scale = scale;

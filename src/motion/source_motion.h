@@ -20,6 +20,7 @@ struct SourceMotion {
   std::string format;  // "bvh" or "asf/amc"
   std::vector<SourceJoint> joints;
   double fps = 120.0;
+  std::vector<std::string> warnings;  // quirks the reader repaired (also printed to stderr)
   double metres_per_unit = 0;  // length unit when the format says it (ASF), else 0 (unknown)
   // Frame t, joint j: local rotation (quaternion w, x, y, z, parent frame from joint frame) and
   // local translation (position in the parent's frame: the offset unless a channel moves it).

@@ -2,11 +2,13 @@
 // numbers parsed strictly (a token that is not entirely a number is an error).
 #pragma once
 
+#include <cmath>
 #include <cstdlib>
 #include <string>
 #include <string_view>
 
 #include "src/core/error.h"
+#include "src/core/validate.h"
 
 namespace glamr {
 
@@ -52,6 +54,9 @@ class TextScan {
     char* end = nullptr;
     const double v = std::strtod(buf, &end);
     if (end != buf + tok.size() || !(v == v)) throw MakeError(At(), ": '", tok, "' is not a number (", what, ")");
+    // inf, 1e999 (strtod's HUGE_VAL) and magnitudes no capture has (1e300) are corrupt data.
+    if (!(std::abs(v) <= kMaxAbsMocapValue))
+      throw MakeError(At(), ": '", tok, "' (", what, ") is ", std::isfinite(v) ? "beyond the plausible magnitude " + ShortNumber(kMaxAbsMocapValue) : "not finite");
     return v;
   }
 

@@ -74,7 +74,8 @@ TEST(Bvh, ChannelOrderMatters) {
 
 TEST(Bvh, MalformedInputsNameFileAndLine) {
   std::string t = kTiny;
-  EXPECT_NE(ErrorOf(t.substr(0, t.rfind("0 90 0 90"))).find("truncated"), std::string::npos);
+  // Fewer or more complete frames than declared: read with a warning (validate_motion_test.cc).
+  EXPECT_EQ(ErrorOf(t.substr(0, t.rfind("0 90 0 90"))), "");
   std::string bad = t;
   bad.replace(bad.find("0 90 0 90"), 4, "0 x9");
   const std::string e1 = ErrorOf(bad);
@@ -89,7 +90,8 @@ TEST(Bvh, MalformedInputsNameFileAndLine) {
   unknown.replace(unknown.find("Zrotation Yrotation\n"), 9, "Wrotation");
   EXPECT_NE(ErrorOf(unknown).find("unknown channel 'Wrotation'"), std::string::npos) << ErrorOf(unknown);
   EXPECT_NE(ErrorOf("HIERARCHY\nROOT A\n{\n OFFSET 0 0\n").find("t.bvh:5"), std::string::npos) << ErrorOf("HIERARCHY\nROOT A\n{\n OFFSET 0 0\n");
-  EXPECT_NE(ErrorOf(t + "1 2 3 4 5 6 7 8 9\n").find("more frame data"), std::string::npos);
+  EXPECT_NE(ErrorOf(t + "1 2 3 4 5 6 7 8 9 10\n").find("t.bvh:21: frame 2 has more than 9 values"), std::string::npos)
+      << ErrorOf(t + "1 2 3 4 5 6 7 8 9 10\n");
 }
 
 TEST(Bvh, GzippedEqualsPlain) {

@@ -1,0 +1,65 @@
+// Observations with absurd values stop at the pipeline's entry with the file, field, person
+// and frame named (not "cost inf -> inf" and cameras at 1e300).
+#include <gtest/gtest.h>
+
+#include "src/core/npy.h"
+#include "src/glamr/observations.h"
+#include "tests/glamr/scene_fixture.h"
+#include "tests/test_util.h"
+
+namespace glamr {
+namespace {
+
+TEST(ValidateObservations, HugeRootDepthKeypointsAndIntrinsicsAreNamed) {
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("validate-obs");
+  test::WriteObsNpz(s, dir + "/obs.npz");
+  const NpzMap m = ReadNpz(dir + "/obs.npz");
+
+  NpzMap big = m;
+  std::vector<double> rc = m.at("est_root_cam").As<double>();
+  rc[3 * 6 + 0] = 1e300;
+  big["est_root_cam"] = NdArray::From<double>({1, s.T, 3}, rc);
+  WriteNpz(dir + "/big.npz", big);
+  std::string e = test::ErrorOf([&] { LoadObservations(dir + "/big.npz"); });
+  EXPECT_NE(e.find(dir + "/big.npz: field 'est_root_cam' person 0, frame 6 holds 1e+300, beyond the plausible magnitude 10000"),
+            std::string::npos)
+      << e;
+
+  NpzMap kp = m;
+  std::vector<double> k = m.at("keypoints_2d").As<double>();
+  k[5] = -INFINITY;
+  kp["keypoints_2d"] = NdArray::From<double>({1, s.T, 24, 3}, k);
+  WriteNpz(dir + "/kp.npz", kp);
+  e = test::ErrorOf([&] { LoadObservations(dir + "/kp.npz"); });
+  EXPECT_NE(e.find("field 'keypoints_2d' has a non-finite value at person 0, frame 0"), std::string::npos) << e;
+
+  NpzMap K = m;
+  K["K"] = NdArray::From<double>({3, 3}, {1e300, 0, 500, 0, 1e300, 500, 0, 0, 1});
+  WriteNpz(dir + "/K.npz", K);
+  e = test::ErrorOf([&] { LoadObservations(dir + "/K.npz"); });
+  EXPECT_NE(e.find("field 'K' frame 0 is not an intrinsic matrix"), std::string::npos) << e;
+
+  NpzMap fps = m;
+  fps["fps"] = NdArray::From<double>({}, {INFINITY});
+  WriteNpz(dir + "/fps.npz", fps);
+  e = test::ErrorOf([&] { LoadObservations(dir + "/fps.npz"); });
+  EXPECT_NE(e.find("field 'fps': inf is not a finite number"), std::string::npos) << e;
+}
+
+TEST(ValidateObservations, TheEntryCheckCatchesObservationsBuiltInMemory) {
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("validate-obs-mem");
+  test::WriteObsNpz(s, dir + "/obs.npz");
+  Observations o = LoadObservations(dir + "/obs.npz");
+  EXPECT_EQ(test::ErrorOf([&] { CheckObservations(o); }), "");
+  o.est_pose_body[0](3, 7) = NAN;
+  EXPECT_NE(test::ErrorOf([&] { CheckObservations(o); }).find("field 'est_pose_body' has a non-finite value at person 0, frame 3"),
+            std::string::npos);
+  o = LoadObservations(dir + "/obs.npz");
+  o.K.pop_back();
+  EXPECT_NE(test::ErrorOf([&] { CheckObservations(o); }).find("intrinsics"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace glamr
