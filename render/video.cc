@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -60,6 +63,14 @@ void Mp4Writer::Start(int width, int height) {
   height_ = height;
   const std::filesystem::path parent = std::filesystem::path(path_).parent_path();
   if (!parent.empty()) std::filesystem::create_directories(parent);
+  // The shell's redirection and ffmpeg would fail with messages of their own (or none) in a
+  // folder we may not write: find out first.
+  if (FILE* probe = std::fopen(log_.c_str(), "w")) {
+    std::fclose(probe);
+  } else {
+    throw MakeError(path_, ": cannot write into the folder '", parent.empty() ? std::string(".") : parent.string(), "': ",
+                    std::strerror(errno));
+  }
   // A dying ffmpeg must surface as an error from Write/Close, not kill us through SIGPIPE.
   std::signal(SIGPIPE, SIG_IGN);
   const int w = width + (width & 1), h = height + (height & 1);  // yuv420p needs even sizes

@@ -18,12 +18,14 @@
 #include "render/renderer.h"
 #include "render/video.h"
 #include "src/body/body_io.h"
+#include "src/core/checksum.h"
 #include "src/core/config.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/core/npy.h"
 #include "src/core/progress.h"
 #include "src/core/rotation.h"
+#include "src/core/validate.h"
 #include "src/motion/clip_io.h"
 #include "src/motion/library.h"
 #include "src/motion/procedural.h"
@@ -683,6 +685,9 @@ void WriteSequenceArrays(const Sequence& s, const std::string& dir) {
   };
   obs["est_pose_body"] = packN(s.est_pose_body, 69);
   obs["est_betas"] = packN(s.est_betas, 10);
+  // Ground truth is never NaN: a non-finite input that slipped past the spec and clip checks
+  // stops here instead of becoming a "complete" sequence.
+  for (const auto& [name, a] : gt) RequireFiniteArray(a, dir + "/gt.npz: field '" + name + "' (generated)");
   WriteNpz(dir + "/gt.npz", gt);
   WriteNpz(dir + "/obs.npz", obs);
 }
@@ -711,6 +716,33 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
   const int n = opt.sequences > 0 ? opt.sequences : spec.sequences;
   const uint64_t base_seed = opt.override_seed ? opt.seed : spec.seed;
   fs::create_directories(opt.out_dir);
+  // A complete sequence from another spec or seed would be kept as if it were this one's.
+  {
+    std::vector<std::string> stale;
+    for (const auto& entry : fs::directory_iterator(opt.out_dir)) {
+      const std::string name = entry.path().filename().string();
+      if (!entry.is_directory() || name.rfind("seq_", 0) != 0 || name.find(".partial") != std::string::npos) continue;
+      if (!fs::exists(entry.path() / "COMPLETE")) continue;
+      std::string why;
+      try {
+        const nlohmann::json m = ReadJsonFile((entry.path() / "meta.json").string());
+        if (!m.contains("spec") || m["spec"] != spec.text) why = "another spec";
+        else if (!m.contains("seed") || m["seed"].get<uint64_t>() != base_seed) why = "seed " + m["seed"].dump();
+      } catch (const std::exception& e) {
+        why = std::string("an unreadable meta.json (") + e.what() + ")";
+      }
+      if (!why.empty()) stale.push_back(name + " (" + why + ")");
+      if (!why.empty() && opt.force) fs::remove_all(entry.path());
+    }
+    if (!stale.empty() && !opt.force) {
+      std::string list;
+      for (size_t k = 0; k < stale.size() && k < 3; ++k) list += (k ? ", " : "") + stale[k];
+      if (stale.size() > 3) list += ", ...";
+      throw MakeError("glamr synth: ", opt.out_dir, " holds ", stale.size(), " sequence(s) made from another spec or seed than ",
+                      spec.source, " with seed ", base_seed, ": ", list,
+                      "; use another --out, or --force to delete and regenerate them");
+    }
+  }
   std::vector<int> mine;
   for (int i = 0; i < n; ++i)
     if (i % opt.shard_count == opt.shard_index) mine.push_back(i);
@@ -766,6 +798,7 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
     meta["version"] = GLAMR_VERSION;
     meta["spec_file"] = spec.source;
     meta["spec"] = spec.text;
+    meta["spec_crc32"] = Crc32Hex(Crc32(spec.text.data(), spec.text.size()));
     meta["sequence_index"] = i;
     meta["seed"] = base_seed;
     meta["sequence_seed"] = seed;

@@ -73,6 +73,9 @@ struct SynthOptions {
   bool override_seed = false;
   uint64_t seed = 0;
   bool quiet = false;
+  // Sequences in out_dir made from another spec or seed (meta.json) are an error unless
+  // `force`, which deletes and regenerates them.
+  bool force = false;
 };
 
 struct SequenceReport {
@@ -85,7 +88,9 @@ struct SequenceReport {
 };
 
 // Builds every sequence of this shard into out_dir/seq_NNNN, skipping complete ones: each is
-// written under a temporary name and renamed when complete (COMPLETE written last).
+// written under a temporary name and renamed when complete (COMPLETE written last). Complete
+// sequences are only kept when their meta.json records the same spec text and seed (any
+// seq_NNNN of out_dir, also beyond this run's count); otherwise it throws naming --force.
 std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& options);
 
 }  // namespace glamr::synth

@@ -8,6 +8,7 @@
 #include "src/body/default_body.h"
 #include "src/cli/registry.h"
 #include "src/core/error.h"
+#include "src/core/validate.h"
 #include "src/core/npy.h"
 
 namespace glamr::cli {
@@ -21,6 +22,7 @@ std::vector<double> ParseNumbers(const std::string& text, const std::string& wha
     char* end = nullptr;
     const double v = std::strtod(tok.c_str(), &end);
     if (tok.empty() || end == tok.c_str() || *end != '\0') throw MakeError(what, ": '", tok, "' is not a number (in '", text, "')");
+    RequireInRange(v, -1e3, 1e3, what + ": '" + tok + "'");
     out.push_back(v);
   }
   return out;
@@ -64,7 +66,9 @@ int RunExport(const ExportArgs& a) {
     }
     JointMat pose = JointMat::Zero();
     if (!a.pose_file.empty()) {
-      const std::vector<double> p = ReadNpy(a.pose_file).As<double>();
+      const NdArray pa = ReadNpy(a.pose_file);
+      RequireFiniteArray(pa, a.pose_file, 1e3);
+      const std::vector<double> p = pa.As<double>();
       if (p.size() != 72) throw MakeError(a.pose_file, ": expected 72 axis-angle numbers (24 joints x 3), got ", p.size());
       for (int j = 0; j < kNumJoints; ++j) pose.row(j) << p[3 * j], p[3 * j + 1], p[3 * j + 2];
     }
@@ -72,6 +76,7 @@ int RunExport(const ExportArgs& a) {
     BodyPoser poser(m, betas);
     RowMatX3d v;
     poser.Pose(pose, Eigen::Vector3d::Zero(), &v);
+    RequireAllFinite(v, "glamr body export: posed vertices of " + a.model);
     WriteObj(a.obj, v, m.faces);
     std::printf("wrote %s: posed mesh, %d vertices\n", a.obj.c_str(), m.num_vertices());
   }

@@ -6,6 +6,7 @@
 
 #include "eval/infiller_eval.h"
 #include "src/cli/cli_groups.h"
+#include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -38,7 +39,7 @@ int Run(EvalInfillerArgs& a) {
   if (a.motions.empty()) throw Error("eval infiller: give --motions DIR (a motion library with index.json)");
   if (a.threads > 0) nn::SetNumThreads(a.threads);
   a.o.fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr eval infiller");
-  const nn::Infiller inf = nn::Infiller::Load(a.model);
+  const nn::Infiller inf = nn::Infiller::Load(ResolveWeightsPath(a.model, "--model", "glamr eval infiller"));
   const std::vector<MotionClip> clips = LoadLibrarySplit(a.motions, a.split);
   std::vector<std::pair<std::string, eval::InfillerEvalResult>> rows;
   if (!a.sweep) {
@@ -80,20 +81,20 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
   c->add_option("--split", a->split, "Library split to evaluate on")->capture_default_str();
   c->add_option("--model", a->model, "Infiller weights")->capture_default_str();
   c->add_option("--out", a->out, "Output stem: writes STEM.md, STEM.csv, STEM.json (and STEM_sweep.png)")->capture_default_str();
-  c->add_option("--window", a->o.window_frames, "Frames per evaluated window")->capture_default_str();
-  c->add_option("--min-gap", a->o.min_gap, "Shortest occlusion, frames")->capture_default_str();
-  c->add_option("--max-gap", a->o.max_gap, "Longest occlusion, frames")->capture_default_str();
-  c->add_option("--samples", a->o.num_samples, "Samples for best-of-N")->capture_default_str();
+  c->add_option("--window", a->o.window_frames, "Frames per evaluated window")->capture_default_str()->check(AtLeast(2));
+  c->add_option("--min-gap", a->o.min_gap, "Shortest occlusion, frames")->capture_default_str()->check(AtLeast(1));
+  c->add_option("--max-gap", a->o.max_gap, "Longest occlusion, frames")->capture_default_str()->check(AtLeast(1));
+  c->add_option("--samples", a->o.num_samples, "Samples for best-of-N")->capture_default_str()->check(AtLeast(1));
   c->add_option("--seed", a->o.seed, "Seed of occlusions and samples")->capture_default_str();
   c->add_option("--temperature", a->o.temperature, "Scale of the prior's standard deviation when sampling")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(NonNegativeValue());
   c->add_flag("--bidirectional,!--one-way", a->o.bidirectional,
               "Blend a forward and a time-reversed pass across every gap (the default; --one-way: the forward pass only)");
   c->add_option("--occlusions", a->o.occlusions_per_window,
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  c->add_option("--max-windows", a->o.max_windows, "Stop after this many windows (0: all)")->capture_default_str();
-  c->add_option("--threads", a->threads, "Torch threads")->capture_default_str();
+      ->capture_default_str()->check(AtLeast(1));
+  c->add_option("--max-windows", a->o.max_windows, "Stop after this many windows (0: all)")->capture_default_str()->check(AtLeast(0));
+  c->add_option("--threads", a->threads, "Torch threads")->capture_default_str()->check(AtLeast(1));
   c->add_option("--fid-reference", a->fid_reference,
                 "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
       ->capture_default_str();

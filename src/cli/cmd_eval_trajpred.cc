@@ -7,7 +7,9 @@
 #include "eval/report_table.h"
 #include "eval/trajpred_eval.h"
 #include "src/cli/cli_groups.h"
+#include "src/cli/options.h"
 #include "src/cli/registry.h"
+#include "src/cli/steps.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/motion/library.h"
@@ -48,8 +50,8 @@ int Run(const EvalTrajArgs& a) {
   if (a.max_windows > 0 && static_cast<int>(windows.size()) > a.max_windows) windows.resize(a.max_windows);
   if (windows.empty()) throw MakeError("eval trajpred: split '", a.split, "' of ", a.motions, " has no window of at least 1 s");
   std::vector<eval::TrajEvalMethod> methods;
-  if (!a.model.empty()) methods.push_back({"GLAMR trajectory predictor (ego)", Predictor(std::make_shared<nn::TrajPredictor>(nn::TrajPredictor::Load(a.model))), true});
-  if (!a.noego.empty()) methods.push_back({"w/o ego trajectory", Predictor(std::make_shared<nn::TrajPredictor>(nn::TrajPredictor::Load(a.noego))), true});
+  if (!a.model.empty()) methods.push_back({"GLAMR trajectory predictor (ego)", Predictor(std::make_shared<nn::TrajPredictor>(nn::TrajPredictor::Load(ResolveWeightsPath(a.model, "--model", "glamr eval trajpred")))), true});
+  if (!a.noego.empty()) methods.push_back({"w/o ego trajectory", Predictor(std::make_shared<nn::TrajPredictor>(nn::TrajPredictor::Load(ResolveWeightsPath(a.noego, "--noego", "glamr eval trajpred")))), true});
   methods.push_back({"constant velocity (true first 1 s)", eval::ConstantVelocityBaseline(30), false});
   const eval::TrajEvalReport rep = eval::EvaluateTrajectoryMethods(windows, methods, o);
   char title[256];
@@ -81,7 +83,7 @@ void RegisterEvalTrajpredCommands(CLI::App& app) {
   c->add_option("--out", a->out, "Output stem: writes STEM.md and STEM.csv")->capture_default_str();
   c->add_option("--samples", a->samples, "Samples per window for best-of-N")->capture_default_str();
   c->add_option("--seed", a->seed, "Seed; window k uses seed + k")->capture_default_str();
-  c->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str();
+  c->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str()->check(AtLeast(1));
   c->add_option("--max-windows", a->max_windows, "Evaluate only the first N windows (0: all)")->capture_default_str();
   c->add_flag("--no-vertices", a->no_vertices, "Skip G-PVE (no skinning)");
   c->add_flag("--quiet", a->quiet, "No progress lines");

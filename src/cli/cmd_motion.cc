@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "src/body/default_body.h"
+#include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/core/error.h"
 #include "src/core/npy.h"
@@ -27,7 +28,7 @@ struct ImportArgs {
   std::string out, mapping, licence;
   uint64_t seed = 0;
   double val = 0.1, test = 0.1;
-  bool verbose = false;
+  bool verbose = false, merge = false, force = false;
 };
 
 int RunImport(const ImportArgs& a) {
@@ -40,6 +41,9 @@ int RunImport(const ImportArgs& a) {
   o.split.val_fraction = a.val;
   o.split.test_fraction = a.test;
   o.verbose = a.verbose;
+  if (a.merge && a.force) throw Error("motion import: --merge and --force exclude each other");
+  if (a.merge) o.existing = ImportOptions::Existing::kMerge;
+  if (a.force) o.existing = ImportOptions::Existing::kReplace;
   const ImportSummary s = ImportMotionLibrary(o);
   PrintImportSummary(s);
   std::printf("wrote %s/index.json and %s/quality.tsv\n", a.out.c_str(), a.out.c_str());
@@ -259,8 +263,10 @@ void RegisterMotionCommands(CLI::App& app) {
   imp->add_option("--mapping", ia->mapping, "YAML joint mapping for a skeleton without a built-in table");
   imp->add_option("--licence", ia->licence, "Licence tag for files whose source the importer does not know");
   imp->add_option("--seed", ia->seed, "Seed of the train/val/test split (by source file)")->capture_default_str();
-  imp->add_option("--val", ia->val, "Fraction of files in the val split")->capture_default_str();
-  imp->add_option("--test", ia->test, "Fraction of files in the test split")->capture_default_str();
+  imp->add_option("--val", ia->val, "Fraction of files in the val split")->capture_default_str()->check(FractionValidator());
+  imp->add_option("--test", ia->test, "Fraction of files in the test split")->capture_default_str()->check(FractionValidator());
+  imp->add_flag("--merge", ia->merge, "Add to the library already in --out (same --seed) instead of refusing");
+  imp->add_flag("--force", ia->force, "Replace the library already in --out (its clips are deleted)");
   imp->add_flag("-v,--verbose", ia->verbose, "Print one line per clip with its quality numbers");
   imp->callback([ia] {
     if (RunImport(*ia) != 0) throw CLI::RuntimeError(1);

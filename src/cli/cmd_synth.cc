@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/core/error.h"
 #include "synth/spec.h"
@@ -14,7 +15,7 @@ struct SynthArgs {
   std::string spec, out, shard, mocap;
   int sequences = -1;
   long long seed = -1;
-  bool quiet = false;
+  bool quiet = false, force = false;
 };
 
 void RunSynthCommand(const SynthArgs& a) {
@@ -23,6 +24,7 @@ void RunSynthCommand(const SynthArgs& a) {
   o.out_dir = a.out;
   o.sequences = a.sequences;
   o.quiet = a.quiet;
+  o.force = a.force;
   if (a.seed >= 0) {
     o.override_seed = true;
     o.seed = static_cast<uint64_t>(a.seed);
@@ -60,11 +62,12 @@ void RegisterSynthCommands(CLI::App& app) {
   CLI::App* c = app.add_subcommand("synth", "Build Dynamic-Human3.6M-style occlusion benchmarks from a YAML spec");
   c->add_option("SPEC", a->spec, "Benchmark spec (YAML; presets in scenes/)")->required();
   c->add_option("--out", a->out, "Output folder (one seq_NNNN folder per sequence)")->required();
-  c->add_option("--sequences", a->sequences, "Number of sequences (default: the spec's)");
+  c->add_option("--sequences", a->sequences, "Number of sequences (default: the spec's)")->check(AtLeast(1));
   c->add_option("--shard", a->shard, "Build only sequences i with i % N == I, given as I/N");
   c->add_option("--seed", a->seed, "Override the spec's seed");
   c->add_option("--mocap", a->mocap, "Motion library (glamr motion import output) for people with motion 'auto'");
   c->add_flag("--quiet", a->quiet, "No progress bar");
+  c->add_flag("--force", a->force, "Delete and regenerate sequences of --out made from another spec or seed");
   c->callback([a] { RunSynthCommand(*a); });
 }
 

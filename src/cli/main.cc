@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/core/error.h"
 
@@ -11,6 +12,11 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("glamr ") + GLAMR_VERSION);
   app.require_subcommand(1);
   glamr::cli::RegisterAll(app);
+  const std::string unknown = glamr::cli::UnknownCommandMessage(app, argc, argv);
+  if (!unknown.empty()) {
+    std::fprintf(stderr, "glamr: error: %s\n", unknown.c_str());
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -20,12 +20,17 @@ namespace glamr::cli {
 namespace fs = std::filesystem;
 namespace {
 
-void ResolveModel(std::string& path, const char* key, const std::string& who) {
+std::string InTree(const std::string& path) {
   const fs::path p(path);
   if (!fs::exists(p) && p.is_relative()) {
     const fs::path in_tree = fs::path(GLAMR_SOURCE_DIR) / p;
-    if (fs::exists(in_tree)) path = in_tree.string();
+    if (fs::exists(in_tree)) return in_tree.string();
   }
+  return path;
+}
+
+void ResolveModel(std::string& path, const char* key, const std::string& who) {
+  path = InTree(path);
   if (!fs::exists(path))
     throw MakeError(who, ": weights file '", path, "' (models.", key,
                     ") does not exist; train the network or set models.", key, " in --config to a checkpoint");
@@ -52,6 +57,15 @@ std::string ResultPath(const std::string& res_dir, const std::string& seq_name, 
 }
 
 }  // namespace
+
+std::string ResolveWeightsPath(const std::string& path, const std::string& what, const std::string& who) {
+  const std::string p = InTree(path);
+  if (!fs::exists(p))
+    throw MakeError(who, ": weights file '", path, "' (", what, ") does not exist here or in the source tree ", GLAMR_SOURCE_DIR,
+                    "; train the network or give ", what, " FILE");
+  if (fs::is_directory(p)) throw MakeError(who, ": weights file '", p, "' (", what, ") is a folder");
+  return p;
+}
 
 PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   PipelineConfig config;

@@ -28,6 +28,11 @@ struct RunOverrides {
 // predictor is only required when use_trajpred is on.
 PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who);
 
+// A weights file as every command finds it: a relative path is looked up in the working
+// directory, then in the source tree (models/infiller.pt works from any folder). Throws naming
+// the file, `what` (e.g. "models.infiller" or "--model") and `who` when it does not exist.
+std::string ResolveWeightsPath(const std::string& path, const std::string& what, const std::string& who);
+
 // The short commit hash of the source tree the binary was built from, or "" when it is not a
 // git checkout (recorded in provenance: report facts, the FID reference).
 std::string SourceTreeCommit();

@@ -235,6 +235,7 @@ void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_tar
 
 PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
                            const nn::TrajPredictor& predictor, const PipelineConfig& config) {
+  CheckObservations(obs);  // the entry point: observations from any caller, checked once
   const int P = obs.num_people, T = obs.num_frames;
   PipelineResult res;
   res.fps = obs.fps;
