@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "src/core/checksum.h"
 #include "src/core/error.h"
 #include "src/core/mask.h"
 #include "src/core/rotation.h"
@@ -39,9 +40,12 @@ int64_t Infiller::num_parameters() const {
 void Infiller::Save(const std::string& path, const std::string& metadata) const {
   torch::serialize::OutputArchive archive;
   archive.write("format", c10::IValue(std::string(kFormat)));
-  archive.write("config", c10::IValue(InfillerConfigToJson(impl_->config)));
+  const std::string config = InfillerConfigToJson(impl_->config);
+  archive.write("config", c10::IValue(config));
   archive.write("metadata", c10::IValue(metadata));
   WriteModule(*impl_->net, "net.", &archive);
+  const uint32_t crc = WeightsChecksum(*impl_->net, {kFormat, config, metadata});
+  archive.write(kWeightsChecksumKey, c10::IValue(Crc32Hex(crc)));
   SaveArchive(archive, path);
   impl_->metadata = metadata;
 }
@@ -52,10 +56,12 @@ Infiller Infiller::Load(const std::string& path) {
   c10::IValue fmt;
   if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
     throw MakeError(path, ": not an infiller checkpoint (field 'format' is not '", kFormat, "')");
-  const InfillerConfig config = InfillerConfigFromJson(ReadArchiveString(archive, "config", path), path);
+  const std::string config_text = ReadArchiveString(archive, "config", path);
+  const InfillerConfig config = InfillerConfigFromJson(config_text, path);
   Infiller inf(config, 0);
   ReadModule(archive, "net.", path, inf.impl_->net.get());
   inf.impl_->metadata = ReadArchiveString(archive, "metadata", path);
+  VerifyWeightsChecksum(archive, WeightsChecksum(*inf.impl_->net, {kFormat, config_text, inf.impl_->metadata}), path);
   inf.impl_->net->eval();
   return inf;
 }

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace glamr::nn {
@@ -44,5 +45,23 @@ class NormalStream {
   bool has_spare_ = false;
   double spare_ = 0.0;
 };
+
+}  // namespace glamr::nn
+
+namespace glamr::nn {
+
+// A network weights file (.pt of either network): its format, whether it stores the checksum of
+// its weights, and that checksum (8 hex digits; "" when absent).
+struct WeightsFileInfo {
+  std::string format;
+  bool has_checksum = false;
+  std::string checksum;
+};
+// Loads the file as its network (which verifies a stored checksum): throws naming the file when
+// it is unreadable, of an unknown format, or its weights do not match the stored checksum.
+WeightsFileInfo InspectWeightsFile(const std::string& path);
+// Rewrites a weights file with the checksum of its weights (the same tensors, config and
+// metadata), atomically; a file that has one is verified and left as it is. Returns the checksum.
+std::string StampWeightsFile(const std::string& path);
 
 }  // namespace glamr::nn

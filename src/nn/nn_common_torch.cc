@@ -1,9 +1,13 @@
 #include "src/nn/nn_common_torch.h"
 
 #include <cmath>
+#include <mutex>
+#include <set>
 #include <sstream>
 
+#include "src/core/checksum.h"
 #include "src/core/error.h"
+#include "src/core/validate.h"
 #include "src/core/fs.h"
 #include "src/nn/nn_common.h"
 
@@ -94,6 +98,38 @@ void ReadModule(torch::serialize::InputArchive& archive, const std::string& pref
   for (auto& b : module->named_buffers()) load(b.key(), b.value(), true);
 }
 
+const char* const kWeightsChecksumKey = "weights_crc32";
+
+uint32_t WeightsChecksum(const torch::nn::Module& module, const std::vector<std::string>& texts) {
+  uint32_t crc = 0;
+  for (const std::string& t : texts) crc = Crc32(t.data(), t.size(), crc);
+  auto add = [&](const std::string& name, const torch::Tensor& v) {
+    crc = Crc32(name.data(), name.size(), crc);
+    const torch::Tensor c = v.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+    crc = Crc32(c.data_ptr<float>(), static_cast<size_t>(c.numel()) * sizeof(float), crc);
+  };
+  for (const auto& p : module.named_parameters()) add(p.key(), p.value());
+  for (const auto& b : module.named_buffers()) add(b.key(), b.value());
+  return crc;
+}
+
+void VerifyWeightsChecksum(torch::serialize::InputArchive& archive, uint32_t actual, const std::string& path) {
+  c10::IValue v;
+  if (!archive.try_read(kWeightsChecksumKey, v) || !v.isString()) {
+    static std::mutex mu;
+    static std::set<std::string> warned;
+    std::lock_guard<std::mutex> lock(mu);
+    if (warned.insert(path).second)
+      Warn(path + ": weights file without a checksum (written before checksums were stored): corruption cannot be detected; "
+                  "`glamr model checksum --write " + path + "` adds one");
+    return;
+  }
+  const std::string stored = v.toStringRef();
+  if (stored != Crc32Hex(actual))
+    throw MakeError(path, ": weights checksum mismatch (the file records ", stored, ", its weights give ", Crc32Hex(actual),
+                    "): the file is corrupt; restore it (git checkout, a backup) or retrain");
+}
+
 }  // namespace glamr::nn
 
 namespace glamr::nn {
@@ -101,6 +137,38 @@ namespace glamr::nn {
 void SetNumThreads(int threads) {
   if (threads < 1) throw MakeError("SetNumThreads: ", threads, " threads");
   torch::set_num_threads(threads);
+}
+
+const char* const kWeightsChecksumKey = "weights_crc32";
+
+uint32_t WeightsChecksum(const torch::nn::Module& module, const std::vector<std::string>& texts) {
+  uint32_t crc = 0;
+  for (const std::string& t : texts) crc = Crc32(t.data(), t.size(), crc);
+  auto add = [&](const std::string& name, const torch::Tensor& v) {
+    crc = Crc32(name.data(), name.size(), crc);
+    const torch::Tensor c = v.detach().to(torch::kCPU, torch::kFloat32).contiguous();
+    crc = Crc32(c.data_ptr<float>(), static_cast<size_t>(c.numel()) * sizeof(float), crc);
+  };
+  for (const auto& p : module.named_parameters()) add(p.key(), p.value());
+  for (const auto& b : module.named_buffers()) add(b.key(), b.value());
+  return crc;
+}
+
+void VerifyWeightsChecksum(torch::serialize::InputArchive& archive, uint32_t actual, const std::string& path) {
+  c10::IValue v;
+  if (!archive.try_read(kWeightsChecksumKey, v) || !v.isString()) {
+    static std::mutex mu;
+    static std::set<std::string> warned;
+    std::lock_guard<std::mutex> lock(mu);
+    if (warned.insert(path).second)
+      Warn(path + ": weights file without a checksum (written before checksums were stored): corruption cannot be detected; "
+                  "`glamr model checksum --write " + path + "` adds one");
+    return;
+  }
+  const std::string stored = v.toStringRef();
+  if (stored != Crc32Hex(actual))
+    throw MakeError(path, ": weights checksum mismatch (the file records ", stored, ", its weights give ", Crc32Hex(actual),
+                    "): the file is corrupt; restore it (git checkout, a backup) or retrain");
 }
 
 }  // namespace glamr::nn

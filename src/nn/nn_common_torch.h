@@ -34,6 +34,14 @@ std::string ReadArchiveString(torch::serialize::InputArchive& archive, const std
                               const std::string& path);
 // Copies every parameter and buffer of `module` into / out of `archive` under `prefix`.
 void WriteModule(const torch::nn::Module& module, const std::string& prefix, torch::serialize::OutputArchive* archive);
+// The checksum of a network: CRC-32 of the name and float32 bytes of every parameter and
+// buffer of `module` (in module order) and of `texts` (format, config, metadata). Save writes it
+// as the string field kWeightsChecksumKey; Load recomputes it from what it read.
+extern const char* const kWeightsChecksumKey;
+uint32_t WeightsChecksum(const torch::nn::Module& module, const std::vector<std::string>& texts);
+// Throws naming the path when the archive's stored checksum differs from `actual` (flipped
+// bytes); when the archive has none (written before checksums) it warns once per path.
+void VerifyWeightsChecksum(torch::serialize::InputArchive& archive, uint32_t actual, const std::string& path);
 // Throws naming the path and the tensor when one is missing or has another shape.
 void ReadModule(torch::serialize::InputArchive& archive, const std::string& prefix, const std::string& path,
                 torch::nn::Module* module);

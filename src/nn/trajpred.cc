@@ -8,6 +8,7 @@
 
 #include "src/body/body_model.h"
 #include "src/body/default_body.h"
+#include "src/core/checksum.h"
 #include "src/core/error.h"
 #include "src/core/rotation.h"
 #include "src/motion/ego_trajectory.h"
@@ -227,9 +228,12 @@ int64_t TrajPredictor::num_parameters() const {
 void TrajPredictor::Save(const std::string& path, const std::string& metadata) const {
   torch::serialize::OutputArchive archive;
   archive.write("format", c10::IValue(std::string(kFormat)));
-  archive.write("config", c10::IValue(TrajPredConfigToJson(impl_->config)));
+  const std::string config = TrajPredConfigToJson(impl_->config);
+  archive.write("config", c10::IValue(config));
   archive.write("metadata", c10::IValue(metadata));
   WriteModule(*impl_->net, "net.", &archive);
+  const uint32_t crc = WeightsChecksum(*impl_->net, {kFormat, config, metadata});
+  archive.write(kWeightsChecksumKey, c10::IValue(Crc32Hex(crc)));
   SaveArchive(archive, path);
   impl_->metadata = metadata;
 }
@@ -240,10 +244,12 @@ TrajPredictor TrajPredictor::Load(const std::string& path) {
   c10::IValue fmt;
   if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
     throw MakeError(path, ": not a trajectory-predictor checkpoint (field 'format' is not '", kFormat, "')");
-  const TrajPredConfig config = TrajPredConfigFromJson(ReadArchiveString(archive, "config", path), path);
+  const std::string config_text = ReadArchiveString(archive, "config", path);
+  const TrajPredConfig config = TrajPredConfigFromJson(config_text, path);
   TrajPredictor p(config, 0);
   ReadModule(archive, "net.", path, p.impl_->net.get());
   p.impl_->metadata = ReadArchiveString(archive, "metadata", path);
+  VerifyWeightsChecksum(archive, WeightsChecksum(*p.impl_->net, {kFormat, config_text, p.impl_->metadata}), path);
   p.impl_->net->eval();
   return p;
 }
