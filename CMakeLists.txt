@@ -11,6 +11,14 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 include(cmake/GlamrDeps.cmake)
 
+# -DGLAMR_SANITIZE=ON: everything built with AddressSanitizer and UndefinedBehaviorSanitizer (a
+# build folder of its own: scripts/sanitize.sh uses build-asan/); any UB report is fatal.
+option(GLAMR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(GLAMR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Warnings for our own code only; dependencies come in as SYSTEM includes.
 function(glamr_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra)
