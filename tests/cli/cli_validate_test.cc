@@ -44,6 +44,7 @@ TEST(CliValidate, OptionRangesAreChecked) {
       {"eval infiller --motions " + dir + " --window 0", "--window: must be at least 2, got 0"},
       {"eval infiller --motions " + dir + " --window -10", "--window: must be at least 2, got -10"},
       {"eval infiller --motions " + dir + " --threads 0", "--threads: must be at least 1, got 0"},
+      {"eval infiller --motions " + dir + " --temperature -1", "--temperature: must be >= 0, got -1"},
       {"run " + dir + " --out " + dir + "/r --threads 0", "--threads: must be at least 1, got 0"},
       {"eval " + dir + " --gt " + dir + " --window-s 0", "--window-s: must be positive, got 0"},
       {"eval " + dir + " --gt " + dir + " --window-s nan", "--window-s: 'nan' is not a finite number"},

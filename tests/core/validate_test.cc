@@ -22,8 +22,8 @@ TEST(Validate, ShortNumbersInMessages) {
   EXPECT_EQ(ShortNumber(1e300), "1e+300");
   EXPECT_EQ(ShortNumber(0.5), "0.5");
   EXPECT_EQ(ShortNumber(INFINITY), "inf");
-  const std::string e = test::ErrorOf([] { RequireInRange(1e300, 0, std::numeric_limits<double>::max(), "f.yaml:3: field 'x'"); });
-  EXPECT_NE(e.find("f.yaml:3: field 'x' = 1e+300 is outside [0, 1.79769e+308]"), std::string::npos) << e;
+  const std::string e = test::ErrorOf([] { RequireInRange(-1, 0, std::numeric_limits<double>::max(), "f.yaml:3: field 'x'"); });
+  EXPECT_NE(e.find("f.yaml:3: field 'x' = -1 is outside [0, 1.79769e+308]"), std::string::npos) << e;
   EXPECT_LT(e.size(), 80u) << e;  // no 300-digit doubles
   EXPECT_NE(test::ErrorOf([] { RequireFinite(NAN, "w"); }).find("w: nan is not a finite number"), std::string::npos);
   EXPECT_EQ(test::ErrorOf([] { RequireInRange(0.5, 0, 1, "w"); }), "");

@@ -70,13 +70,18 @@ TEST(ValidateBvh, FrameTimeHasASanityBound) {
 
 TEST(ValidateBvh, AbsurdFrameCountsAreRangeErrorsNotOverflowsOrBadAlloc) {
   std::string e = BvhError(With("Frames: 2", "Frames: 999999999999"));
-  EXPECT_NE(e.find("t.bvh:17: the frame count = 1e+12 is outside [0, 2147483647]"), std::string::npos) << e;
+  EXPECT_NE(e.find("t.bvh:17: '999999999999' (the frame count) is beyond the plausible magnitude 1e+09"), std::string::npos) << e;
   EXPECT_EQ(e.find("-2147483648"), std::string::npos) << e;
-  // 2e9 fits an int: the count is then what the file holds (2 frames), with a warning.
-  const SourceMotion m = ParseBvh(With("Frames: 2", "Frames: 2e9"), "t.bvh");
+  e = BvhError(With("Frames: 2", "Frames: 2e9"));
+  EXPECT_NE(e.find("t.bvh:17: '2e9' (the frame count) is beyond the plausible magnitude"), std::string::npos) << e;
+  e = BvhError(With("Frames: 2", "Frames: 2.5"));
+  EXPECT_NE(e.find("t.bvh:17: the frame count: 2.5 is not a whole number"), std::string::npos) << e;
+  // A large count that fits: the frames are what the file holds (2), with a warning; nothing
+  // is allocated from the header's number.
+  const SourceMotion m = ParseBvh(With("Frames: 2", "Frames: 900000000"), "t.bvh");
   EXPECT_EQ(m.num_frames(), 2);
   ASSERT_EQ(m.warnings.size(), 1u);
-  EXPECT_NE(m.warnings[0].find("t.bvh:17: the header declares 2000000000 frames, the file holds 2"), std::string::npos) << m.warnings[0];
+  EXPECT_NE(m.warnings[0].find("t.bvh:17: the header declares 900000000 frames, the file holds 2"), std::string::npos) << m.warnings[0];
 }
 
 // assimp-testmodels' Boxing_Toes.bvh holds 3070 frames and declares 3069: read every complete
