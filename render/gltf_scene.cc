@@ -18,6 +18,32 @@ std::string Lower(std::string s) {
   return s;
 }
 
+// Elements of one accessor: beyond this a file is corrupt (or hostile), not a scene.
+constexpr size_t kMaxElements = size_t(1) << 24;
+
+const tinygltf::BufferView& View(const tinygltf::Model& m, int i, const std::string& where) {
+  if (i < 0 || i >= static_cast<int>(m.bufferViews.size())) throw MakeError(where, ": bufferView ", i, " does not exist");
+  return m.bufferViews[static_cast<size_t>(i)];
+}
+const tinygltf::Buffer& Buffer(const tinygltf::Model& m, int i, const std::string& where) {
+  if (i < 0 || i >= static_cast<int>(m.buffers.size())) throw MakeError(where, ": buffer ", i, " does not exist");
+  return m.buffers[static_cast<size_t>(i)];
+}
+
+// The bytes [offsets, + stride (count - 1) + element) must lie in the buffer; computed without
+// overflow (the offsets, stride and count are the file's).
+void CheckSpan(size_t view_offset, size_t accessor_offset, size_t stride, size_t count, size_t element, size_t buffer_size,
+               const std::string& where, int index, int buffer) {
+  if (count == 0) return;
+  const size_t limit = buffer_size;
+  bool ok = view_offset <= limit && accessor_offset <= limit - view_offset;
+  size_t end = ok ? view_offset + accessor_offset : 0;
+  ok = ok && element <= limit - end;
+  end += ok ? element : 0;
+  ok = ok && (count - 1 == 0 || stride <= (limit - end) / (count - 1));
+  if (!ok) throw MakeError(where, ": accessor ", index, " reads past the end of buffer ", buffer);
+}
+
 // Reads accessor `index` as `want` floats per element (normalized integers mapped to [0, 1]).
 std::vector<float> ReadFloats(const tinygltf::Model& m, int index, int want, const std::string& where) {
   if (index < 0 || index >= static_cast<int>(m.accessors.size())) throw MakeError(where, ": accessor ", index, " does not exist");
@@ -25,15 +51,15 @@ std::vector<float> ReadFloats(const tinygltf::Model& m, int index, int want, con
   if (a.sparse.isSparse) throw MakeError(where, ": sparse accessors are not supported");
   const int ncomp = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
   if (ncomp != want) throw MakeError(where, ": accessor ", index, " has ", ncomp, " components, expected ", want);
+  if (a.count > kMaxElements) throw MakeError(where, ": accessor ", index, " claims ", a.count, " elements (at most ", kMaxElements, ")");
   if (a.bufferView < 0) return std::vector<float>(a.count * static_cast<size_t>(want), 0.f);
-  const tinygltf::BufferView& bv = m.bufferViews.at(static_cast<size_t>(a.bufferView));
-  const tinygltf::Buffer& buf = m.buffers.at(static_cast<size_t>(bv.buffer));
+  const tinygltf::BufferView& bv = View(m, a.bufferView, where);
+  const tinygltf::Buffer& buf = Buffer(m, bv.buffer, where);
   const int csize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
   if (csize <= 0) throw MakeError(where, ": accessor ", index, " has an unknown component type ", a.componentType);
   const size_t stride = bv.byteStride ? bv.byteStride : static_cast<size_t>(csize * ncomp);
+  CheckSpan(bv.byteOffset, a.byteOffset, stride, a.count, static_cast<size_t>(csize * ncomp), buf.data.size(), where, index, bv.buffer);
   const size_t start = bv.byteOffset + a.byteOffset;
-  if (a.count > 0 && start + stride * (a.count - 1) + static_cast<size_t>(csize * ncomp) > buf.data.size())
-    throw MakeError(where, ": accessor ", index, " reads past the end of buffer ", bv.buffer);
   std::vector<float> out(a.count * static_cast<size_t>(want));
   for (size_t i = 0; i < a.count; ++i) {
     const unsigned char* p = buf.data.data() + start + stride * i;
@@ -58,16 +84,18 @@ std::vector<float> ReadFloats(const tinygltf::Model& m, int index, int want, con
 }
 
 std::vector<uint32_t> ReadIndices(const tinygltf::Model& m, int index, const std::string& where) {
-  const tinygltf::Accessor& a = m.accessors.at(static_cast<size_t>(index));
+  if (index < 0 || index >= static_cast<int>(m.accessors.size())) throw MakeError(where, ": accessor ", index, " does not exist");
+  const tinygltf::Accessor& a = m.accessors[static_cast<size_t>(index)];
   if (a.type != TINYGLTF_TYPE_SCALAR || a.bufferView < 0 || a.sparse.isSparse)
     throw MakeError(where, ": index accessor ", index, " must be a dense scalar");
-  const tinygltf::BufferView& bv = m.bufferViews.at(static_cast<size_t>(a.bufferView));
-  const tinygltf::Buffer& buf = m.buffers.at(static_cast<size_t>(bv.buffer));
+  if (a.count > kMaxElements) throw MakeError(where, ": accessor ", index, " claims ", a.count, " elements (at most ", kMaxElements, ")");
+  const tinygltf::BufferView& bv = View(m, a.bufferView, where);
+  const tinygltf::Buffer& buf = Buffer(m, bv.buffer, where);
   const int csize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
+  if (csize <= 0) throw MakeError(where, ": index accessor ", index, " has an unknown component type ", a.componentType);
   const size_t stride = bv.byteStride ? bv.byteStride : static_cast<size_t>(csize);
+  CheckSpan(bv.byteOffset, a.byteOffset, stride, a.count, static_cast<size_t>(csize), buf.data.size(), where, index, bv.buffer);
   const size_t start = bv.byteOffset + a.byteOffset;
-  if (a.count > 0 && start + stride * (a.count - 1) + static_cast<size_t>(csize) > buf.data.size())
-    throw MakeError(where, ": index accessor ", index, " reads past the end of buffer ", bv.buffer);
   std::vector<uint32_t> out(a.count);
   for (size_t i = 0; i < a.count; ++i) {
     const unsigned char* p = buf.data.data() + start + stride * i;
@@ -104,7 +132,9 @@ Eigen::Matrix4d LocalTransform(const tinygltf::Node& n) {
 }
 
 SceneTexture ConvertImage(const tinygltf::Model& m, int texture_index, const std::string& where) {
-  const tinygltf::Texture& tex = m.textures.at(static_cast<size_t>(texture_index));
+  if (texture_index < 0 || texture_index >= static_cast<int>(m.textures.size()))
+    throw MakeError(where, ": texture ", texture_index, " does not exist");
+  const tinygltf::Texture& tex = m.textures[static_cast<size_t>(texture_index)];
   if (tex.source < 0 || tex.source >= static_cast<int>(m.images.size()))
     throw MakeError(where, ": textures[", texture_index, "] has no image source");
   const tinygltf::Image& img = m.images[static_cast<size_t>(tex.source)];
@@ -185,9 +215,12 @@ std::shared_ptr<const StaticScene> LoadGltfScene(const std::string& path, const 
     roots = model.scenes[static_cast<size_t>(scene_index)].nodes;
   }
 
+  int visits = 0;
   std::function<void(int, const Eigen::Matrix4d&, int)> visit = [&](int ni, const Eigen::Matrix4d& parent, int depth) {
     if (ni < 0 || ni >= static_cast<int>(model.nodes.size())) throw MakeError(path, ": node ", ni, " does not exist");
     if (depth > 64) throw MakeError(path, ": nodes[", ni, "]: the node hierarchy is deeper than 64 (a cycle?)");
+    // Nodes shared by several parents multiply: a small file can name 2^64 instances.
+    if (++visits > 100000) throw MakeError(path, ": the node hierarchy names more than 100000 node instances");
     const tinygltf::Node& node = model.nodes[static_cast<size_t>(ni)];
     const Eigen::Matrix4d world = parent * LocalTransform(node);
     if (node.mesh >= 0) {
@@ -210,6 +243,7 @@ std::shared_ptr<const StaticScene> LoadGltfScene(const std::string& path, const 
         std::vector<float> nrm;
         auto n_it = prim.attributes.find("NORMAL");
         if (n_it != prim.attributes.end()) nrm = ReadFloats(model, n_it->second, 3, where + ".NORMAL");
+        if (!nrm.empty() && nrm.size() != pos.size()) throw MakeError(where, ": NORMAL count differs from POSITION count");
         if (prim.indices >= 0) out.indices = ReadIndices(model, prim.indices, where + ".indices");
         else
           for (uint32_t i = 0; i < nv; ++i) out.indices.push_back(i);
@@ -221,6 +255,8 @@ std::shared_ptr<const StaticScene> LoadGltfScene(const std::string& path, const 
         out.positions.resize(3 * nv);
         for (size_t i = 0; i < nv; ++i) {
           const Eigen::Vector3d p = (world * Eigen::Vector4d(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], 1.0)).head<3>();
+          if (!p.allFinite() || p.cwiseAbs().maxCoeff() > 1e7)
+            throw MakeError(where, ": vertex ", i, " is at (", p.x(), ", ", p.y(), ", ", p.z(), ") after the node transforms (not finite or beyond 1e7 m)");
           for (int k = 0; k < 3; ++k) out.positions[3 * i + static_cast<size_t>(k)] = static_cast<float>(p[k]);
           scene->bounds.extend(p);
         }

@@ -131,8 +131,9 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
 
 std::string DefaultMotionLibrary() { return GLAMR_DEFAULT_MOTION_DIR; }
 
-SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, const std::string& base_dir,
-                         const std::string& mocap_library) {
+namespace {
+SynthSpec ParseSpec(const std::string& text, const std::string& where, const std::string& base_dir,
+                    const std::string& mocap_library) {
   const Ctx c{where, base_dir};
   const YAML::Node root = LoadYamlString(text, where);
   if (!root.IsMap()) throw MakeError(where, ": a benchmark spec is a YAML mapping");
@@ -313,6 +314,18 @@ SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, cons
     s.crop.height = s.camera.height;
   }
   return s;
+}
+}  // namespace
+
+SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, const std::string& base_dir,
+                         const std::string& mocap_library) {
+  try {
+    return ParseSpec(text, where, base_dir, mocap_library);
+  } catch (const YAML::Exception& e) {
+    // A node of the wrong kind where the parser indexes or converts it (a list where a mapping
+    // belongs, ...): name the file and the line.
+    throw MakeError(where, e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : std::string(), ": ", e.msg);
+  }
 }
 
 SynthSpec LoadSynthSpec(const std::string& path, const std::string& mocap_library) {

@@ -726,8 +726,9 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
       std::string why;
       try {
         const nlohmann::json m = ReadJsonFile((entry.path() / "meta.json").string());
-        if (!m.contains("spec") || m["spec"] != spec.text) why = "another spec";
-        else if (!m.contains("seed") || m["seed"].get<uint64_t>() != base_seed) why = "seed " + m["seed"].dump();
+        if (!m.contains("spec") || m["spec"].get<std::string>() != spec.text) why = "another spec";
+        else if (!m.contains("seed") || m["seed"].get<uint64_t>() != base_seed) why = "seed " + m.value("seed", nlohmann::json()).dump();
+        else if (!m.contains("frames") || m["frames"].get<int>() != spec.frames) why = m.value("frames", nlohmann::json()).dump() + " frames";
       } catch (const std::exception& e) {
         why = std::string("an unreadable meta.json (") + e.what() + ")";
       }

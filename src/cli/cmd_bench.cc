@@ -30,7 +30,7 @@ struct BenchArgs {
   int sequences = -1, frames = 0;
   long long seed = -1;
   double tolerance_pct = 5.0;
-  bool no_render = false, quiet = false;
+  bool no_render = false, quiet = false, force = false;
 };
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -78,6 +78,7 @@ void RunBench(const BenchArgs& a) {
   so.out_dir = bench_dir;
   so.sequences = a.sequences;
   so.quiet = a.quiet;
+  so.force = a.force;
   if (a.seed >= 0) so.override_seed = true, so.seed = static_cast<uint64_t>(a.seed);
   const auto reports = synth::RunSynth(spec, so);
   timings.emplace_back("synth", Since(t0));
@@ -246,6 +247,7 @@ void RegisterBenchCommands(CLI::App& app) {
   c->add_option("--tolerance-pct", a->tolerance_pct, "A metric is a regression when worse by more than this percentage")
       ->capture_default_str();
   c->add_flag("--no-render", a->no_render, "Skip the overlay videos");
+  c->add_flag("--force", a->force, "Regenerate sequences of OUT/bench made from another spec, seed or frame count");
   c->add_flag("--quiet", a->quiet, "No progress bars");
   c->callback([a] { RunBench(*a); });
 }

@@ -91,7 +91,7 @@ std::string UnknownCommandMessage(const CLI::App& app, int argc, const char* con
       if (s->check_name(a)) next = s;
     if (!next) {
       // Only where a subcommand is expected: an app without positionals of its own.
-      if (!cur->get_positionals().empty()) return "";
+      if (!cur->get_options([](const CLI::Option* o) { return o->get_positional(); }).empty()) return "";
       std::string names;
       for (const CLI::App* s : subs) names += (names.empty() ? "" : ", ") + s->get_name();
       return path + ": unknown command '" + a + "' (commands: " + names + "; see " + path + " --help)";

@@ -11,6 +11,8 @@ YAML::Node LoadYamlString(const std::string& text, const std::string& where) {
     return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw MakeError(where, ":", e.mark.line + 1, ":", e.mark.column + 1, ": YAML syntax error: ", e.msg);
+  } catch (const YAML::Exception& e) {  // e.g. nesting too deep
+    throw MakeError(where, ": YAML error: ", e.msg);
   }
 }
 
@@ -30,6 +32,7 @@ void CheckYamlKeys(const YAML::Node& node, const std::vector<std::string>& allow
   if (!node) return;
   if (!node.IsMap()) throw MakeError(YamlWhere(file, node, field_path), ": expected a mapping");
   for (const auto& kv : node) {
+    if (!kv.first.IsScalar()) throw MakeError(YamlWhere(file, kv.first, field_path), ": a key must be a plain name");
     const std::string key = kv.first.as<std::string>();
     bool ok = false;
     for (const std::string& a : allowed) ok = ok || a == key;

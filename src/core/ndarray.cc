@@ -1,6 +1,9 @@
 #include "src/core/ndarray.h"
 
+#include <cmath>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 #include <sstream>
 
 #include "src/core/error.h"
@@ -100,7 +103,16 @@ template <class S, class T> void ConvertInto(const uint8_t* src, size_t n, std::
   for (size_t i = 0; i < n; ++i) {
     S v;
     std::memcpy(&v, src + i * sizeof(S), sizeof(S));
-    out[i] = static_cast<T>(v);
+    if constexpr (std::is_floating_point_v<S> && std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+      // A float outside the integer's range (or NaN) has no conversion in C++ (undefined
+      // behaviour): saturate, and let the reader's range check name the value.
+      const double hi = std::ldexp(1.0, std::numeric_limits<T>::digits);  // exclusive
+      const double lo = std::is_signed_v<T> ? -hi : 0.0;
+      const double d = static_cast<double>(v);
+      out[i] = d != d ? T(0) : d >= hi ? std::numeric_limits<T>::max() : d < lo ? std::numeric_limits<T>::lowest() : static_cast<T>(v);
+    } else {
+      out[i] = static_cast<T>(v);
+    }
   }
 }
 }  // namespace

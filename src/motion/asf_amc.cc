@@ -98,7 +98,8 @@ Asf ParseAsf(const std::string& text, const std::string& where) {
         const std::string_view val = s.TokenOnLine();
         if (key == "length") {
           a.length_scale = s.Number(val, "the length unit");
-          if (!(a.length_scale > 0)) throw MakeError(s.At(), ": length unit must be positive");
+          if (!(a.length_scale >= 1e-6 && a.length_scale <= 1e6))
+            throw MakeError(s.At(), ": length unit ", ShortNumber(a.length_scale), " is outside [1e-06, 1e+06]");
         } else if (key == "angle") {
           if (val == "deg" || val == "degrees") a.degrees = true;
           else if (val == "rad" || val == "radians") a.degrees = false;

@@ -65,6 +65,8 @@ void LoadArchive(const std::string& path, torch::serialize::InputArchive* archiv
     archive->load_from(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   } catch (const c10::Error& e) {
     throw MakeError(path, ": not a readable torch archive (", e.what_without_backtrace(), ")");
+  } catch (const std::exception& e) {  // a damaged file can fail anywhere in the reader
+    throw MakeError(path, ": not a readable torch archive (", e.what(), ")");
   }
 }
 
@@ -96,38 +98,6 @@ void ReadModule(torch::serialize::InputArchive& archive, const std::string& pref
   };
   for (auto& p : module->named_parameters()) load(p.key(), p.value(), false);
   for (auto& b : module->named_buffers()) load(b.key(), b.value(), true);
-}
-
-const char* const kWeightsChecksumKey = "weights_crc32";
-
-uint32_t WeightsChecksum(const torch::nn::Module& module, const std::vector<std::string>& texts) {
-  uint32_t crc = 0;
-  for (const std::string& t : texts) crc = Crc32(t.data(), t.size(), crc);
-  auto add = [&](const std::string& name, const torch::Tensor& v) {
-    crc = Crc32(name.data(), name.size(), crc);
-    const torch::Tensor c = v.detach().to(torch::kCPU, torch::kFloat32).contiguous();
-    crc = Crc32(c.data_ptr<float>(), static_cast<size_t>(c.numel()) * sizeof(float), crc);
-  };
-  for (const auto& p : module.named_parameters()) add(p.key(), p.value());
-  for (const auto& b : module.named_buffers()) add(b.key(), b.value());
-  return crc;
-}
-
-void VerifyWeightsChecksum(torch::serialize::InputArchive& archive, uint32_t actual, const std::string& path) {
-  c10::IValue v;
-  if (!archive.try_read(kWeightsChecksumKey, v) || !v.isString()) {
-    static std::mutex mu;
-    static std::set<std::string> warned;
-    std::lock_guard<std::mutex> lock(mu);
-    if (warned.insert(path).second)
-      Warn(path + ": weights file without a checksum (written before checksums were stored): corruption cannot be detected; "
-                  "`glamr model checksum --write " + path + "` adds one");
-    return;
-  }
-  const std::string stored = v.toStringRef();
-  if (stored != Crc32Hex(actual))
-    throw MakeError(path, ": weights checksum mismatch (the file records ", stored, ", its weights give ", Crc32Hex(actual),
-                    "): the file is corrupt; restore it (git checkout, a backup) or retrain");
 }
 
 }  // namespace glamr::nn
