@@ -15,6 +15,20 @@ namespace {
 
 constexpr const char* kFormat = "glamr-infiller-v1";
 
+// Runs a Load of a network from `path`: a damaged file can make torch's reader (and its
+// containers) throw anywhere, not only in LoadArchive; those become a glamr::Error naming it.
+template <class T, class F> T GuardedRead(const std::string& path, F read) {
+  try {
+    return read();
+  } catch (const Error&) {
+    throw;
+  } catch (const c10::Error& e) {
+    throw MakeError(path, ": damaged weights file (", e.what_without_backtrace(), ")");
+  } catch (const std::exception& e) {
+    throw MakeError(path, ": damaged weights file (", e.what(), ")");
+  }
+}
+
 }  // namespace
 
 Infiller::Infiller(const InfillerConfig& config, uint64_t seed) {
@@ -51,19 +65,21 @@ void Infiller::Save(const std::string& path, const std::string& metadata) const 
 }
 
 Infiller Infiller::Load(const std::string& path) {
-  torch::serialize::InputArchive archive;
-  LoadArchive(path, &archive);
-  c10::IValue fmt;
-  if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
-    throw MakeError(path, ": not an infiller checkpoint (field 'format' is not '", kFormat, "')");
-  const std::string config_text = ReadArchiveString(archive, "config", path);
-  const InfillerConfig config = InfillerConfigFromJson(config_text, path);
-  Infiller inf(config, 0);
-  ReadModule(archive, "net.", path, inf.impl_->net.get());
-  inf.impl_->metadata = ReadArchiveString(archive, "metadata", path);
-  VerifyWeightsChecksum(archive, WeightsChecksum(*inf.impl_->net, {kFormat, config_text, inf.impl_->metadata}), path);
-  inf.impl_->net->eval();
-  return inf;
+  return GuardedRead<Infiller>(path, [&] {
+    torch::serialize::InputArchive archive;
+    LoadArchive(path, &archive);
+    c10::IValue fmt;
+    if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
+      throw MakeError(path, ": not an infiller checkpoint (field 'format' is not '", kFormat, "')");
+    const std::string config_text = ReadArchiveString(archive, "config", path);
+    const InfillerConfig config = InfillerConfigFromJson(config_text, path);
+    Infiller inf(config, 0);
+    ReadModule(archive, "net.", path, inf.impl_->net.get());
+    inf.impl_->metadata = ReadArchiveString(archive, "metadata", path);
+    VerifyWeightsChecksum(archive, WeightsChecksum(*inf.impl_->net, {kFormat, config_text, inf.impl_->metadata}), path);
+    inf.impl_->net->eval();
+    return inf;
+  });
 }
 
 Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible) {

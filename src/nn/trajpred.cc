@@ -21,6 +21,20 @@ namespace {
 
 constexpr const char* kFormat = "glamr-trajpred-v1";
 
+// Runs a Load of a network from `path`: a damaged file can make torch's reader (and its
+// containers) throw anywhere, not only in LoadArchive; those become a glamr::Error naming it.
+template <class T, class F> T GuardedRead(const std::string& path, F read) {
+  try {
+    return read();
+  } catch (const Error&) {
+    throw;
+  } catch (const c10::Error& e) {
+    throw MakeError(path, ": damaged weights file (", e.what_without_backtrace(), ")");
+  } catch (const std::exception& e) {
+    throw MakeError(path, ": damaged weights file (", e.what(), ")");
+  }
+}
+
 torch::nn::LSTM BiLstm(int in, int hidden, int layers) {
   return torch::nn::LSTM(torch::nn::LSTMOptions(in, hidden).num_layers(layers).bidirectional(true).batch_first(true));
 }
@@ -239,19 +253,21 @@ void TrajPredictor::Save(const std::string& path, const std::string& metadata) c
 }
 
 TrajPredictor TrajPredictor::Load(const std::string& path) {
-  torch::serialize::InputArchive archive;
-  LoadArchive(path, &archive);
-  c10::IValue fmt;
-  if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
-    throw MakeError(path, ": not a trajectory-predictor checkpoint (field 'format' is not '", kFormat, "')");
-  const std::string config_text = ReadArchiveString(archive, "config", path);
-  const TrajPredConfig config = TrajPredConfigFromJson(config_text, path);
-  TrajPredictor p(config, 0);
-  ReadModule(archive, "net.", path, p.impl_->net.get());
-  p.impl_->metadata = ReadArchiveString(archive, "metadata", path);
-  VerifyWeightsChecksum(archive, WeightsChecksum(*p.impl_->net, {kFormat, config_text, p.impl_->metadata}), path);
-  p.impl_->net->eval();
-  return p;
+  return GuardedRead<TrajPredictor>(path, [&] {
+    torch::serialize::InputArchive archive;
+    LoadArchive(path, &archive);
+    c10::IValue fmt;
+    if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
+      throw MakeError(path, ": not a trajectory-predictor checkpoint (field 'format' is not '", kFormat, "')");
+    const std::string config_text = ReadArchiveString(archive, "config", path);
+    const TrajPredConfig config = TrajPredConfigFromJson(config_text, path);
+    TrajPredictor p(config, 0);
+    ReadModule(archive, "net.", path, p.impl_->net.get());
+    p.impl_->metadata = ReadArchiveString(archive, "metadata", path);
+    VerifyWeightsChecksum(archive, WeightsChecksum(*p.impl_->net, {kFormat, config_text, p.impl_->metadata}), path);
+    p.impl_->net->eval();
+    return p;
+  });
 }
 
 Eigen::MatrixXd TrajInputFeatures(const Eigen::MatrixXd& pose_body) {
