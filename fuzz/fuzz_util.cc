@@ -15,9 +15,13 @@ const std::string& TempDir() {
   static const std::string dir = [] {
     std::string t = (std::filesystem::temp_directory_path() / "glamr-fuzz-XXXXXX").string();
     if (!mkdtemp(t.data())) std::abort();
+    // The exit handler runs after this static is destroyed: it keeps its own copy (found by
+    // fuzz_npy under ASan: a use after free at exit).
+    static char path[4096];
+    std::snprintf(path, sizeof(path), "%s", t.c_str());
     std::atexit([] {
       std::error_code ec;
-      std::filesystem::remove_all(TempDir(), ec);
+      std::filesystem::remove_all(path, ec);
     });
     return t;
   }();
