@@ -10,6 +10,7 @@
 
 #include "eval/compare.h"
 #include "eval/html_report.h"
+#include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -29,7 +30,7 @@ struct BenchArgs {
   int sequences = -1, frames = 0;
   long long seed = -1;
   double tolerance_pct = 5.0;
-  bool no_render = false, quiet = false;
+  bool no_render = false, quiet = false, force = false;
 };
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -78,6 +79,7 @@ void RunBench(const BenchArgs& a) {
   so.out_dir = bench_dir;
   so.sequences = a.sequences;
   so.quiet = a.quiet;
+  so.force = a.force;
   if (a.seed >= 0) so.override_seed = true, so.seed = static_cast<uint64_t>(a.seed);
   const auto reports = synth::RunSynth(spec, so);
   timings.emplace_back("synth", Since(t0));
@@ -236,8 +238,8 @@ void RegisterBenchCommands(CLI::App& app) {
   c->add_option("--out", a->out, "Output folder: bench/, results/, eval/, videos/, report.html")->required();
   c->add_option("--mocap", a->mocap, "Motion library for people with motion 'auto' (default: procedural motion)");
   c->add_option("--body", a->body, "Body of every person in the benchmark: 'default' or an SMPL-layout .npz (overrides the spec's)");
-  c->add_option("--sequences", a->sequences, "Number of sequences (default: the spec's)");
-  c->add_option("--frames", a->frames, "Frames per sequence (default: the spec's)")->check(CLI::PositiveNumber);
+  c->add_option("--sequences", a->sequences, "Number of sequences (default: the spec's)")->check(AtLeast(1));
+  c->add_option("--frames", a->frames, "Frames per sequence (default: the spec's)")->check(AtLeast(1));
   c->add_option("--seed", a->seed, "Override the spec's seed");
   c->add_option("--config", a->config, "Pipeline config YAML (default: built-in, as scenes/glamr-run.yaml)");
   c->add_option("--fid-reference", a->fid_reference,
@@ -247,6 +249,7 @@ void RegisterBenchCommands(CLI::App& app) {
   c->add_option("--tolerance-pct", a->tolerance_pct, "A metric is a regression when worse by more than this percentage")
       ->capture_default_str();
   c->add_flag("--no-render", a->no_render, "Skip the overlay videos");
+  c->add_flag("--force", a->force, "Regenerate sequences of OUT/bench made from another spec, seed or frame count");
   c->add_flag("--quiet", a->quiet, "No progress bars");
   c->callback([a] { RunBench(*a); });
 }

@@ -8,6 +8,7 @@
 
 #include "src/body/body_model.h"
 #include "src/body/default_body.h"
+#include "src/core/checksum.h"
 #include "src/core/error.h"
 #include "src/core/rotation.h"
 #include "src/motion/ego_trajectory.h"
@@ -19,6 +20,20 @@ namespace glamr::nn {
 namespace {
 
 constexpr const char* kFormat = "glamr-trajpred-v1";
+
+// Runs a Load of a network from `path`: a damaged file can make torch's reader (and its
+// containers) throw anywhere, not only in LoadArchive; those become a glamr::Error naming it.
+template <class T, class F> T GuardedRead(const std::string& path, F read) {
+  try {
+    return read();
+  } catch (const Error&) {
+    throw;
+  } catch (const c10::Error& e) {
+    throw MakeError(path, ": damaged weights file (", e.what_without_backtrace(), ")");
+  } catch (const std::exception& e) {
+    throw MakeError(path, ": damaged weights file (", e.what(), ")");
+  }
+}
 
 torch::nn::LSTM BiLstm(int in, int hidden, int layers) {
   return torch::nn::LSTM(torch::nn::LSTMOptions(in, hidden).num_layers(layers).bidirectional(true).batch_first(true));
@@ -227,25 +242,32 @@ int64_t TrajPredictor::num_parameters() const {
 void TrajPredictor::Save(const std::string& path, const std::string& metadata) const {
   torch::serialize::OutputArchive archive;
   archive.write("format", c10::IValue(std::string(kFormat)));
-  archive.write("config", c10::IValue(TrajPredConfigToJson(impl_->config)));
+  const std::string config = TrajPredConfigToJson(impl_->config);
+  archive.write("config", c10::IValue(config));
   archive.write("metadata", c10::IValue(metadata));
   WriteModule(*impl_->net, "net.", &archive);
+  const uint32_t crc = WeightsChecksum(*impl_->net, {kFormat, config, metadata});
+  archive.write(kWeightsChecksumKey, c10::IValue(Crc32Hex(crc)));
   SaveArchive(archive, path);
   impl_->metadata = metadata;
 }
 
 TrajPredictor TrajPredictor::Load(const std::string& path) {
-  torch::serialize::InputArchive archive;
-  LoadArchive(path, &archive);
-  c10::IValue fmt;
-  if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
-    throw MakeError(path, ": not a trajectory-predictor checkpoint (field 'format' is not '", kFormat, "')");
-  const TrajPredConfig config = TrajPredConfigFromJson(ReadArchiveString(archive, "config", path), path);
-  TrajPredictor p(config, 0);
-  ReadModule(archive, "net.", path, p.impl_->net.get());
-  p.impl_->metadata = ReadArchiveString(archive, "metadata", path);
-  p.impl_->net->eval();
-  return p;
+  return GuardedRead<TrajPredictor>(path, [&] {
+    torch::serialize::InputArchive archive;
+    LoadArchive(path, &archive);
+    c10::IValue fmt;
+    if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
+      throw MakeError(path, ": not a trajectory-predictor checkpoint (field 'format' is not '", kFormat, "')");
+    const std::string config_text = ReadArchiveString(archive, "config", path);
+    const TrajPredConfig config = TrajPredConfigFromJson(config_text, path);
+    TrajPredictor p(config, 0);
+    ReadModule(archive, "net.", path, p.impl_->net.get());
+    p.impl_->metadata = ReadArchiveString(archive, "metadata", path);
+    VerifyWeightsChecksum(archive, WeightsChecksum(*p.impl_->net, {kFormat, config_text, p.impl_->metadata}), path);
+    p.impl_->net->eval();
+    return p;
+  });
 }
 
 Eigen::MatrixXd TrajInputFeatures(const Eigen::MatrixXd& pose_body) {
