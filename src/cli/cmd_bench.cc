@@ -10,6 +10,7 @@
 
 #include "eval/compare.h"
 #include "eval/html_report.h"
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -235,7 +236,7 @@ void RegisterBenchCommands(CLI::App& app) {
   c->add_option("--out", a->out, "Output folder: bench/, results/, eval/, videos/, report.html")->required();
   c->add_option("--mocap", a->mocap, "Motion library for people with motion 'auto' (default: procedural motion)");
   c->add_option("--sequences", a->sequences, "Number of sequences (default: the spec's)");
-  c->add_option("--frames", a->frames, "Frames per sequence (default: the spec's)")->check(CLI::PositiveNumber);
+  c->add_option("--frames", a->frames, "Frames per sequence (default: the spec's)")->check(Positive());
   c->add_option("--seed", a->seed, "Override the spec's seed");
   c->add_option("--config", a->config, "Pipeline config YAML (default: built-in, as scenes/glamr-run.yaml)");
   c->add_option("--fid-reference", a->fid_reference,

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "src/cli/cli_groups.h"
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -65,7 +66,7 @@ void RegisterEvalCommands(CLI::App& app) {
   ev->add_option("--fid-reference", a->fid_reference,
                  "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
       ->capture_default_str();
-  ev->add_option("--window-s", a->window_s, "G-MPJPE / G-PVE window in seconds")->capture_default_str()->check(CLI::PositiveNumber);
+  ev->add_option("--window-s", a->window_s, "G-MPJPE / G-PVE window in seconds")->capture_default_str()->check(Positive());
   ev->add_flag("--quiet", a->quiet, "No progress bar");
   ev->callback([a, ev] {
     if (!ev->get_subcommands().empty()) return;  // `glamr eval infiller` / `trajpred` ran instead

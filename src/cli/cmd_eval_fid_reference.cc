@@ -14,6 +14,7 @@
 #include "eval/fid.h"
 #include "src/body/default_body.h"
 #include "src/cli/cli_groups.h"
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -150,8 +151,8 @@ void RegisterEvalFidReferenceCommands(CLI::App& app) {
   c->add_option("--motions", a->motions, "Motion library folder (index.json)")->required();
   c->add_option("--out", a->out, "Output .npz (commit it as models/fid_reference.npz with a card)")->required();
   c->add_option("--split", a->split, "Library split the reference is computed on")->capture_default_str();
-  c->add_option("--window", a->o.window, "Frames per window")->capture_default_str()->check(CLI::Range(3, 100000));
-  c->add_option("--stride", a->o.stride, "Frames between the starts of a clip's windows")->capture_default_str()->check(CLI::PositiveNumber);
+  c->add_option("--window", a->o.window, "Frames per window")->capture_default_str()->check(InRange(3, 100000));
+  c->add_option("--stride", a->o.stride, "Frames between the starts of a clip's windows")->capture_default_str()->check(Positive());
   c->add_option("--licences", a->licences, "Only clips of these licence tags (comma-separated, e.g. CMU,CC-BY-SA-3.0)")->delimiter(',');
   c->add_option("--check-split", a->check_split, "Split scored against the reference as a self-check ('none': skip)")
       ->capture_default_str();

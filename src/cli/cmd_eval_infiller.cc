@@ -6,6 +6,7 @@
 
 #include "eval/infiller_eval.h"
 #include "src/cli/cli_groups.h"
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -86,12 +87,12 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
   c->add_option("--samples", a->o.num_samples, "Samples for best-of-N")->capture_default_str();
   c->add_option("--seed", a->o.seed, "Seed of occlusions and samples")->capture_default_str();
   c->add_option("--temperature", a->o.temperature, "Scale of the prior's standard deviation when sampling")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(NonNegative());
   c->add_flag("--bidirectional,!--one-way", a->o.bidirectional,
               "Blend a forward and a time-reversed pass across every gap (the default; --one-way: the forward pass only)");
   c->add_option("--occlusions", a->o.occlusions_per_window,
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(Positive());
   c->add_option("--max-windows", a->o.max_windows, "Stop after this many windows (0: all)")->capture_default_str();
   c->add_option("--threads", a->threads, "Torch threads")->capture_default_str();
   c->add_option("--fid-reference", a->fid_reference,

@@ -1,4 +1,5 @@
-// `glamr motion import|stats|preview|procedural`.
+// `glamr motion import|stats|procedural|stitch|index` (`motion preview`, which needs OpenCV, is in
+// cmd_motion_preview.cc so that the launcher can serve these without it).
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -6,16 +7,14 @@
 #include <memory>
 
 #include "src/body/default_body.h"
+#include "src/cli/cli_groups.h"
 #include "src/cli/registry.h"
 #include "src/core/error.h"
 #include "src/core/npy.h"
-#include "src/motion/asf_amc.h"
-#include "src/motion/bvh.h"
 #include "src/motion/clip_io.h"
 #include "src/motion/gait_stats.h"
 #include "src/motion/import.h"
 #include "src/motion/library.h"
-#include "src/motion/preview.h"
 #include "src/motion/procedural.h"
 #include "src/motion/stitch.h"
 
@@ -169,32 +168,6 @@ int RunStats(const std::vector<std::string>& paths, bool per_clip) {
   return 0;
 }
 
-struct PreviewArgs {
-  std::string clip, out, mapping;
-  int frames = 8;
-};
-
-int RunPreview(const PreviewArgs& a) {
-  std::vector<MotionSourceFile> files = FindMotionFiles({a.clip});
-  const MotionSourceFile& f = files.at(0);
-  if (f.kind == "amass") throw MakeError(a.clip, ": preview needs a source skeleton (a .bvh or .amc file)");
-  const SourceMotion m = f.kind == "bvh" ? ReadBvh(f.path) : ReadAsfAmc(f.asf, f.path);
-  SkeletonMapping user;
-  if (!a.mapping.empty()) user = LoadMappingYaml(a.mapping);
-  const SkeletonMapping& map = a.mapping.empty() ? DetectMapping(m) : user;
-  const RetargetResult r = Retarget(m, map);
-  PreviewOptions po;
-  po.frames = a.frames;
-  WritePreviewStrip(r, m, a.out, po);
-  const std::string flag = RetargetFlag(r.quality);
-  std::printf("wrote %s: %d frames of %s (%s), worst-bone p95 %.2f deg, inexact-bone mean %.2f deg (%d bones), foot median "
-              "|z| %.1f mm%s%s\n",
-              a.out.c_str(), std::min(a.frames, r.clip.num_frames()), a.clip.c_str(), map.skeleton.c_str(),
-              r.quality.worst_bone_p95_deg, r.quality.inexact_bone_mean_deg, r.quality.inexact_bones,
-              1000 * r.quality.foot_median_abs_m, flag.empty() ? "" : "; FLAGGED: ", flag.c_str());
-  return 0;
-}
-
 struct StitchArgs {
   std::vector<std::string> clips;
   std::string out, turns;
@@ -249,8 +222,7 @@ void RegisterMotionCommands(CLI::App& app);
 const CommandRegistrar kRegisterMotion(30, RegisterMotionCommands);
 
 void RegisterMotionCommands(CLI::App& app) {
-  CLI::App* motion = app.add_subcommand("motion", "Motion capture: import into a motion library, statistics, previews, procedural clips");
-  motion->require_subcommand(1);
+  CLI::App* motion = GetOrAddGroup(app, "motion", "Motion capture: import into a motion library, statistics, previews, procedural clips");
 
   auto ia = std::make_shared<ImportArgs>();
   CLI::App* imp = motion->add_subcommand("import", "Read BVH, ASF/AMC and AMASS files, retarget them onto SMPL and write a motion library");
@@ -274,14 +246,6 @@ void RegisterMotionCommands(CLI::App& app) {
   st->add_option("PATH", *paths, "Library folder (index.json), clip .npz, benchmark folder (seq_*/gt.npz) or sequence folder")->required();
   st->add_flag("--gait", *per_clip, "Libraries: also the gait numbers of every clip and their medians per source and split");
   st->callback([paths, per_clip] { RunStats(*paths, *per_clip); });
-
-  auto pa = std::make_shared<PreviewArgs>();
-  CLI::App* pv = motion->add_subcommand("preview", "Filmstrip PNG of a source clip's skeleton next to its retargeted SMPL joints");
-  pv->add_option("CLIP", pa->clip, "A .bvh(.gz) or .amc(.gz) file")->required();
-  pv->add_option("--out", pa->out, "PNG to write")->required();
-  pv->add_option("--frames", pa->frames, "Number of panels")->capture_default_str();
-  pv->add_option("--mapping", pa->mapping, "YAML joint mapping for a skeleton without a built-in table");
-  pv->callback([pa] { RunPreview(*pa); });
 
   auto sa = std::make_shared<StitchArgs>();
   CLI::App* sc = motion->add_subcommand("stitch", "Join clips into one: each continues where the previous ends, turned, cross-faded where the legs agree");

@@ -1,5 +1,6 @@
 // `glamr run SEQ_DIR --out RES_DIR [--samples N] [--config cfg.yaml]`: the GLAMR pipeline on
 // one sequence (its obs.npz), writing RES_DIR/result.npz.
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 
@@ -21,9 +22,9 @@ void RegisterRunCommands(CLI::App& app) {
   CLI::App* run = app.add_subcommand("run", "Run GLAMR (clean-up, infiller, trajectory predictor, global optimisation) on a sequence");
   run->add_option("SEQ_DIR", a->seq_dir, "Sequence folder with obs.npz (or the obs.npz itself)")->required();
   run->add_option("--out", a->out_dir, "Result folder; result.npz is written there")->required();
-  run->add_option("--samples", a->o.samples, "Stage II samples (default: the config's, 1)")->check(CLI::PositiveNumber);
+  run->add_option("--samples", a->o.samples, "Stage II samples (default: the config's, 1)")->check(Positive());
   run->add_option("--config", a->o.config, "Pipeline config YAML (default weights: scenes/glamr-run.yaml)");
-  run->add_option("--threads", a->o.threads, "Ceres threads (default: the config's)")->check(CLI::PositiveNumber);
+  run->add_option("--threads", a->o.threads, "Ceres threads (default: the config's)")->check(Positive());
   run->add_flag("--verbose", a->o.verbose, "Print Ceres' iterations");
   run->add_flag("--no-trajpred", a->o.no_trajpred,
                 "Ablation 'GLAMR w/o trajectory predictor': static level camera, trajectories from the estimates, no E_reg");

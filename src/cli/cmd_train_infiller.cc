@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "src/cli/cli_groups.h"
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/train_data.h"
 #include "src/core/error.h"
@@ -67,7 +68,7 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
                 "Probability that an occlusion may cover the context frames too")->capture_default_str();
   c->add_option("--extrapolate-prob", o.extrapolate_prob,
                 "Probability that an occlusion runs to the window's end (no look-ahead), as inside long gaps")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+      ->capture_default_str()->check(InRange(0.0, 1.0));
   c->add_option("--seed", o.seed, "Seed of initialisation, data sampling and dropout")->capture_default_str();
   c->add_option("--threads", o.threads, "Torch threads")->capture_default_str();
   c->add_option("--val-every", o.val_every, "Validation and checkpoint interval, steps")->capture_default_str();

@@ -79,8 +79,13 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   const nn::TrajPredictor& predictor = CachedPredictor(config.trajpred_path);
   const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
 
-  PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
-  r.timings_s.insert(r.timings_s.begin(), {"load", load_s});
+  // The default body: read from its cache or built, once per process (0 s for later sequences).
+  const auto t_body = std::chrono::steady_clock::now();
+  const BodyModel& body = DefaultBodyModel();
+  const double body_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_body).count();
+
+  PipelineResult r = RunPipeline(body, obs, infiller, predictor, config);
+  r.timings_s.insert(r.timings_s.begin(), {{"load", load_s}, {"body", body_s}});
   r.timings_s.emplace_back("total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
   fs::create_directories(out_dir);
   const std::string out = (fs::path(out_dir) / "result.npz").string();
