@@ -9,13 +9,20 @@
 #include "src/body/default_body.h"
 
 #include <Eigen/Dense>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <map>
 #include <mutex>
 #include <numeric>
 
+#include "src/core/cache_dir.h"
 #include "src/core/error.h"
+#include "src/core/npy.h"
 
 namespace glamr {
 namespace {
@@ -495,10 +502,105 @@ BodyModel BuildDefaultBody(const DefaultBodyOptions& options) {
   return m;
 }
 
+// ---------------------------------------------------------------------------------------------
+// The on-disk cache of the default body (docs: README, "The default body").
+
+std::string DefaultBodyCacheKey(const DefaultBodyOptions& options) {
+  char opts[96];
+  std::snprintf(opts, sizeof opts, "grid_step_m=%.17g smoothing_iterations=%d", options.grid_step_m, options.smoothing_iterations);
+  // The builder's sources (hashed at configure time), the compiler and Eigen decide the bits of
+  // the result as much as the options do.
+  return std::string("glamr default body cache 1; glamr ") + GLAMR_VERSION + "; source " + GLAMR_DEFAULT_BODY_SOURCE_SHA256 +
+         "; compiler " + __VERSION__ + "; eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+         std::to_string(EIGEN_MINOR_VERSION) + "; " + opts;
+}
+
+std::string DefaultBodyCachePath(const DefaultBodyOptions& options) {
+  const std::string dir = UserCacheDir();
+  if (dir.empty()) return "";
+  return dir + "/default-body-" + Fnv1aHex(DefaultBodyCacheKey(options)) + ".npz";
+}
+
+namespace {
+
+// The cached body, or false when the file is missing, was written for another key, or is not
+// a consistent model (then it is rebuilt and rewritten).
+bool ReadCachedBody(const std::string& path, const std::string& key, BodyModel* out) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return false;
+  try {
+    NpzReader r(path);
+    if (r.Get("key").AsString() != key) return false;
+    BodyModel m;
+    m.name = "glamr-default";
+    const Eigen::MatrixXd v = r.Get("v_template").ToMatrixXd();
+    const NdArray f = r.Get("f");
+    if (v.cols() != 3 || f.ndim() != 2 || f.shape[1] != 3 || f.dtype != DType::kInt32) return false;
+    m.v_template = v;
+    const std::vector<int32_t> fi = f.As<int32_t>();
+    m.faces.resize(f.shape[0], 3);
+    for (Eigen::Index i = 0; i < m.faces.rows(); ++i)
+      for (int k = 0; k < 3; ++k) m.faces(i, k) = fi[static_cast<size_t>(3 * i + k)];
+    m.shapedirs = r.Get("shapedirs").ToMatrixXd();
+    m.weights = r.Get("weights").ToMatrixXd();
+    m.j_regressor = r.Get("J_regressor").ToMatrixXd();
+    m.posedirs = Eigen::MatrixXd::Zero(3 * m.v_template.rows(), kNumPoseBlend);
+    m.shape_names = DefaultShapeNames();
+    if (m.shapedirs.rows() != 3 * v.rows() || m.weights.rows() != v.rows() || m.j_regressor.cols() != v.rows() ||
+        !CheckBodyModel(m).empty())
+      return false;
+    *out = std::move(m);
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+void WriteCachedBody(const std::string& path, const std::string& key, const BodyModel& m) {
+  std::vector<int32_t> fi(static_cast<size_t>(3 * m.faces.rows()));
+  for (Eigen::Index i = 0; i < m.faces.rows(); ++i)
+    for (int k = 0; k < 3; ++k) fi[static_cast<size_t>(3 * i + k)] = m.faces(i, k);
+  NpzMap a;
+  a["key"] = NdArray::FromString(key);
+  a["v_template"] = NdArray::FromMatrix<double>(m.v_template);
+  a["f"] = NdArray::From<int32_t>({m.faces.rows(), 3}, fi);
+  a["shapedirs"] = NdArray::FromMatrix<double>(m.shapedirs);
+  a["weights"] = NdArray::FromMatrix<double>(m.weights);
+  a["J_regressor"] = NdArray::FromMatrix<double>(m.j_regressor);
+  // A temporary name unique to this process and call, then a rename: a reader sees the old
+  // file, no file or the whole new one, and concurrent writers (processes or threads) of the
+  // same body just replace each other's identical files.
+  static std::atomic<int> serial{0};
+  const std::string tmp = path + ".part-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
+  std::error_code ec;
+  try {
+    std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+    NpzWriteOptions o;
+    o.compress = false;  // read speed over size (about 5 MB)
+    WriteNpz(tmp, a, o);
+    std::filesystem::rename(tmp, path);
+  } catch (const std::exception&) {
+    std::filesystem::remove(tmp, ec);  // an unwritable cache only costs the next process the build
+  }
+}
+
+}  // namespace
+
+BodyModel LoadOrBuildDefaultBody(const DefaultBodyOptions& options) {
+  const std::string path = DefaultBodyCachePath(options);
+  if (path.empty()) return BuildDefaultBody(options);
+  const std::string key = DefaultBodyCacheKey(options);
+  BodyModel m;
+  if (ReadCachedBody(path, key, &m)) return m;
+  m = BuildDefaultBody(options);
+  WriteCachedBody(path, key, m);
+  return m;
+}
+
 const BodyModel& DefaultBodyModel() {
   static std::once_flag once;
   static BodyModel model;
-  std::call_once(once, [] { model = BuildDefaultBody(); });
+  std::call_once(once, [] { model = LoadOrBuildDefaultBody(); });
   return model;
 }
 

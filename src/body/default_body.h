@@ -20,7 +20,18 @@ const std::vector<std::string>& DefaultShapeNames();
 // anthropometric skeleton (SMPL joint order, pelvis at the origin, feet on y = -0.94), smooth
 // skin weights (at most 4 influences), an exact joint regressor and ten shape directions.
 BodyModel BuildDefaultBody(const DefaultBodyOptions& options = {});
-// The default body with default options, built once per process.
+// The default body with default options, made once per process by LoadOrBuildDefaultBody.
 const BodyModel& DefaultBodyModel();
+
+// BuildDefaultBody through a per-user cache: the file DefaultBodyCachePath(options) when it
+// holds the body for DefaultBodyCacheKey(options), else a fresh build, then written there
+// (temporary name + rename, so concurrent processes are safe). Any cache problem (unreadable,
+// stale, corrupt, unwritable) falls back to building. GLAMR_CACHE=0 turns the cache off.
+BodyModel LoadOrBuildDefaultBody(const DefaultBodyOptions& options = {});
+// What decides the built body's bits: format revision, glamr version, a hash of the builder's
+// sources, compiler, Eigen version and the options.
+std::string DefaultBodyCacheKey(const DefaultBodyOptions& options);
+// UserCacheDir()/default-body-<FNV-1a of the key>.npz, or "" when caching is off.
+std::string DefaultBodyCachePath(const DefaultBodyOptions& options);
 
 }  // namespace glamr
