@@ -11,7 +11,7 @@ namespace glamr::render::internal {
 #define GLAMR_GL_FUNCTIONS(X)                                                                      \
   X(PFNGLGETSTRINGPROC, GetString) X(PFNGLGETERRORPROC, GetError) X(PFNGLGETINTEGERVPROC, GetIntegerv) \
   X(PFNGLVIEWPORTPROC, Viewport) X(PFNGLENABLEPROC, Enable) X(PFNGLDISABLEPROC, Disable)           \
-  X(PFNGLDEPTHFUNCPROC, DepthFunc) X(PFNGLDEPTHMASKPROC, DepthMask) X(PFNGLCOLORMASKPROC, ColorMask) \
+  X(PFNGLDEPTHFUNCPROC, DepthFunc) X(PFNGLDEPTHMASKPROC, DepthMask) X(PFNGLCOLORMASKPROC, ColorMask) X(PFNGLCOLORMASKIPROC, ColorMaski) \
   X(PFNGLBLENDFUNCSEPARATEPROC, BlendFuncSeparate) X(PFNGLCULLFACEPROC, CullFace)                  \
   X(PFNGLFRONTFACEPROC, FrontFace) X(PFNGLREADBUFFERPROC, ReadBuffer) X(PFNGLREADPIXELSPROC, ReadPixels) \
   X(PFNGLPIXELSTOREIPROC, PixelStorei) X(PFNGLDRAWBUFFERSPROC, DrawBuffers)                        \

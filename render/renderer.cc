@@ -143,10 +143,18 @@ void main() {
   gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
 }
 )";
+// Writes the cleared values into depth_m and instance too, so that it can run with the frame's
+// draw buffers bound (see Render: no draw-buffer changes within a frame).
 const char* kBackgroundFs = R"(#version 330 core
 uniform sampler2D u_bg;
 layout(location = 0) out vec4 o_color;
-void main() { o_color = vec4(texelFetch(u_bg, ivec2(gl_FragCoord.xy), 0).rgb, 1.0); }
+layout(location = 1) out float o_depth;
+layout(location = 2) out int o_instance;
+void main() {
+  o_color = vec4(texelFetch(u_bg, ivec2(gl_FragCoord.xy), 0).rgb, 1.0);
+  o_depth = 0.0;
+  o_instance = -1;
+}
 )";
 
 struct MainUniforms {
@@ -503,12 +511,14 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const Readbac
   gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
   gl.Viewport(0, 0, W, H);
   // Only the attachments that will be read are drawn: llvmpipe then compiles the other
-  // outputs away (a colour-only frame, as for videos, is cheaper).
+  // outputs away (a colour-only frame, as for videos, is cheaper). The draw buffers stay the
+  // same for the whole frame: in llvmpipe every framebuffer change ends the scene, so a
+  // change after the clear would run the clears as a pass of their own over the whole
+  // frame (at 1920x1080 that was a third of the frame time). What only colour may receive
+  // (background, transparent meshes) is masked with glColorMaski instead.
   const GLenum all_buffers[3] = {GL_COLOR_ATTACHMENT0, GLenum(read.depth ? GL_COLOR_ATTACHMENT1 : GL_NONE),
                                  GLenum(read.instance ? GL_COLOR_ATTACHMENT2 : GL_NONE)};
-  const GLenum clear_buffers[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
-  const GLenum color_only[3] = {GL_COLOR_ATTACHMENT0, GL_NONE, GL_NONE};
-  gl.DrawBuffers(3, clear_buffers);
+  gl.DrawBuffers(3, all_buffers);
   gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   gl.DepthMask(GL_TRUE);
   const GLfloat bg[4] = {float(scene.background_rgb[0]), float(scene.background_rgb[1]), float(scene.background_rgb[2]), 0.f};
@@ -519,7 +529,6 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const Readbac
   if (read.depth) gl.ClearBufferfv(GL_COLOR, 1, zero);
   if (read.instance) gl.ClearBufferiv(GL_COLOR, 2, none);
   gl.ClearBufferfv(GL_DEPTH, 0, &one);
-  gl.DrawBuffers(3, all_buffers);
 
   if (!scene.background_bgr.empty()) {
     cv::Mat img = scene.background_bgr;
@@ -532,7 +541,6 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const Readbac
     gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, W, H, 0, GL_BGR, GL_UNSIGNED_BYTE, img.data);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    gl.DrawBuffers(3, color_only);
     gl.Disable(GL_DEPTH_TEST);
     gl.Disable(GL_BLEND);
     gl.Disable(GL_CULL_FACE);
@@ -540,7 +548,6 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const Readbac
     gl.Uniform1i(bg_tex_loc, 0);
     gl.BindVertexArray(empty_vao.vao);
     gl.DrawArrays(GL_TRIANGLES, 0, 3);
-    gl.DrawBuffers(3, all_buffers);
   }
 
   frame_clip = ToFloat(clip);
@@ -623,7 +630,8 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const Readbac
   // of its own), and none of them writes depth_m or instance.
   if (!transparent.empty()) {
     std::sort(transparent.begin(), transparent.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-    gl.DrawBuffers(3, color_only);
+    gl.ColorMaski(1, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    gl.ColorMaski(2, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     for (const auto& [z, i] : transparent) {
       (void)z;
@@ -635,12 +643,12 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const Readbac
       if (m.two_sided) gl.Disable(GL_CULL_FACE);
       else gl.Enable(GL_CULL_FACE);
       const GLsizei count = static_cast<GLsizei>(3 * m.faces.rows());
-      gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+      gl.ColorMaski(0, GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
       gl.DepthMask(GL_TRUE);
       gl.DepthFunc(GL_LESS);
       gl.Disable(GL_BLEND);
       gl.DrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
-      gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+      gl.ColorMaski(0, GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
       gl.DepthMask(GL_FALSE);
       gl.DepthFunc(GL_LEQUAL);
       gl.Enable(GL_BLEND);
@@ -649,7 +657,7 @@ void Renderer::Impl::Render(const Scene& scene, const Camera& cam, const Readbac
     gl.Disable(GL_BLEND);
     gl.DepthMask(GL_TRUE);
     gl.DepthFunc(GL_LESS);
-    gl.DrawBuffers(3, all_buffers);
+    gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   }
   gl.BindVertexArray(0);
 

@@ -1,8 +1,10 @@
 // Frames per second of the renderer: one default body (~7.3k vertices, re-uploaded with fresh
 // normals every frame) on a checker ground, with and without the glTF box room, at 640x480
-// and 1920x1080, reading back colour only and colour + depth + instance ids.
+// and 1920x1080, reading back colour only and colour + depth + instance ids; then the renderer
+// against a bare GL loop (render/bare_loop.h) drawing the same mesh from the same cameras,
+// runs interleaved, with the ratio of their median frame rates.
 //
-//   build/bench/render_bench [--frames N] [--repeats R] [--backend auto|osmesa|egl]
+//   build/bench/render_bench [--frames N] [--repeats R] [--backend auto|osmesa|egl] [--ratio-only 1]
 // Skinning (BodyPoser) is done before timing and reported on its own line.
 #include <algorithm>
 #include <chrono>
@@ -12,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "render/bare_loop.h"
 #include "render/renderer.h"
 #include "src/body/default_body.h"
 #include "src/motion/procedural.h"
@@ -30,13 +33,15 @@ double ProcessCpuSeconds() {
 int main(int argc, char** argv) {
   int frames = 150, repeats = 3;
   std::string backend = "auto";
+  bool ratio_only = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--frames") frames = std::atoi(argv[i + 1]);
+    else if (a == "--ratio-only") ratio_only = std::atoi(argv[i + 1]) != 0;
     else if (a == "--repeats") repeats = std::atoi(argv[i + 1]);
     else if (a == "--backend") backend = argv[i + 1];
     else {
-      std::fprintf(stderr, "usage: render_bench [--frames N] [--repeats R] [--backend auto|osmesa|egl]\n");
+      std::fprintf(stderr, "usage: render_bench [--frames N] [--repeats R] [--backend auto|osmesa|egl] [--ratio-only 1]\n");
       return 2;
     }
   }
@@ -72,6 +77,7 @@ int main(int argc, char** argv) {
     int w, h;
   };
   for (const Size sz : {Size{640, 480}, Size{1920, 1080}}) {
+    if (ratio_only) break;
     const int n = sz.w > 1000 ? std::max(10, frames / 3) : frames;
     for (int with_room = 0; with_room < 2; ++with_room)
       for (int full = 0; full < 3; ++full) {
@@ -109,6 +115,50 @@ int main(int argc, char** argv) {
                     cpu_ms[cpu_ms.size() / 2], n, repeats);
         std::fflush(stdout);
       }
+  }
+
+  // The renderer against the bare loop: the body alone (no ground), colour read back, the
+  // same cameras; repeats alternate between the two so that both see the same load.
+  render::BareLoop bare(ro.backend);
+  for (const Size sz : {Size{640, 480}, Size{1920, 1080}}) {
+    const int n = sz.w > 1000 ? std::max(10, frames / 3) : frames;
+    render::Scene scene;
+    scene.meshes.resize(1);
+    scene.meshes[0].faces = model.faces;
+    scene.meshes[0].color_rgb = render::PersonColor(0);
+    scene.ground.pattern = render::GroundPattern::kNone;
+    render::FollowCameraOptions fo;
+    fo.distance_m = 3.0;
+    const Eigen::Matrix3d K = render::CenteredIntrinsics(render::FocalFromVerticalFov(55, sz.h), sz.w, sz.h);
+    const std::vector<render::Camera> cams = render::FollowCameraPath(pelvis, K, sz.w, sz.h, fo);
+    const render::ReadbackMask mask{true, false, false};
+    std::vector<double> ours, theirs;
+    render::FrameBuffers fb;
+    cv::Mat bare_bgr;
+    for (int t = 0; t < 5; ++t) {  // warm-up of both
+      scene.meshes[0].vertices_world = posed[0];
+      renderer.RenderFrameInto(scene, cams[0], &fb, mask);
+      bare.Draw(scene.meshes[0], cams[0], true, &bare_bgr);
+    }
+    for (int r = 0; r < std::max(3, repeats); ++r)
+      for (int which = 0; which < 2; ++which) {
+        const bool renderer_first = r % 2 == 0;
+        const bool use_renderer = (which == 0) == renderer_first;
+        const auto t0 = Clock::now();
+        for (int t = 0; t < n; ++t) {
+          const size_t k = static_cast<size_t>(t) % posed.size();
+          scene.meshes[0].vertices_world = posed[k];
+          if (use_renderer) renderer.RenderFrameInto(scene, cams[k], &fb, mask);
+          else bare.Draw(scene.meshes[0], cams[k], true, &bare_bgr);
+        }
+        (use_renderer ? ours : theirs).push_back(n / std::chrono::duration<double>(Clock::now() - t0).count());
+      }
+    std::sort(ours.begin(), ours.end());
+    std::sort(theirs.begin(), theirs.end());
+    const double a = ours[ours.size() / 2], b = theirs[theirs.size() / 2];
+    std::printf("%4dx%-4d body only, read bgr: renderer %6.1f fps, bare loop %6.1f fps: ratio %.2fx  (medians of %zu interleaved runs of %d frames)\n",
+                sz.w, sz.h, a, b, a / b, ours.size(), n);
+    std::fflush(stdout);
   }
   return 0;
 }
