@@ -170,8 +170,10 @@ struct LegendItem {
 struct LegendStyle {
   double scale;
   int thickness, text_h, line_h, pad;
-  explicit LegendStyle(int image_rows) {
+  // `shrink` < 1 makes everything smaller (to fit a narrow image).
+  explicit LegendStyle(int image_rows, double shrink = 1.0) {
     scale = TextScale(image_rows) * 0.85;
+    if (shrink < 1.0) scale = std::max(std::min(scale, kMinCaptionScale), scale * shrink);
     thickness = std::max(1, static_cast<int>(std::lround(scale * 1.5)));
     int baseline = 0;
     text_h = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline).height;
@@ -199,20 +201,41 @@ void DrawLegendItem(cv::Mat* image, const LegendStyle& st, int x, int y, int wid
               cv::Scalar(255, 255, 255), st.thickness, cv::LINE_AA);
 }
 
-// `rows` items per column; right_aligned puts the last column at the image's right edge.
-void DrawLegend(cv::Mat* image, const std::vector<LegendItem>& items, int rows, int x, int y, bool right_aligned) {
-  const LegendStyle st(image->rows);
+// Column widths of a legend with `rows` items per column.
+std::vector<int> LegendColumnWidths(const LegendStyle& st, const std::vector<LegendItem>& items, int rows) {
   std::vector<int> widths;
   for (size_t i = 0; i < items.size(); ++i) {
     const size_t c = i / static_cast<size_t>(rows);
     if (c >= widths.size()) widths.push_back(0);
     widths[c] = std::max(widths[c], st.ItemWidth(items[i]));
   }
-  if (right_aligned) {
+  return widths;
+}
+
+// The legend's style for an image of `cols` x `rows`: smaller when it would be wider than
+// `max_width` (never below the smallest readable size).
+LegendStyle FitLegend(const std::vector<LegendItem>& items, int per_column, int image_rows, int max_width) {
+  LegendStyle st(image_rows);
+  for (int round = 0; round < 3; ++round) {
     int total = 0;
-    for (int w : widths) total += w;
-    x = image->cols - total;
+    for (int w : LegendColumnWidths(st, items, per_column)) total += w;
+    if (total <= max_width || st.scale <= kMinCaptionScale) break;
+    st = LegendStyle(image_rows, st.scale / (TextScale(image_rows) * 0.85) * max_width / total);
   }
+  return st;
+}
+
+int LegendWidth(const LegendStyle& st, const std::vector<LegendItem>& items, int rows) {
+  int total = 0;
+  for (int w : LegendColumnWidths(st, items, rows)) total += w;
+  return total;
+}
+
+// `rows` items per column; right_aligned puts the last column at the image's right edge.
+void DrawLegend(cv::Mat* image, const LegendStyle& st, const std::vector<LegendItem>& items, int rows, int x, int y,
+                bool right_aligned) {
+  const std::vector<int> widths = LegendColumnWidths(st, items, rows);
+  if (right_aligned) x = std::max(0, image->cols - LegendWidth(st, items, rows));
   int cx = x;
   for (size_t c = 0; c < widths.size(); ++c) {
     for (int r = 0; r < rows; ++r) {
@@ -223,17 +246,36 @@ void DrawLegend(cv::Mat* image, const std::vector<LegendItem>& items, int rows, 
   }
 }
 
-int CaptionHeight(int image_rows) {
-  // Mirrors DrawCaption's band (render/video.cc) so that the legend starts below it.
-  const double scale = TextScale(image_rows);
-  const int thickness = std::max(1, static_cast<int>(std::lround(scale * 1.5)));
-  int baseline = 0;
-  const cv::Size ts = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
-  return ts.height + baseline + 2 * std::max(3, ts.height / 3);
+// The world view's labels: the caption at the top left, the two-row legend at the top right,
+// or below the caption when the two do not fit side by side. `band` is the top band they take,
+// kept free of the framed content.
+struct WorldLabels {
+  LegendStyle legend;
+  int legend_y = 0, band = 0;
+};
+WorldLabels LayoutWorldLabels(const std::string& caption, const std::vector<LegendItem>& items, int cols, int rows) {
+  const CaptionLayout cap = LayoutCaption(caption, cols, rows);
+  WorldLabels w{FitLegend(items, 2, rows, cols)};
+  const int legend_h = 2 * w.legend.line_h;
+  if (cap.width + LegendWidth(w.legend, items, 2) <= cols) {
+    w.band = std::max(cap.height, legend_h);
+  } else {
+    w.legend_y = cap.height;
+    w.band = cap.height + legend_h;
+  }
+  return w;
 }
 
-// The world view's top band (caption and a two-row legend), kept free of the framed content.
-int WorldBandHeight(int image_rows) { return std::max(CaptionHeight(image_rows), 2 * LegendStyle(image_rows).line_h); }
+std::vector<LegendItem> WorldLegendItems(const ResultViewOptions& o, bool has_gt, int num_people, bool has_gt_camera) {
+  std::vector<LegendItem> items;
+  if (has_gt) items.push_back({"ground truth", Bgr(o.gt_color_rgb)});
+  items.push_back({num_people > 1 ? "estimates" : "estimate", Bgr(PersonColor(0))});
+  items.push_back({"result camera", o.est_camera_bgr});
+  if (has_gt_camera) items.push_back({"ground-truth camera", o.gt_camera_bgr});
+  return items;
+}
+
+std::string WorldCaption(int t) { return "world  frame " + std::to_string(t); }
 
 void CheckMotion(const BodyMotion& m, int T, int B, const std::string& what) {
   if (m.trans.rows() != T || m.trans.cols() != 3) throw MakeError(what, ".trans is ", m.trans.rows(), " x ", m.trans.cols(), ", expected ", T, " x 3");
@@ -311,7 +353,12 @@ ResultViewRenderer::ResultViewRenderer(Renderer* renderer, const ResultViewData&
   for (const BodyMotion& m : data.estimate) add_person(m);
   for (const BodyMotion& m : data.ground_truth) add_person(m);
   // Framed into the image below the top band that the caption and the legend take.
-  const int band = options.labels ? std::min(options.world_height / 3, WorldBandHeight(options.world_height)) : 0;
+  const int band = options.labels ? std::min(options.world_height / 3,
+                                             LayoutWorldLabels(WorldCaption(std::max(0, T - 1)),
+                                                               WorldLegendItems(options, !data.ground_truth.empty(), P, !gt_centres_.empty()),
+                                                               options.world_width, options.world_height)
+                                                 .band)
+                                  : 0;
   world_camera_ = FramingCamera(pts, options.world_width, options.world_height - band, options.world_fov_deg,
                                 options.world_azimuth_deg, options.world_elevation_deg, options.world_margin);
   world_camera_.height = options.world_height;
@@ -383,10 +430,11 @@ cv::Mat ResultViewRenderer::OverlayPanel(int t, const cv::Mat& frame_bgr) {
   }
   cv::Mat out = overlay_fb_.bgr.clone();
   if (options_.labels) {
-    DrawCaption(&out, "frame " + std::to_string(t) + " / " + std::to_string(num_frames()) + "  result camera");
+    const int caption_h = DrawCaption(&out, "frame " + std::to_string(t) + " / " + std::to_string(num_frames()) + "  result camera");
     std::vector<LegendItem> items;
     for (int p = 0; p < P; ++p) items.push_back({"person " + std::to_string(p) + ": " + state[p], Bgr(PersonColor(p))});
-    DrawLegend(&out, items, std::max(1, P), 0, CaptionHeight(out.rows), false);
+    const int per_column = std::max(1, P);
+    DrawLegend(&out, FitLegend(items, per_column, out.rows, out.cols), items, per_column, 0, caption_h, false);
   }
   return out;
 }
@@ -429,13 +477,10 @@ cv::Mat ResultViewRenderer::WorldPanel(int t) {
   draw_path(est_centres_, data_.est_cam_from_world, options_.est_camera_bgr);
 
   if (options_.labels) {
-    DrawCaption(&out, "world  frame " + std::to_string(t));
-    std::vector<LegendItem> items;
-    if (G) items.push_back({"ground truth", Bgr(options_.gt_color_rgb)});
-    items.push_back({P > 1 ? "estimates" : "estimate", Bgr(PersonColor(0))});
-    items.push_back({"result camera", options_.est_camera_bgr});
-    if (!gt_centres_.empty()) items.push_back({"ground-truth camera", options_.gt_camera_bgr});
-    DrawLegend(&out, items, 2, 0, 0, true);
+    const std::vector<LegendItem> items = WorldLegendItems(options_, G > 0, P, !gt_centres_.empty());
+    const WorldLabels layout = LayoutWorldLabels(WorldCaption(num_frames() - 1), items, out.cols, out.rows);
+    DrawCaption(&out, WorldCaption(t));
+    DrawLegend(&out, layout.legend, items, 2, 0, layout.legend_y, true);
   }
   return out;
 }

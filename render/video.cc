@@ -120,18 +120,72 @@ void WritePng(const std::string& path, const cv::Mat& image) {
   AtomicWriteFile(path, bytes.data(), bytes.size());
 }
 
-void DrawCaption(cv::Mat* image, const std::string& text) {
-  if (text.empty() || image->empty()) return;
-  const double scale = std::max(0.4, image->rows / 720.0 * 0.8);
-  const int thickness = std::max(1, static_cast<int>(std::lround(scale * 1.5)));
+CaptionLayout LayoutCaption(const std::string& text, int image_cols, int image_rows) {
+  CaptionLayout L;
+  if (text.empty() || image_cols <= 0 || image_rows <= 0) return L;
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  auto thickness_for = [](double scale) { return std::max(1, static_cast<int>(std::lround(scale * 1.5))); };
+  auto text_w = [&](const std::string& t, double scale) {
+    int baseline = 0;
+    return cv::getTextSize(t, font, scale, thickness_for(scale), &baseline).width;
+  };
+  const double wanted = std::max(0.4, image_rows / 720.0 * 0.8);
+  L.scale = wanted;
+  L.lines = {text};
+  // The pad depends on the scale; two rounds settle it.
+  for (int round = 0; round < 2; ++round) {
+    int baseline = 0;
+    const int h = cv::getTextSize("Ag", font, L.scale, thickness_for(L.scale), &baseline).height;
+    const int room = image_cols - 2 * std::max(3, h / 3);
+    const int w = text_w(text, L.scale);
+    if (w > room) L.scale = std::max(kMinCaptionScale, std::min(wanted, L.scale * room / std::max(1, w)));
+  }
+  L.thickness = thickness_for(L.scale);
   int baseline = 0;
-  const cv::Size ts = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
-  const int pad = std::max(3, ts.height / 3);
-  const cv::Rect band(0, 0, std::min(image->cols, ts.width + 2 * pad), std::min(image->rows, ts.height + baseline + 2 * pad));
-  cv::Mat roi = (*image)(band);
+  const int text_h = cv::getTextSize("Ag", font, L.scale, L.thickness, &baseline).height;
+  L.pad = std::max(3, text_h / 3);
+  L.line_h = text_h + baseline + L.pad / 2;
+  const int room = image_cols - 2 * L.pad;
+  if (text_w(text, L.scale) > room) {
+    // Greedy line breaks at spaces (runs of spaces separate words).
+    L.lines.clear();
+    std::vector<std::string> words;
+    for (size_t p = 0; p < text.size();) {
+      const size_t q = text.find(' ', p);
+      if (q != p) words.push_back(text.substr(p, q == std::string::npos ? std::string::npos : q - p));
+      if (q == std::string::npos) break;
+      p = q + 1;
+    }
+    std::string line;
+    for (const std::string& w : words) {
+      const std::string joined = line.empty() ? w : line + " " + w;
+      if (!line.empty() && text_w(joined, L.scale) > room) {
+        L.lines.push_back(line);
+        line = w;
+      } else {
+        line = joined;
+      }
+    }
+    if (!line.empty()) L.lines.push_back(line);
+  }
+  int widest = 0;
+  for (const std::string& l : L.lines) widest = std::max(widest, text_w(l, L.scale));
+  L.width = std::min(image_cols, widest + 2 * L.pad);
+  L.height = std::min(image_rows, static_cast<int>(L.lines.size()) * L.line_h - L.pad / 2 + 2 * L.pad);
+  return L;
+}
+
+int DrawCaption(cv::Mat* image, const std::string& text) {
+  if (text.empty() || image->empty()) return 0;
+  const CaptionLayout L = LayoutCaption(text, image->cols, image->rows);
+  cv::Mat roi = (*image)(cv::Rect(0, 0, L.width, L.height));
   roi.convertTo(roi, -1, 0.35, 0);  // darken rather than cover what is underneath
-  cv::putText(*image, text, cv::Point(pad, pad + ts.height), cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(255, 255, 255),
-              thickness, cv::LINE_AA);
+  int baseline = 0;
+  const int text_h = cv::getTextSize("Ag", cv::FONT_HERSHEY_SIMPLEX, L.scale, L.thickness, &baseline).height;
+  for (size_t i = 0; i < L.lines.size(); ++i)
+    cv::putText(*image, L.lines[i], cv::Point(L.pad, L.pad + text_h + static_cast<int>(i) * L.line_h), cv::FONT_HERSHEY_SIMPLEX,
+                L.scale, cv::Scalar(255, 255, 255), L.thickness, cv::LINE_AA);
+  return L.height;
 }
 
 namespace {

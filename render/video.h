@@ -55,8 +55,23 @@ class PngSequenceWriter {
 // Writes one image as PNG (atomically); throws naming the file on failure.
 void WritePng(const std::string& path, const cv::Mat& image);
 
-// Draws `text` in a dark band at the top-left of `image` (BGR).
-void DrawCaption(cv::Mat* image, const std::string& text);
+// How a caption fits an image: the text at the size the image's height asks for, shrunk to
+// the image's width when it is too wide, and broken at spaces into more lines when even the
+// smallest readable size (kMinCaptionScale) is too wide. Every line fits `image_cols` unless
+// a single word is wider than the image.
+constexpr double kMinCaptionScale = 0.35;  // Hershey simplex: about 8 px capitals
+struct CaptionLayout {
+  std::vector<std::string> lines;
+  double scale = 0;
+  int thickness = 1;
+  int pad = 0;     // margin around the text, pixels
+  int line_h = 0;  // baseline to baseline, pixels
+  int width = 0, height = 0;  // the dark band
+};
+CaptionLayout LayoutCaption(const std::string& text, int image_cols, int image_rows);
+// Draws `text` in a dark band at the top-left of `image` (BGR), laid out by LayoutCaption.
+// Returns the band's height (0 for empty text).
+int DrawCaption(cv::Mat* image, const std::string& text);
 // Panels scaled to the first one's height and put in a row, each with its caption (empty
 // captions are skipped; `captions` may be shorter than `panels`).
 cv::Mat SideBySide(const std::vector<cv::Mat>& panels, const std::vector<std::string>& captions = {});

@@ -241,6 +241,39 @@ TEST(ResultView, WorldViewFramesAllPeopleAndBothCameraPaths) {
   EXPECT_EQ(both.cols, 120 + 213);
 }
 
+// Near-white (text) pixels of `image` in the columns [x0, x1).
+int WhitePixels(const cv::Mat& image, int x0, int x1) {
+  int n = 0;
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = std::max(0, x0); x < std::min(image.cols, x1); ++x) {
+      const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
+      n += p[0] > 250 && p[1] > 250 && p[2] > 250;  // the world background is 245 at most
+    }
+  return n;
+}
+
+TEST(ResultView, LabelsFitEveryCropWidth) {
+  // The camera view is as wide as the benchmark's crop: its header and legend must end inside
+  // it, not run on under the world view beside it.
+  for (int w : {120, 200, 300, 640}) {
+    OneView v = OnePersonView(300, w, 600);
+    v.data.visible[0][149] = false;
+    v.data.infilled[0][149] = false;  // "not estimated": the longest legend entry
+    ResultViewOptions o;
+    o.world_width = 320;
+    o.world_height = 240;
+    ResultViewRenderer view(&TestRenderer(), v.data, o);
+    const cv::Mat overlay = view.OverlayPanel(149, cv::Mat());
+    ASSERT_EQ(overlay.cols, w);
+    EXPECT_GT(WhitePixels(overlay, 0, w), 30) << "no header at width " << w;
+    EXPECT_EQ(WhitePixels(overlay, w - 2, w), 0) << "header cut at the right edge at width " << w;
+    const cv::Mat world = view.WorldPanel(149);
+    EXPECT_GT(WhitePixels(world, 0, world.cols), 30);
+    EXPECT_EQ(WhitePixels(world, world.cols - 1, world.cols), 0) << "world legend cut at the right edge";
+    EXPECT_EQ(WhitePixels(world, 0, 1), 0) << "world labels cut at the left edge";
+  }
+}
+
 TEST(ResultView, SegmentsBehindTheCameraAreClipped) {
   Camera cam;
   cam.K = CenteredIntrinsics(100.0, 101, 101);

@@ -110,5 +110,55 @@ TEST(Video, LayoutsAndCaptions) {
   EXPECT_THROW(Grid({a}, 0), Error);
 }
 
+// Columns of `image` holding near-white (text) pixels in rows [0, rows).
+std::pair<int, int> TextColumns(const cv::Mat& image, int rows) {
+  int lo = image.cols, hi = -1;
+  for (int y = 0; y < std::min(rows, image.rows); ++y)
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
+      if (p[0] > 200 && p[1] > 200 && p[2] > 200) lo = std::min(lo, x), hi = std::max(hi, x);
+    }
+  return {lo, hi};
+}
+
+TEST(Video, CaptionsFitEveryWidth) {
+  const std::string text = "frame 149 / 300  result camera";
+  for (int rows : {240, 480, 600, 1080})
+    for (int cols = 60; cols <= 1920; cols += 20) {
+      const CaptionLayout L = LayoutCaption(text, cols, rows);
+      ASSERT_FALSE(L.lines.empty());
+      EXPECT_GE(L.scale, kMinCaptionScale);
+      std::string joined;
+      for (const std::string& l : L.lines) {
+        int baseline = 0;
+        const int w = cv::getTextSize(l, cv::FONT_HERSHEY_SIMPLEX, L.scale, L.thickness, &baseline).width;
+        const bool one_word = l.find(' ') == std::string::npos;
+        if (!one_word) EXPECT_LE(w + 2 * L.pad, cols) << "'" << l << "' at " << cols << "x" << rows;
+        joined += (joined.empty() ? "" : " ") + l;
+      }
+      EXPECT_EQ(joined, L.lines.size() == 1 ? text : "frame 149 / 300 result camera") << cols << "x" << rows;
+      EXPECT_LE(L.width, cols);
+      if (cols >= 600) EXPECT_EQ(L.lines.size(), 1u) << cols;  // wide images: one line at full size
+    }
+  // Drawn: nothing white at the right edge of a narrow image (the text is not cut there), and
+  // the band grows with the lines.
+  for (int cols : {120, 200, 300}) {
+    cv::Mat img(600, cols, CV_8UC3, cv::Scalar(128, 128, 128));
+    const int band = DrawCaption(&img, text);
+    const CaptionLayout L = LayoutCaption(text, cols, 600);
+    EXPECT_EQ(band, L.height);
+    const auto [lo, hi] = TextColumns(img, band);
+    EXPECT_GE(lo, 0) << "no text drawn at width " << cols;
+    EXPECT_LT(hi, cols - 2) << "text reaches the right edge at width " << cols;
+    EXPECT_EQ(TextColumns(img, img.rows).second, hi) << "text below the band";
+    EXPECT_EQ(img.at<cv::Vec3b>(band + 1, cols / 2), cv::Vec3b(128, 128, 128));
+  }
+  // A wide image keeps the old single band.
+  cv::Mat wide(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
+  EXPECT_EQ(DrawCaption(&wide, text), LayoutCaption(text, 640, 480).height);
+  EXPECT_EQ(LayoutCaption(text, 640, 480).lines.size(), 1u);
+  EXPECT_EQ(DrawCaption(&wide, ""), 0);
+}
+
 }  // namespace
 }  // namespace glamr::render
