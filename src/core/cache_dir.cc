@@ -22,7 +22,7 @@ std::string UserCacheDir() {
 }
 
 std::string Fnv1aHex(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;
+  uint64_t h = 14695981039346656037ull;  // the FNV-1a 64 offset basis
   for (unsigned char c : text) {
     h ^= c;
     h *= 1099511628211ull;
