@@ -93,8 +93,9 @@ TEST(CliLauncher, EveryHelpWorksThroughTheLauncher) {
 
 TEST(CliLauncher, ErrorsAreTheFullBinarys) {
   std::string out;
+  // CLI11's answer, as before the split: the helper parses the command line unchanged.
   EXPECT_NE(test::RunCommand(test::GlamrBinary() + " nosuchcommand", &out), 0);
-  EXPECT_NE(out.find("nosuchcommand"), std::string::npos) << out;
+  EXPECT_NE(out.find("A subcommand is required"), std::string::npos) << out;
   EXPECT_NE(test::RunCommand(test::GlamrBinary(), &out), 0);
   EXPECT_NE(out.find("subcommand"), std::string::npos) << out;
 }
