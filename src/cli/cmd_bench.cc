@@ -11,6 +11,7 @@
 #include "eval/compare.h"
 #include "eval/html_report.h"
 #include "src/cli/options.h"
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"

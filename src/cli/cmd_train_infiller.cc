@@ -5,6 +5,7 @@
 
 #include "src/cli/cli_groups.h"
 #include "src/cli/options.h"
+#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/train_data.h"
 #include "src/core/error.h"
