@@ -272,12 +272,13 @@ SynthSpec ParseSynthSpec(const std::string& text, const std::string& where, cons
     Positive(n, "correlation_frames", e.correlation_frames, c, p, true);
   }
   if (const YAML::Node n = root["output"]) {
-    CheckYamlKeys(n, {"image_format", "jpeg_quality", "video", "frames"}, where, "output");
+    CheckYamlKeys(n, {"image_format", "jpeg_quality", "video", "frames", "masks"}, where, "output");
     Get(n, "image_format", &s.output.image_format, c, "output");
     OneOf(n, "image_format", s.output.image_format, {"jpg", "png"}, c, "output");
     Get(n, "jpeg_quality", &s.output.jpeg_quality, c, "output");
     Get(n, "video", &s.output.video, c, "output");
     Get(n, "frames", &s.output.frames, c, "output");
+    Get(n, "masks", &s.output.masks, c, "output");
   }
   if (!s.crop.enabled) {
     s.crop.width = s.camera.width;

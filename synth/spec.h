@@ -110,6 +110,7 @@ struct OutputSpec {
   int jpeg_quality = 90;
   bool video = true;
   bool frames = true;
+  bool masks = false;  // masks/NNNNNN.png: per-pixel instance ids (docs/dataset-format.md)
 };
 
 struct SynthSpec {

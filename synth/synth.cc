@@ -264,6 +264,15 @@ Eigen::Vector2d Project(const Eigen::Matrix3d& K, const Mat34& cw, const Eigen::
 
 }  // namespace
 
+void InstanceMask(const void* instance_mat, int max_value, void* mask_mat) {
+  const cv::Mat& ids = *static_cast<const cv::Mat*>(instance_mat);
+  if (ids.type() != CV_32S) throw Error("InstanceMask: the instance buffer is not CV_32S");
+  // Renderer ids: person p -> p, occluder k -> kOccluderIdBase + k, nothing -> kNoInstance (-1).
+  static_assert(kMaskOccluderBase == kOccluderIdBase + 1 && render::kNoInstance == -1, "mask values are renderer ids + 1");
+  cv::Mat plus_one = ids + 1;
+  plus_one.convertTo(*static_cast<cv::Mat*>(mask_mat), max_value < 256 ? CV_8U : CV_16U);
+}
+
 Sequence SimulateSequence(const SynthSpec& spec, int index, uint64_t seed, const FrameSink& sink) {
   const int P = static_cast<int>(spec.people.size()), T = spec.frames;
   Sequence s;
@@ -555,9 +564,15 @@ Sequence SimulateSequence(const SynthSpec& spec, int index, uint64_t seed, const
       cam.height = crop.height;
       render::ReadbackMask read;
       read.depth = false;
-      read.instance = false;
+      read.instance = spec.output.masks;
       const render::FrameBuffers fb = renderer->RenderFrame(scene, cam, read);
-      sink(t, &fb.bgr);
+      if (spec.output.masks) {
+        cv::Mat mask;
+        InstanceMask(&fb.instance, std::max(P, kMaskOccluderBase + static_cast<int>(occluders.size()) - 1), &mask);
+        sink(t, &fb.bgr, &mask);
+      } else {
+        sink(t, &fb.bgr, nullptr);
+      }
     }
   }
 
@@ -732,6 +747,7 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
     const fs::path tmp = fs::path(opt.out_dir) / (SeqName(i) + ".partial-" + std::to_string(::getpid()));
     fs::remove_all(tmp);
     fs::create_directories(tmp / "frames");
+    if (spec.output.masks) fs::create_directories(tmp / "masks");
     const uint64_t seed = DeriveSeed(base_seed, "sequence", static_cast<uint64_t>(i));
     std::unique_ptr<render::Mp4Writer> video;
     if (spec.output.video) video = std::make_unique<render::Mp4Writer>((tmp / "video.mp4").string(), spec.fps);
@@ -739,8 +755,8 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
     const std::vector<int> params = ext == "jpg" ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, spec.output.jpeg_quality}
                                                  : std::vector<int>{cv::IMWRITE_PNG_COMPRESSION, 1};
     FrameSink sink = nullptr;
-    if (spec.output.frames || spec.output.video) {
-      sink = [&](int t, const void* m) {
+    if (spec.output.frames || spec.output.video || spec.output.masks) {
+      sink = [&](int t, const void* m, const void* mask) {
         const cv::Mat& bgr = *static_cast<const cv::Mat*>(m);
         if (spec.output.frames) {
           std::vector<uchar> buf;
@@ -748,6 +764,13 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
           char name[32];
           std::snprintf(name, sizeof(name), "%06d.%s", t, ext.c_str());
           AtomicWriteFile((tmp / "frames" / name).string(), buf.data(), buf.size());
+        }
+        if (mask) {
+          std::vector<uchar> buf;
+          if (!cv::imencode(".png", *static_cast<const cv::Mat*>(mask), buf)) throw MakeError("cannot encode mask ", t, " as png");
+          char name[32];
+          std::snprintf(name, sizeof(name), "%06d.png", t);
+          AtomicWriteFile((tmp / "masks" / name).string(), buf.data(), buf.size());
         }
         if (video) video->Write(bgr);
         progress.Advance();
@@ -779,6 +802,13 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
       people.push_back({{"motion", seq.motion[p].name}, {"source", seq.motion_sources[p]}, {"licence", seq.motion_licences[p]},
                         {"skeleton", seq.motion[p].skeleton}, {"body", spec.people[p].body}});
     meta["people"] = people;
+    if (spec.output.masks) {
+      nlohmann::json ids = nlohmann::json::object();
+      for (int p = 0; p < seq.num_people; ++p) ids[std::to_string(1 + p)] = "person " + std::to_string(p);
+      for (size_t k = 0; k < spec.occluders.size(); ++k)
+        ids[std::to_string(kMaskOccluderBase + static_cast<int>(k))] = "occluder " + std::to_string(k) + " (" + spec.occluders[k].type + ")";
+      meta["masks"] = {{"folder", "masks"}, {"background", 0}, {"ids", ids}};
+    }
     WriteJsonFile((tmp / "meta.json").string(), meta);
     AtomicWriteFile((tmp / "COMPLETE").string(), std::string("ok\n"));
     fs::remove_all(final_dir);  // a stale incomplete folder from an interrupted run

@@ -56,8 +56,18 @@ struct Sequence {
 };
 
 // Receives each rendered crop frame (BGR, CV_8UC3 passed as an opaque pointer to keep OpenCV
-// out of this header: a const cv::Mat*).
-using FrameSink = std::function<void(int frame, const void* bgr_mat)>;
+// out of this header: a const cv::Mat*) and, when the spec asks for masks, its instance mask
+// (a const cv::Mat*, InstanceMask's encoding; null otherwise).
+using FrameSink = std::function<void(int frame, const void* bgr_mat, const void* mask_mat)>;
+
+// Mask values (docs/dataset-format.md): 0 where no person or occluder is seen (background,
+// ground, glTF backdrop), 1 + p for person p, kMaskOccluderBase + k for occluder k.
+inline constexpr int kMaskOccluderBase = 101;
+
+// The instance mask of a rendered frame: the renderer's CV_32S instance ids mapped to the
+// mask values above, as CV_8U when `max_value` < 256, CV_16U otherwise. `instance_mat` and
+// the returned matrix are passed as cv::Mat* (OpenCV stays out of this header).
+void InstanceMask(const void* instance_mat, int max_value, void* mask_mat);
 
 // Generates sequence `index` of the spec with seed `seed`; renders frames only when `sink`
 // is set.
