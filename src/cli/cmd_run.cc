@@ -27,6 +27,8 @@ void RegisterRunCommands(CLI::App& app) {
   run->add_flag("--verbose", a->o.verbose, "Print Ceres' iterations");
   run->add_flag("--no-trajpred", a->o.no_trajpred,
                 "Ablation 'GLAMR w/o trajectory predictor': static level camera, trajectories from the estimates, no E_reg");
+  run->add_flag("--no-ego", a->o.no_ego,
+                "Ablation 'GLAMR w/o opt. ego trajectory': Stage IV holds the world root trajectory to Stage III's, not the egocentric one");
   run->add_option("--oracle-trajectory", a->o.oracle_trajectory,
                   "Diagnostic: a glamr synth gt.npz whose true trajectories replace Stage III's (an upper bound)")
       ->check(CLI::ExistingFile);

@@ -185,6 +185,19 @@ struct RotSmoothCost {
   }
 };
 
+// E_reg without the egocentric representation (GlobalOptOptions::world_trajectory_reg):
+// r = (w_p (p_t - p_pred), w_q Log(q_t * conj(q_pred))), the world root pose against a target.
+struct WorldTrajCost {
+  double p_pred[3], q_pred[4], w_pos, w_orient;
+  template <class T> bool operator()(const T* q, const T* p, T* r) const {
+    const T qp[4] = {T(q_pred[0]), T(q_pred[1]), T(q_pred[2]), T(q_pred[3])};
+    for (int k = 0; k < 3; ++k) r[k] = T(w_pos) * (p[k] - T(p_pred[k]));
+    RelativeAngleAxis(q, qp, r + 3);
+    for (int k = 3; k < 6; ++k) r[k] *= T(w_orient);
+    return true;
+  }
+};
+
 // E_cam smoothness: rotation w_r Log(R_t R_{t-1}^T) and centre w_c (C_t - C_{t-1}), C = -R^T t.
 struct CamSmoothCost {
   double w_rot, w_centre;
@@ -623,7 +636,19 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   ew.z = std::sqrt(W.reg_z / NT);
   ew.eta = std::sqrt(W.reg_eta / NT);
   ew.dphi = std::sqrt(W.reg_dphi / NT) * fs;
-  const bool use_reg = W.reg_dxy > 0 || W.reg_z > 0 || W.reg_eta > 0 || W.reg_dphi > 0;
+  const bool use_reg = !options.world_trajectory_reg && (W.reg_dxy > 0 || W.reg_z > 0 || W.reg_eta > 0 || W.reg_dphi > 0);
+  for (int i = 0; i < P && options.world_trajectory_reg && (W.reg_world_pos > 0 || W.reg_world_orient > 0); ++i) {
+    for (int t = 0; t < T; ++t) {
+      WorldTrajCost c;
+      const Quat q = rot::AxisAngleToQuat<double>(input.people[i].init_orient_world.row(t).transpose());
+      for (int k = 0; k < 3; ++k) c.p_pred[k] = input.people[i].init_root_world(t, k);
+      for (int k = 0; k < 4; ++k) c.q_pred[k] = q(k);
+      c.w_pos = std::sqrt(W.reg_world_pos / NT);
+      c.w_orient = std::sqrt(W.reg_world_orient / NT);
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<WorldTrajCost, 6, 4, 3>(new WorldTrajCost(c)), nullptr,
+                               &q_root[i][4 * t], &p_root[i][3 * t]);
+    }
+  }
   for (int i = 0; i < P; ++i) {
     const Eigen::MatrixXd& ego = input.people[i].ego_pred;
     for (int t = 0; t < T && use_reg; ++t) {

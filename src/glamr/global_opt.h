@@ -54,6 +54,10 @@ struct GlobalOptWeights {
   double pen = 0.0;              // inter-person penetration (off by default, as in the implementation)
   double pen_radius_m = 0.12;    // sphere proxy radius around each joint
   bool scale_by_fps = true;      // multiply per-frame differences by fps
+  // E_reg of the ablation "w/o Opt Ego Trajectory" (GlobalOptOptions::world_trajectory_reg;
+  // ours, the paper gives no values): world pelvis position per m^2, root orientation per rad^2.
+  double reg_world_pos = 1e2;
+  double reg_world_orient = 5e3;
 };
 
 struct GlobalOptOptions {
@@ -70,6 +74,11 @@ struct GlobalOptOptions {
   // optimize_cameras.
   bool cameras_relative_to_anchor = true;
   bool verbose = false;          // print Ceres' per-iteration log
+  // The ablation "Ours w/o Opt Ego Trajectory" (paper Table 5): E_reg holds the 6-DoF world root
+  // trajectory (position and orientation of every frame) to the initial one, i.e. Stage III's
+  // trajectory placed in the world, instead of the egocentric psi to ego_pred; weights
+  // reg_world_pos and reg_world_orient replace reg_dxy, reg_z, reg_eta, reg_dphi.
+  bool world_trajectory_reg = false;
 };
 
 // One person's data for Stage IV, all with the same T rows (frames).
