@@ -62,7 +62,8 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
   const int max_gap = std::min(o.max_gap, window - 2 * o.margin);
 
   InfillerEvalResult res;
-  std::vector<Accumulator> acc(4);
+  const int M = 4 + static_cast<int>(o.extra_methods.size());
+  std::vector<Accumulator> acc(M);
   std::vector<Eigen::VectorXd> gt_features;
   for (size_t c = 0; c < clips.size(); ++c) {
     const MotionClip& clip = clips[c];
@@ -92,14 +93,19 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
         const PointSeq gt = BodyJoints(poser, gt_pose);
         std::vector<PointSeq> sample_joints;
         for (const Eigen::MatrixXd& s : samples.samples) sample_joints.push_back(BodyJoints(poser, s));
-        const std::vector<PointSeq> preds = {sample_joints[0], BodyJoints(poser, mean.samples[0]),
-                                             BodyJoints(poser, SlerpInfill(gt_pose, vis)),
-                                             BodyJoints(poser, LastPoseInfill(gt_pose, vis))};
+        std::vector<PointSeq> preds = {sample_joints[0], BodyJoints(poser, mean.samples[0]),
+                                       BodyJoints(poser, SlerpInfill(gt_pose, vis)),
+                                       BodyJoints(poser, LastPoseInfill(gt_pose, vis))};
+        if (!o.extra_methods.empty()) {
+          Eigen::MatrixXd hidden = gt_pose;  // the extra methods never see the occluded truth
+          for (int t = start; t < start + gap; ++t) hidden.row(t).setZero();
+          for (const auto& extra : o.extra_methods) preds.push_back(BodyJoints(poser, extra.second(hidden, vis)));
+        }
         // Accel: frames whose second difference touches the gap (the gap plus one frame each
         // side). FID: the infilled frames only; with the visible frames beside the gap the jump
         // with which a held pose rejoins the truth would count as motion (docs/metrics.md).
         const int f0 = start - 1, f1 = start + gap + 1;
-        for (int m = 0; m < 4; ++m) {
+        for (int m = 0; m < M; ++m) {
           const bool best_of = m == 0;
           const PaMpjpeResult pa = PaMpjpe(preds[m], gt, vis, best_of ? sample_joints : std::vector<PointSeq>{});
           acc[m].pa_sum += pa.invisible * pa.num_invisible;
@@ -128,8 +134,9 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
   if (res.windows == 0)
     throw MakeError("eval infiller: no clip has ", window, " frames (", clips.size(), " clips given)");
   const Eigen::MatrixXd gtf = StackFeatures(gt_features);
-  const std::vector<std::string> names = InfillerEvalMethods(o.num_samples);
-  for (int m = 0; m < 4; ++m) {
+  std::vector<std::string> names = InfillerEvalMethods(o.num_samples);
+  for (const auto& extra : o.extra_methods) names.push_back(extra.first);
+  for (int m = 0; m < M; ++m) {
     InfillerMethodScore s;
     s.method = names[m];
     s.pa_mpjpe_mm = acc[m].pa_sum / std::max(1, acc[m].pa_n);
@@ -198,13 +205,14 @@ void WriteGapSweepPlot(const std::vector<std::pair<int, InfillerEvalResult>>& sw
     cv::line(img, {X(gap), Hpx - bottom}, {X(gap), Hpx - bottom + 5}, cv::Scalar(0, 0, 0));
     cv::putText(img, std::to_string(gap), {X(gap) - 10, Hpx - bottom + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
   }
-  const cv::Scalar colors[4] = {cv::Scalar(200, 80, 0), cv::Scalar(230, 170, 60), cv::Scalar(0, 0, 220), cv::Scalar(0, 140, 0)};
+  const cv::Scalar colors[5] = {cv::Scalar(200, 80, 0), cv::Scalar(230, 170, 60), cv::Scalar(0, 0, 220), cv::Scalar(0, 140, 0),
+                                cv::Scalar(160, 0, 160)};
   const size_t nm = sweep.front().second.methods.size();
   for (size_t m = 0; m < nm; ++m) {
     std::vector<cv::Point> pts;
     for (const auto& [gap, r] : sweep)
       if (m < r.methods.size() && std::isfinite(r.methods[m].pa_mpjpe_mm)) pts.emplace_back(X(gap), Y(r.methods[m].pa_mpjpe_mm));
-    const cv::Scalar col = colors[m % 4];
+    const cv::Scalar col = colors[m % 5];
     if (pts.size() >= 2) cv::polylines(img, pts, false, col, 2, cv::LINE_AA);
     for (const cv::Point& p : pts) cv::circle(img, p, 4, col, -1, cv::LINE_AA);
     const int ly = top + 20 + 22 * static_cast<int>(m);

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +34,11 @@ struct InfillerEvalOptions {
   // protocol's one occlusion a window; more lowers the variance of a small test split).
   int occlusions_per_window = 1;
   double fps = 30.0;
+  // More methods scored after the four (e.g. ConvAE): a name and a function from the window's
+  // body pose (T x 69; rows of occluded frames hold the truth and must not be read) and its
+  // visibility to the infilled pose.
+  using InfillFn = std::function<Eigen::MatrixXd(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible)>;
+  std::vector<std::pair<std::string, InfillFn>> extra_methods;
   // The fixed real-motion reference that normalises FID (body space); null: FID is n/a.
   std::shared_ptr<const FidReference> fid_reference;
   FidOptions fid;
@@ -49,7 +55,7 @@ struct InfillerMethodScore {
 };
 
 struct InfillerEvalResult {
-  std::vector<InfillerMethodScore> methods;  // GLAMR best-of-N, GLAMR prior mean, slerp, last pose
+  std::vector<InfillerMethodScore> methods;  // GLAMR best-of-N, GLAMR prior mean, slerp, last pose, extra_methods
   int windows = 0;  // window-occlusion pairs scored
   int infilled_frames = 0;
   int clips_used = 0;

@@ -10,6 +10,7 @@
 #include "src/cli/steps.h"
 #include "src/core/error.h"
 #include "src/motion/library.h"
+#include "src/nn/convae.h"
 #include "src/nn/nn_common.h"
 
 namespace glamr::cli {
@@ -18,6 +19,7 @@ namespace {
 struct EvalInfillerArgs {
   std::string motions, split = "test", model = "models/infiller.pt", out = "eval_out/infiller";
   std::string fid_reference = "models/fid_reference.npz";
+  std::string convae = "models/convae.pt";
   bool sweep = false;
   int threads = 1;
   eval::InfillerEvalOptions o;
@@ -39,6 +41,13 @@ int Run(EvalInfillerArgs& a) {
   if (a.threads > 0) nn::SetNumThreads(a.threads);
   a.o.fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr eval infiller");
   const nn::Infiller inf = nn::Infiller::Load(a.model);
+  std::shared_ptr<const nn::ConvAe> convae;
+  if (a.convae != "none") {
+    convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveModelFile(a.convae, "--convae", "glamr eval infiller")));
+    a.o.extra_methods.emplace_back("ConvAE (Kaufmann et al. 2020)", [convae](const Eigen::MatrixXd& pose, const std::vector<bool>& vis) {
+      return nn::InfillConvAe(*convae, pose, vis);
+    });
+  }
   const std::vector<MotionClip> clips = LoadLibrarySplit(a.motions, a.split);
   std::vector<std::pair<std::string, eval::InfillerEvalResult>> rows;
   if (!a.sweep) {
@@ -96,6 +105,8 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
   c->add_option("--threads", a->threads, "Torch threads")->capture_default_str();
   c->add_option("--fid-reference", a->fid_reference,
                 "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
+      ->capture_default_str();
+  c->add_option("--convae", a->convae, "ConvAE weights scored beside the infiller (`glamr train convae`), or none")
       ->capture_default_str();
   c->add_flag("--sweep", a->sweep, "Repeat for gap lengths 5, 15, 30, 60, 120, 200, 300 and plot");
   c->callback([a]() { Run(*a); });

@@ -14,6 +14,7 @@
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/motion/mirror.h"
+#include "src/nn/infiller_batches.h"
 #include "src/nn/infiller_net.h"
 #include "src/nn/nn_common.h"
 #include "src/nn/nn_common_torch.h"
@@ -454,6 +455,21 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   rep.best_val_loss = best_val;
   rep.best_step = best_step;
   return rep;
+}
+
+// InfillerBatchSource (infiller_batches.h): the pipeline above, for other networks.
+struct InfillerBatchSource::Impl {
+  WindowSource source;
+  InfillerTrainOptions options;
+};
+InfillerBatchSource::InfillerBatchSource(const std::vector<MotionClip>& clips, const InfillerTrainOptions& o, bool mirror)
+    : impl_(new Impl{WindowSource(clips, o.model.window(), mirror), o}) {}
+InfillerBatchSource::~InfillerBatchSource() = default;
+size_t InfillerBatchSource::num_clips() const { return impl_->source.num_clips(); }
+int64_t InfillerBatchSource::num_starts() const { return impl_->source.num_starts(); }
+InfillerTrainBatch InfillerBatchSource::Make(int batch, uint64_t seed) const {
+  const Batch b = MakeBatch(impl_->source, impl_->options, batch, seed);
+  return {b.pose6d, b.visible};
 }
 
 }  // namespace glamr::nn
