@@ -23,6 +23,10 @@ namespace fs = std::filesystem;
 const char* const kBaselineLinear = "estimates + linear interp. + static camera";
 const char* const kBaselineLastPose = "estimates + last pose + static camera";
 const char* const kBaselineNoTrajPred = "GLAMR w/o trajectory predictor";
+const char* const kBaselineNoEgo = "GLAMR w/o opt. ego trajectory";
+const char* const kBaselineConvAe = "estimates + ConvAE + static camera";
+const char* const kBaselineLinearSfm = "estimates + linear interp. + SfM cameras";
+const char* const kBaselineNoTrajPredSfm = "GLAMR w/o trajectory predictor (SfM cameras)";
 
 namespace {
 
@@ -360,6 +364,25 @@ std::vector<WorldMotion> StaticCameraBaseline(const BodyModel& body, const Obser
   for (int i = 0; i < P; ++i)
     StaticCameraTrajectory(C, obs.est_root_cam[i], obs.est_orient_cam[i], obs.visible[i], last_pose, &out[i].root_world,
                            &out[i].root_orient);
+  return out;
+}
+
+std::vector<WorldMotion> EstimatesBaseline(const BodyModel& body, const Observations& obs, const PoseInfillFn& pose_infill,
+                                           const std::vector<Eigen::Matrix4d>& cam_from_world) {
+  std::vector<WorldMotion> out = StaticCameraBaseline(body, obs, false);
+  const int P = obs.num_people, T = obs.num_frames;
+  for (int i = 0; i < P && pose_infill; ++i) {
+    const Eigen::MatrixXd p = pose_infill(obs.est_pose_body[i], obs.visible[i]);
+    if (p.rows() != T || p.cols() != obs.est_pose_body[i].cols())
+      throw MakeError("EstimatesBaseline: the pose infiller returned ", p.rows(), " x ", p.cols(), " for ", T, " frames");
+    out[i].pose_body = p;
+  }
+  if (cam_from_world.empty()) return out;
+  if (static_cast<int>(cam_from_world.size()) != T)
+    throw MakeError("EstimatesBaseline: ", cam_from_world.size(), " cameras for ", T, " frames");
+  for (int i = 0; i < P; ++i)
+    CameraPathTrajectory(cam_from_world, obs.est_root_cam[i], obs.est_orient_cam[i], obs.visible[i], &out[i].root_world,
+                         &out[i].root_orient);
   return out;
 }
 

@@ -5,12 +5,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "eval/fid.h"
 #include "eval/report_table.h"
+#include "eval/sfm.h"
 #include "src/body/body_model.h"
 #include "src/glamr/observations.h"
 
@@ -53,10 +55,25 @@ std::vector<WorldMotion> LoadResultMotion(const std::string& result_npz, int num
 // mapped to the world by glamr::LevelStaticCamera of the person seen longest.
 std::vector<WorldMotion> StaticCameraBaseline(const BodyModel& body, const Observations& obs, bool last_pose);
 
+// A body-pose infiller for the baselines: T x 69 pose and visibility in, T x 69 out (rows of
+// invisible frames are not to be read).
+using PoseInfillFn = std::function<Eigen::MatrixXd(const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible)>;
+
+// The linear baseline with the body pose infilled by `pose_infill` instead of slerp (the
+// ConvAE baseline), and with per-frame cameras `cam_from_world` (T of them, e.g. SfM's) instead
+// of the level static camera when given: root positions of visible frames mapped to the world
+// through their frame's camera, then interpolated linearly, orientations slerped, held at the ends.
+std::vector<WorldMotion> EstimatesBaseline(const BodyModel& body, const Observations& obs, const PoseInfillFn& pose_infill,
+                                           const std::vector<Eigen::Matrix4d>& cam_from_world = {});
+
 // Names of the baselines, as they appear in the tables.
 extern const char* const kBaselineLinear;     // "estimates + linear interp. + static camera"
 extern const char* const kBaselineLastPose;   // "estimates + last pose + static camera"
 extern const char* const kBaselineNoTrajPred; // "GLAMR w/o trajectory predictor"
+extern const char* const kBaselineNoEgo;      // "GLAMR w/o opt. ego trajectory" (glamr run --no-ego)
+extern const char* const kBaselineConvAe;     // "estimates + ConvAE + static camera"
+extern const char* const kBaselineLinearSfm;  // "estimates + linear interp. + SfM cameras"
+extern const char* const kBaselineNoTrajPredSfm;  // "GLAMR w/o trajectory predictor (SfM cameras)"
 
 struct BenchEvalOptions {
   double window_s = 10.0;     // G-MPJPE / G-PVE windows
@@ -91,6 +108,7 @@ struct BenchEvaluation {
   // Per sequence, frames where at least one person is invisible: [begin, end) ranges for plots.
   std::vector<std::pair<std::string, std::vector<std::pair<int, int>>>> invisible_ranges;
   std::vector<std::string> methods;  // in table order
+  std::vector<SfmSequenceReport> sfm;  // per sequence, when SfM baselines were asked for (filled by the caller)
 };
 
 // Accumulates sequences, then computes the tables: one row per (sequence, method) and an

@@ -40,3 +40,5 @@ detections:
   burst_min: 3
   burst_max: 15
 ground: checker
+output:
+  masks: true            # instance masks (docs/dataset-format.md): the SfM baselines hide the people with them

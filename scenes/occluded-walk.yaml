@@ -47,3 +47,5 @@ detections:
   burst_min: 5
   burst_max: 25
 ground: grid
+output:
+  masks: true            # instance masks (docs/dataset-format.md): the SfM baselines hide the people with them

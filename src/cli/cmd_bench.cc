@@ -169,8 +169,10 @@ void RunBench(const BenchArgs& a) {
   overall.text_markdownish =
       "Means over all frames of all sequences and people (docs/evaluation.md). FID pools the invisible runs of the whole "
       "benchmark and is normalised by the fixed real-motion reference named above, never by the benchmark's own ground "
-      "truth (docs/metrics.md). Baselines use the benchmark's per-frame estimates with a level static camera; **GLAMR w/o trajectory "
-      "predictor** is the pipeline with Stage III off.";
+      "truth (docs/metrics.md). Baselines use the benchmark's per-frame estimates with a level static camera or COLMAP's SfM cameras "
+      "(eval/sfm.md; a sequence where SfM failed uses the static camera, the notes say which); **GLAMR w/o trajectory "
+      "predictor** is the pipeline with Stage III off; **GLAMR w/o opt. ego trajectory** the pipeline whose Stage IV holds the "
+      "world root trajectory to Stage III's instead of the egocentric one.";
   overall.tables = {ev.table1.RowsOf("overall"), ev.world.RowsOf("overall")};
   rep.sections.push_back(overall);
   if (!a.compare.empty()) {

@@ -14,7 +14,10 @@ namespace {
 struct EvalArgs {
   std::vector<std::string> results, names;
   std::string gt, out = "eval";
-  std::vector<std::string> baselines = {"linear", "last-pose", "no-trajpred"};
+  std::vector<std::string> baselines = EvalRequest().baselines;
+  std::string convae = EvalRequest().convae;
+  std::string sfm_cache;
+  eval::SfmOptions sfm;
   std::string config, fid_reference = "models/fid_reference.npz";
   double window_s = 10.0;
   bool quiet = false;
@@ -32,6 +35,9 @@ void RunEval(const EvalArgs& a) {
   }
   req.baselines = a.baselines == std::vector<std::string>{"none"} ? std::vector<std::string>{} : a.baselines;
   req.no_trajpred_run.config = a.config;
+  req.convae = a.convae;
+  req.sfm = a.sfm;
+  req.sfm_cache = a.sfm_cache;
   req.options.window_s = a.window_s;
   req.options.fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr eval");
   req.quiet = a.quiet;
@@ -58,10 +64,16 @@ void RegisterEvalCommands(CLI::App& app) {
   ev->add_option("--gt", a->gt, "Benchmark folder (seq_*/gt.npz, obs.npz) or one sequence folder");
   ev->add_option("--out", a->out, "Output folder for the tables")->capture_default_str();
   ev->add_option("--names", a->names, "Method names for the RES_DIRs (default: their folder names)")->delimiter(',');
-  ev->add_option("--baselines", a->baselines, "Baselines to compute: linear, last-pose, no-trajpred (comma-separated) or none")
+  ev->add_option("--baselines", a->baselines, "Baselines to compute: linear, last-pose, convae, sfm-linear, no-trajpred, sfm-no-trajpred, no-ego (comma-separated) or none")
       ->delimiter(',')
       ->capture_default_str();
-  ev->add_option("--config", a->config, "Pipeline config of the no-trajpred baseline (default: built-in)");
+  ev->add_option("--convae", a->convae, "Weights of the convae baseline (`glamr train convae`)")->capture_default_str();
+  ev->add_option("--sfm-cache", a->sfm_cache, "Where the SfM baselines cache each sequence's cameras (default: SEQ_DIR/sfm)");
+  ev->add_option("--colmap", a->sfm.colmap, "COLMAP executable of the SfM baselines")->capture_default_str();
+  ev->add_option("--sfm-max-frames", a->sfm.max_frames, "Frames given to COLMAP (every k-th frame of longer sequences)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  ev->add_option("--config", a->config, "Pipeline config of the no-trajpred and no-ego baselines (default: built-in)");
   ev->add_option("--fid-reference", a->fid_reference,
                  "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
       ->capture_default_str();

@@ -19,6 +19,7 @@ struct RunOverrides {
   int threads = 0;     // 0: the config's
   bool verbose = false;
   bool no_trajpred = false;
+  bool no_ego = false;  // GlobalOptOptions::world_trajectory_reg
   std::string oracle_trajectory;  // diagnostic: true trajectories (gt.npz) instead of Stage III
 };
 
@@ -27,6 +28,10 @@ struct RunOverrides {
 // anywhere). A missing weights file is an error naming it and its config key; the trajectory
 // predictor is only required when use_trajpred is on.
 PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who);
+
+// A weights file named on the command line (`option`): a relative path is looked up in the
+// working directory, then in the source tree; a missing file is an error naming it and `who`.
+std::string ResolveModelFile(const std::string& path, const std::string& option, const std::string& who);
 
 // The short commit hash of the source tree the binary was built from, or "" when it is not a
 // git checkout (recorded in provenance: report facts, the FID reference).
@@ -40,7 +45,12 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
 struct EvalRequest {
   std::vector<std::pair<std::string, std::string>> results;  // (method name, result folder)
   std::string bench_dir;
-  std::vector<std::string> baselines = {"linear", "last-pose", "no-trajpred"};
+  std::vector<std::string> baselines = {"linear", "last-pose", "convae", "sfm-linear", "no-trajpred", "sfm-no-trajpred", "no-ego"};
+  std::string convae = "models/convae.pt";  // weights of the "convae" baseline
+  // The SfM baselines ("sfm-linear", "sfm-no-trajpred"): COLMAP's options and where each
+  // sequence's cameras are cached ("": SEQ_DIR/sfm; otherwise SFM_CACHE/<seq>).
+  eval::SfmOptions sfm;
+  std::string sfm_cache;
   RunOverrides no_trajpred_run;  // pipeline settings of the "GLAMR w/o trajectory predictor" baseline
   eval::BenchEvalOptions options;
   bool quiet = false;
@@ -66,7 +76,8 @@ struct RenderResultArgs {
 };
 void RenderResult(const RenderResultArgs& args);
 
-// Writes OUT/table1.{md,csv,json}, OUT/world.{md,csv,json} and OUT/per_frame.json.
+// Writes OUT/table1.{md,csv,json}, OUT/world.{md,csv,json}, OUT/per_frame.json and, when SfM
+// baselines ran, OUT/sfm.{md,json} (per sequence: the SfM record and camera errors).
 void WriteEvaluation(const eval::BenchEvaluation& e, const std::string& out_dir);
 
 // Per-sequence trajectory diagnostics (eval/pipeline_diag.h) of every result folder of the

@@ -333,6 +333,18 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     }
     static_cams.assign(T, C);
   }
+  if (!config.use_trajpred && !config.fixed_cam_from_world.empty()) {
+    // The ablation with given per-frame cameras (SfM) instead of the static one.
+    if (static_cast<int>(config.fixed_cam_from_world.size()) != T)
+      throw MakeError("RunPipeline: ", config.fixed_cam_from_world.size(), " fixed cameras for ", T, " frames");
+    for (int i = 0; i < P; ++i) {
+      nn::TrajSample& ts = cand[0][i];
+      CameraPathTrajectory(config.fixed_cam_from_world, obs.est_root_cam[i], obs.est_orient_cam[i], res.people[i].visible_used,
+                           &ts.trans, &ts.root_orient);
+      ts.ego = GlobalToEgo(ts.trans, ts.root_orient);
+    }
+    static_cams = config.fixed_cam_from_world;
+  }
   res.timings_s.emplace_back("trajpred", Seconds(t0));
 
   GlobalOptOptions stage4 = config.stage4;
@@ -517,6 +529,24 @@ void StaticCameraTrajectory(const Eigen::Matrix4d& cam_from_world, const Eigen::
   }
   *root_world = hold_last ? LastPoseInfill(p, visible) : InterpolateRows(p, visible);
   *orient_world = hold_last ? LastPoseInfill(q, visible) : SlerpInfill(q, visible);
+}
+
+void CameraPathTrajectory(const std::vector<Eigen::Matrix4d>& cam_from_world, const Eigen::MatrixXd& est_root_cam,
+                          const Eigen::MatrixXd& est_orient_cam, const std::vector<bool>& visible, Eigen::MatrixXd* root_world,
+                          Eigen::MatrixXd* orient_world) {
+  const int T = static_cast<int>(visible.size());
+  if (est_root_cam.rows() != T || est_orient_cam.rows() != T || static_cast<int>(cam_from_world.size()) != T)
+    throw MakeError("CameraPathTrajectory: ", est_root_cam.rows(), " / ", est_orient_cam.rows(), " estimate rows and ",
+                    cam_from_world.size(), " cameras for ", T, " frames");
+  Eigen::MatrixXd p = Eigen::MatrixXd::Zero(T, 3), q = Eigen::MatrixXd::Zero(T, 3);
+  for (int t = 0; t < T; ++t) {
+    if (!visible[t]) continue;
+    const Mat3 Rt = cam_from_world[t].topLeftCorner<3, 3>().transpose();
+    p.row(t) = (Rt * (est_root_cam.row(t).transpose() - cam_from_world[t].topRightCorner<3, 1>())).transpose();
+    q.row(t) = rot::MatrixToAxisAngle<double>(Rt * rot::AxisAngleToMatrix<double>(est_orient_cam.row(t).transpose())).transpose();
+  }
+  *root_world = InterpolateRows(p, visible);
+  *orient_world = SlerpInfill(q, visible);
 }
 
 void WriteResultNpz(const std::string& path, const PipelineResult& r) {

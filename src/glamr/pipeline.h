@@ -29,6 +29,9 @@ struct PipelineConfig {
   // skipped; trajectories come from the camera-frame estimates seen by a level static camera
   // (LevelStaticCamera), interpolated over occlusions, and Stage IV runs without E_reg with the cameras held.
   bool use_trajpred = true;
+  // With use_trajpred false: per-frame cameras (T of them, e.g. SfM's, eval/sfm.h) instead of
+  // the level static camera, held in Stage IV (the paper's SLAM cameras). Empty: the static camera.
+  std::vector<Eigen::Matrix4d> fixed_cam_from_world;
   // Stage III candidates: the prior mean (or first sample) plus trajpred_candidates - 1
   // samples; Stage IV runs from each and the lowest final energy wins (1: the prior mean only).
   int trajpred_candidates = 1;
@@ -118,6 +121,12 @@ Eigen::Matrix4d LevelStaticCamera(const BodyModel& body, const Eigen::MatrixXd& 
 void StaticCameraTrajectory(const Eigen::Matrix4d& cam_from_world, const Eigen::MatrixXd& est_root_cam,
                             const Eigen::MatrixXd& est_orient_cam, const std::vector<bool>& visible, bool hold_last,
                             Eigen::MatrixXd* root_world, Eigen::MatrixXd* orient_world);
+
+// The same through per-frame cameras (T of them): visible frames map the estimates through
+// their frame's camera; the others interpolate positions linearly and orientations by slerp.
+void CameraPathTrajectory(const std::vector<Eigen::Matrix4d>& cam_from_world, const Eigen::MatrixXd& est_root_cam,
+                          const Eigen::MatrixXd& est_orient_cam, const std::vector<bool>& visible, Eigen::MatrixXd* root_world,
+                          Eigen::MatrixXd* orient_world);
 
 // Root orientations (T x 3 axis-angle, base included) given on the visible frames, filled in
 // between: the heading is interpolated linearly (unwrapped, the shorter way round) and the rest

@@ -50,6 +50,7 @@ TEST(CliBench, ReportInChromiumAndCompareFailsOnADegradedResult) {
   EXPECT_NE(dom.find("GLAMR protocol (paper Table 1)"), std::string::npos);
   EXPECT_NE(dom.find("World-grounded protocol"), std::string::npos);
   EXPECT_NE(dom.find("GLAMR w/o trajectory predictor"), std::string::npos);
+  EXPECT_NE(dom.find("GLAMR w/o opt. ego trajectory"), std::string::npos);
   EXPECT_EQ(Count(dom, "<figure class=\"plot\""), 4u);
   EXPECT_EQ(Count(dom, "<video"), 2u);
   EXPECT_NE(dom.find("src=\"videos/seq_0000/overlay.mp4\""), std::string::npos);
