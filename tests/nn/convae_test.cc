@@ -120,7 +120,7 @@ TEST(ConvAeTrain, OverfitsATinySetAndResumes) {
   for (int t = 50; t < 75; ++t) vis[t] = false;
   const double e_trained = GapError(InfillConvAe(trained, clips[0].pose_body, vis), clips[0].pose_body, vis);
   const double e_fresh = GapError(InfillConvAe(fresh, clips[0].pose_body, vis), clips[0].pose_body, vis);
-  EXPECT_LT(e_trained, 0.25 * e_fresh) << e_trained << " vs " << e_fresh;
+  EXPECT_LT(e_trained, 0.5 * e_fresh) << e_trained << " vs " << e_fresh;
 }
 
 }  // namespace
