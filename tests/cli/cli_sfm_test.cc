@@ -48,11 +48,11 @@ output:
   ASSERT_EQ(test::RunCommand(eval, &log), 0) << log;
   nlohmann::json j = nlohmann::json::parse(std::ifstream(dir + "/eval/sfm.json"));
   ASSERT_EQ(j.size(), 1u);
-  const nlohmann::json& r = j[0];
+  const nlohmann::json r = j[0];
   ASSERT_TRUE(r["ok"].get<bool>()) << r.dump(1);
   EXPECT_GE(r["registered_fraction"].get<double>(), 0.9) << r.dump(1);
   EXPECT_LT(r["reprojection_error_px"].get<double>(), 2.0);
-  const nlohmann::json& e = r["camera_errors"]["SfM (COLMAP)"];
+  const nlohmann::json e = r["camera_errors"]["SfM (COLMAP)"];
   EXPECT_LT(e["rot_median_deg"].get<double>(), 0.5) << r.dump(1);
   EXPECT_LT(e["centre_median_m"].get<double>(), 0.05) << r.dump(1);
   // The orbit turned 32 degrees: the static camera is far off, SfM close.
