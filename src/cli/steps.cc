@@ -158,7 +158,6 @@ std::string ResolveWeightsPath(const std::string& path, const std::string& what,
 
 std::string ResolveModelFile(const std::string& path, const std::string& option, const std::string& who) {
   return ResolveWeightsPath(path, option, who);
-  return p;
 }
 
 PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {

@@ -667,7 +667,8 @@ InfillerBatchSource::~InfillerBatchSource() = default;
 size_t InfillerBatchSource::num_clips() const { return impl_->source.num_clips(); }
 int64_t InfillerBatchSource::num_starts() const { return impl_->source.num_starts(); }
 InfillerTrainBatch InfillerBatchSource::Make(int batch, uint64_t seed) const {
-  const Batch b = MakeBatch(impl_->source, impl_->options, batch, seed);
+  // The options' occlusions only (no inference patterns, no rollout: those need the infiller).
+  const Batch b = MakeBatch(impl_->source, impl_->options, batch, seed, {}, false);
   return {b.pose6d, b.visible};
 }
 

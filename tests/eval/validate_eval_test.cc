@@ -25,7 +25,7 @@ TEST(ValidateResults, HugeOrNaNRootsNameTheFileAndField) {
   const int T = 12;
   WriteNpz(dir + "/ok.npz", Result(T));
   EXPECT_EQ(LoadResultMotion(dir + "/ok.npz", 1, T).size(), 1u);
-  for (double bad : {1e300, NAN}) {
+  for (double bad : {1e300, static_cast<double>(NAN)}) {
     NpzMap m = Result(T);
     std::vector<double> r(3 * T, 0.5);
     r[3 * 7 + 2] = bad;
