@@ -29,7 +29,8 @@ add_library(glamr_fuzz_readers STATIC ${lib_sources} ${root}/synth/spec.cc ${roo
 target_include_directories(glamr_fuzz_readers PUBLIC ${root})
 target_compile_options(glamr_fuzz_readers PUBLIC ${san} -fsanitize=fuzzer-no-link)
 target_compile_definitions(glamr_fuzz_readers PUBLIC GLAMR_VERSION="fuzz"
-                           PRIVATE GLAMR_DEFAULT_MOTION_DIR="${root}/scenes/motion")
+                           PRIVATE GLAMR_DEFAULT_MOTION_DIR="${root}/scenes/motion"
+                                   GLAMR_DEFAULT_BODY_SOURCE_SHA256="fuzz")
 target_link_libraries(glamr_fuzz_readers PUBLIC Eigen3::Eigen yaml-cpp nlohmann_json::nlohmann_json ${OpenCV_LIBS}
                       TinyGLTF::TinyGLTF PkgConfig::LIBZIP ZLIB::ZLIB)
 target_link_options(glamr_fuzz_readers PUBLIC -fsanitize=address,undefined)
