@@ -22,7 +22,7 @@ foreach(lib glamr_core glamr_body glamr_motion glamr_nn glamr_pipeline glamr_syn
 endforeach()
 
 # Parts every executable has: registration, groups, option checks.
-set(cli_base registry cli_groups cli_checks options)
+set(cli_base registry cli_groups options)
 # The launcher's own commands (see below).
 set(GLAMR_CLI_LAUNCHER_PARTS cmd_body cmd_motion)
 # What a part links when it is not everything: LibTorch's imported targets force themselves

@@ -11,7 +11,6 @@
 #include "eval/compare.h"
 #include "eval/html_report.h"
 #include "src/cli/options.h"
-#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"

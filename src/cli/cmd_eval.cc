@@ -5,7 +5,6 @@
 
 #include "src/cli/cli_groups.h"
 #include "src/cli/options.h"
-#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -74,7 +73,7 @@ void RegisterEvalCommands(CLI::App& app) {
   ev->add_option("--colmap", a->sfm.colmap, "COLMAP executable of the SfM baselines")->capture_default_str();
   ev->add_option("--sfm-max-frames", a->sfm.max_frames, "Frames given to COLMAP (every k-th frame of longer sequences)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(AtLeast(1));
   ev->add_option("--config", a->config, "Pipeline config of the no-trajpred and no-ego baselines (default: built-in)");
   ev->add_option("--fid-reference", a->fid_reference,
                  "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")

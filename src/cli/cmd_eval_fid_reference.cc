@@ -15,7 +15,6 @@
 #include "src/body/default_body.h"
 #include "src/cli/cli_groups.h"
 #include "src/cli/options.h"
-#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"

@@ -8,7 +8,6 @@
 #include "eval/infiller_eval.h"
 #include "src/cli/cli_groups.h"
 #include "src/cli/options.h"
-#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
@@ -47,7 +46,7 @@ int Run(EvalInfillerArgs& a) {
   const nn::Infiller inf = nn::Infiller::Load(ResolveWeightsPath(a.model, "--model", "glamr eval infiller"));
   std::shared_ptr<const nn::ConvAe> convae;
   if (a.convae != "none") {
-    convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveModelFile(a.convae, "--convae", "glamr eval infiller")));
+    convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveWeightsPath(a.convae, "--convae", "glamr eval infiller")));
     a.o.extra_methods.emplace_back("ConvAE (Kaufmann et al. 2020)", [convae](const Eigen::MatrixXd& pose, const std::vector<bool>& vis) {
       return nn::InfillConvAe(*convae, pose, vis);
     });

@@ -1,7 +1,6 @@
 // `glamr run SEQ_DIR --out RES_DIR [--samples N] [--config cfg.yaml]`: the GLAMR pipeline on
 // one sequence (its obs.npz), writing RES_DIR/result.npz.
 #include "src/cli/options.h"
-#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 

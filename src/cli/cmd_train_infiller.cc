@@ -5,7 +5,6 @@
 
 #include "src/cli/cli_groups.h"
 #include "src/cli/options.h"
-#include "src/cli/cli_checks.h"
 #include "src/cli/registry.h"
 #include "src/cli/train_data.h"
 #include "src/core/error.h"
@@ -75,9 +74,9 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
                 "--inference-gap-min..max frames in 300-frame sequences) instead of the occlusion above")
       ->capture_default_str()->check(FractionValidator());
   c->add_option("--inference-gap-min", o.inference_gap_min, "Shortest gap of those patterns, frames")->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(AtLeast(1));
   c->add_option("--inference-gap-max", o.inference_gap_max, "Longest gap of those patterns, frames")->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(AtLeast(1));
   c->add_option("--rollout-prob", o.rollout_prob,
                 "Probability that a continuation window's self-filled context comes from the network's own output one window "
                 "earlier (as at inference) instead of the truth")
@@ -85,7 +84,7 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
   c->add_option("--time-warp-prob", o.time_warp_prob, "Probability of resampling a window at a random speed")
       ->capture_default_str()->check(FractionValidator());
   c->add_option("--time-warp-max", o.time_warp_max, "Largest speed factor of the time warp (rates in [1/max, max])")
-      ->capture_default_str()->check(CLI::Range(1.0, 4.0));
+      ->capture_default_str()->check(Between(1.0, 4.0));
   c->add_option("--reverse-prob", o.reverse_prob, "Probability of playing a window backwards (the two-pass inference does)")
       ->capture_default_str()->check(FractionValidator());
   c->add_option("--init-from", o.init_from, "Start from these infiller weights (same sizes) instead of random ones");

@@ -156,10 +156,6 @@ std::string ResolveWeightsPath(const std::string& path, const std::string& what,
   return p;
 }
 
-std::string ResolveModelFile(const std::string& path, const std::string& option, const std::string& who) {
-  return ResolveWeightsPath(path, option, who);
-}
-
 PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   PipelineConfig config;
   if (!o.config.empty()) config = LoadPipelineConfig(o.config);
@@ -233,7 +229,7 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
   std::vector<eval::SfmSequenceReport> sfm_reports;
   std::shared_ptr<const nn::ConvAe> convae;
   if (std::count(req.baselines.begin(), req.baselines.end(), "convae") > 0)
-    convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveModelFile(req.convae, "baseline 'convae'", "glamr eval")));
+    convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveWeightsPath(req.convae, "baseline 'convae'", "glamr eval")));
   const bool want = [&] {
     for (const std::string& b : req.baselines)
       if (b == "no-trajpred" || b == "sfm-no-trajpred") return true;
@@ -270,7 +266,8 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
       methods.emplace_back(name, eval::LoadResultMotion(ResultPath(dir, truth.name, single), truth.num_people, truth.num_frames));
     auto pipeline_row = [&](const char* name, const PipelineConfig& config) {
       const PipelineResult r =
-          RunPipeline(body, truth.obs, CachedInfiller(config.infiller_path), CachedPredictor(config.trajpred_path), config);
+          RunPipeline(body, truth.obs, CachedInfiller(config.infiller_path),
+                      CachedPredictor(config.use_trajpred ? config.trajpred_path : ""), config);
       std::vector<eval::WorldMotion> m(r.people.size());
       for (size_t i = 0; i < r.people.size(); ++i) {
         m[i].root_world = r.people[i].root_world;
@@ -301,17 +298,7 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
                              }));
       if (b == "linear") methods.emplace_back(eval::kBaselineLinear, eval::StaticCameraBaseline(body, truth.obs, false));
       if (b == "last-pose") methods.emplace_back(eval::kBaselineLastPose, eval::StaticCameraBaseline(body, truth.obs, true));
-      if (b == "no-trajpred") {
-        const PipelineResult r = RunPipeline(body, truth.obs, CachedInfiller(no_traj.infiller_path), CachedPredictor(""), no_traj);
-        std::vector<eval::WorldMotion> m(r.people.size());
-        for (size_t i = 0; i < r.people.size(); ++i) {
-          m[i].root_world = r.people[i].root_world;
-          m[i].root_orient = r.people[i].root_orient;
-          m[i].pose_body = r.people[i].pose_body;
-          m[i].betas = r.people[i].betas;
-        }
-        methods.emplace_back(eval::kBaselineNoTrajPred, std::move(m));
-      }
+      if (b == "no-trajpred") pipeline_row(eval::kBaselineNoTrajPred, no_traj);
     }
     ev.AddSequence(truth, methods);
     progress.Advance();

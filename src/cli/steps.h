@@ -33,9 +33,6 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who);
 // directory, then in the source tree (models/infiller.pt works from any folder). Throws naming
 // the file, `what` (e.g. "models.infiller" or "--model") and `who` when it does not exist.
 std::string ResolveWeightsPath(const std::string& path, const std::string& what, const std::string& who);
-// A weights file named on the command line (`option`): a relative path is looked up in the
-// working directory, then in the source tree; a missing file is an error naming it and `who`.
-std::string ResolveModelFile(const std::string& path, const std::string& option, const std::string& who);
 
 // The short commit hash of the source tree the binary was built from, or "" when it is not a
 // git checkout (recorded in provenance: report facts, the FID reference).

@@ -119,26 +119,19 @@ int64_t ConvAe::num_parameters() const {
 }
 
 void ConvAe::Save(const std::string& path, const std::string& metadata) const {
-  torch::serialize::OutputArchive archive;
-  archive.write("format", c10::IValue(std::string(kFormat)));
-  archive.write("config", c10::IValue(ConvAeConfigToJson(impl_->config)));
-  archive.write("metadata", c10::IValue(metadata));
-  WriteModule(*impl_->net, "net.", &archive);
-  SaveArchive(archive, path);
+  SaveWeightsFile(*impl_->net, kFormat, ConvAeConfigToJson(impl_->config), metadata, path);
   impl_->metadata = metadata;
 }
 
 ConvAe ConvAe::Load(const std::string& path) {
-  torch::serialize::InputArchive archive;
-  LoadArchive(path, &archive);
-  c10::IValue fmt;
-  if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
-    throw MakeError(path, ": not a ConvAE checkpoint (field 'format' is not '", kFormat, "')");
-  ConvAe m(ConvAeConfigFromJson(ReadArchiveString(archive, "config", path), path), 0);
-  ReadModule(archive, "net.", path, m.impl_->net.get());
-  m.impl_->metadata = ReadArchiveString(archive, "metadata", path);
-  m.impl_->net->eval();
-  return m;
+  return GuardedWeightsRead<ConvAe>(path, [&] {
+    torch::serialize::InputArchive archive;
+    const std::string config = OpenWeightsFile(path, kFormat, "a ConvAE checkpoint", &archive);
+    ConvAe m(ConvAeConfigFromJson(config, path), 0);
+    m.impl_->metadata = ReadWeightsFileModule(archive, kFormat, config, path, m.impl_->net.get());
+    m.impl_->net->eval();
+    return m;
+  });
 }
 
 Eigen::MatrixXd InfillConvAe(const ConvAe& model, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible) {

@@ -96,16 +96,7 @@ ConvAeTrainReport TrainConvAe(const std::vector<MotionClip>& train, const std::v
 
   if (o.resume && std::filesystem::exists(rep.checkpoint)) {
     torch::serialize::InputArchive a;
-    LoadArchive(rep.checkpoint, &a);
-    if (ReadArchiveString(a, "format", rep.checkpoint) != kCheckpointFormat)
-      throw MakeError(rep.checkpoint, ": not a ConvAE training checkpoint");
-    if (ReadArchiveString(a, "config", rep.checkpoint) != config_json)
-      throw MakeError(rep.checkpoint, ": checkpoint was trained with another network configuration (",
-                      ReadArchiveString(a, "config", rep.checkpoint), "); use another --work-dir or --no-resume");
-    ReadModule(a, "net.", rep.checkpoint, &net);
-    torch::serialize::InputArchive opt;
-    if (!a.try_read("optimizer", opt)) throw MakeError(rep.checkpoint, ": optimizer state missing");
-    adam.load(opt);
+    LoadTrainingCheckpoint(rep.checkpoint, kCheckpointFormat, "a ConvAE training checkpoint", config_json, &net, &adam, &a);
     const nlohmann::json st = nlohmann::json::parse(ReadArchiveString(a, "state", rep.checkpoint));
     step = st.at("step").get<int>();
     elapsed = st.at("seconds").get<double>();
@@ -132,18 +123,9 @@ ConvAeTrainReport TrainConvAe(const std::vector<MotionClip>& train, const std::v
         .dump();
   };
   auto save_checkpoint = [&]() {
-    torch::serialize::OutputArchive a;
-    a.write("format", c10::IValue(std::string(kCheckpointFormat)));
-    a.write("config", c10::IValue(config_json));
-    WriteModule(net, "net.", &a);
-    torch::serialize::OutputArchive opt;
-    adam.save(opt);
-    a.write("optimizer", opt);
     const nlohmann::json st = {{"step", step},         {"seconds", elapsed},           {"best_val_loss", best_val},
                                {"best_step", best_step}, {"best_val_occluded", best_occ}, {"data", data_key}};
-    a.write("state", c10::IValue(st.dump()));
-    a.write("log_csv", c10::IValue(csv));
-    SaveArchive(a, rep.checkpoint);
+    SaveTrainingCheckpoint(rep.checkpoint, kCheckpointFormat, config_json, net, adam, st.dump(), {{"log_csv", csv}});
     AtomicWriteFile(rep.log_csv, csv);
   };
   auto validate = [&](double lr, double train_loss, double train_occ) {

@@ -17,20 +17,6 @@ namespace {
 
 constexpr const char* kFormat = "glamr-infiller-v1";
 
-// Runs a Load of a network from `path`: a damaged file can make torch's reader (and its
-// containers) throw anywhere, not only in LoadArchive; those become a glamr::Error naming it.
-template <class T, class F> T GuardedRead(const std::string& path, F read) {
-  try {
-    return read();
-  } catch (const Error&) {
-    throw;
-  } catch (const c10::Error& e) {
-    throw MakeError(path, ": damaged weights file (", e.what_without_backtrace(), ")");
-  } catch (const std::exception& e) {
-    throw MakeError(path, ": damaged weights file (", e.what(), ")");
-  }
-}
-
 }  // namespace
 
 Infiller::Infiller(const InfillerConfig& config, uint64_t seed) {
@@ -54,31 +40,16 @@ int64_t Infiller::num_parameters() const {
 }
 
 void Infiller::Save(const std::string& path, const std::string& metadata) const {
-  torch::serialize::OutputArchive archive;
-  archive.write("format", c10::IValue(std::string(kFormat)));
-  const std::string config = InfillerConfigToJson(impl_->config);
-  archive.write("config", c10::IValue(config));
-  archive.write("metadata", c10::IValue(metadata));
-  WriteModule(*impl_->net, "net.", &archive);
-  const uint32_t crc = WeightsChecksum(*impl_->net, {kFormat, config, metadata});
-  archive.write(kWeightsChecksumKey, c10::IValue(Crc32Hex(crc)));
-  SaveArchive(archive, path);
+  SaveWeightsFile(*impl_->net, kFormat, InfillerConfigToJson(impl_->config), metadata, path);
   impl_->metadata = metadata;
 }
 
 Infiller Infiller::Load(const std::string& path) {
-  return GuardedRead<Infiller>(path, [&] {
+  return GuardedWeightsRead<Infiller>(path, [&] {
     torch::serialize::InputArchive archive;
-    LoadArchive(path, &archive);
-    c10::IValue fmt;
-    if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
-      throw MakeError(path, ": not an infiller checkpoint (field 'format' is not '", kFormat, "')");
-    const std::string config_text = ReadArchiveString(archive, "config", path);
-    const InfillerConfig config = InfillerConfigFromJson(config_text, path);
-    Infiller inf(config, 0);
-    ReadModule(archive, "net.", path, inf.impl_->net.get());
-    inf.impl_->metadata = ReadArchiveString(archive, "metadata", path);
-    VerifyWeightsChecksum(archive, WeightsChecksum(*inf.impl_->net, {kFormat, config_text, inf.impl_->metadata}), path);
+    const std::string config = OpenWeightsFile(path, kFormat, "an infiller checkpoint", &archive);
+    Infiller inf(InfillerConfigFromJson(config, path), 0);
+    inf.impl_->metadata = ReadWeightsFileModule(archive, kFormat, config, path, inf.impl_->net.get());
     inf.impl_->net->eval();
     return inf;
   });
@@ -126,17 +97,24 @@ Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& b
   Eigen::MatrixXd out = fwd;
   for (const auto& [a, b] : FalseRuns(visible)) {
     const int L = a - 1, R = b < T ? b : -1;
+    // Both passes as quaternions, once per gap frame and joint.
+    std::vector<Quat> qf(static_cast<size_t>(b - a) * kBodyJoints), qb(qf.size());
+    for (int t = a; t < b; ++t)
+      for (int j = 0; j < kBodyJoints; ++j) {
+        const size_t k = static_cast<size_t>(t - a) * kBodyJoints + j;
+        qf[k] = rot::AxisAngleToQuat<double>(fwd.block<1, 3>(t, 3 * j).transpose());
+        qb[k] = rot::AxisAngleToQuat<double>(bwd.block<1, 3>(t, 3 * j).transpose());
+      }
     const bool best_match = o.blend == InfillOptions::Blend::kBestMatch && L >= 0 && R >= 0 && b - a > 2 * o.blend_frames;
     double centre = 0, half = 0;
     if (best_match) {
       const int len = b - a;
       double best = std::numeric_limits<double>::infinity();
       for (int t = a + len / 4; t < b - len / 4; ++t) {
-        double d = 0;
+        double d = 0;  // summed joint rotation angle between the passes
         for (int j = 0; j < kBodyJoints; ++j) {
-          const Quat qf = rot::AxisAngleToQuat<double>(fwd.block<1, 3>(t, 3 * j).transpose());
-          const Quat qb = rot::AxisAngleToQuat<double>(bwd.block<1, 3>(t, 3 * j).transpose());
-          d += 2.0 * std::acos(std::min(1.0, std::abs(qf.dot(qb))));
+          const size_t k = static_cast<size_t>(t - a) * kBodyJoints + j;
+          d += 2.0 * std::acos(std::min(1.0, std::abs(qf[k].dot(qb[k]))));
         }
         if (d < best) best = d, centre = t;
       }
@@ -149,10 +127,13 @@ Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& b
       else
         u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : (R >= 0 ? 1.0 : 0.0);
       if (u == 0.0) continue;
+      if (u == 1.0) {
+        out.row(t) = bwd.row(t);
+        continue;
+      }
       for (int j = 0; j < kBodyJoints; ++j) {
-        const Quat qf = rot::AxisAngleToQuat<double>(fwd.block<1, 3>(t, 3 * j).transpose());
-        const Quat qb = rot::AxisAngleToQuat<double>(bwd.block<1, 3>(t, 3 * j).transpose());
-        out.block<1, 3>(t, 3 * j) = rot::QuatToAxisAngle<double>(rot::Slerp<double>(qf, qb, u)).transpose();
+        const size_t k = static_cast<size_t>(t - a) * kBodyJoints + j;
+        out.block<1, 3>(t, 3 * j) = rot::QuatToAxisAngle<double>(rot::Slerp<double>(qf[k], qb[k], u)).transpose();
       }
     }
   }

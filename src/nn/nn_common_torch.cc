@@ -141,4 +141,62 @@ void VerifyWeightsChecksum(torch::serialize::InputArchive& archive, uint32_t act
                     "): the file is corrupt; restore it (git checkout, a backup) or retrain");
 }
 
+void SaveWeightsFile(const torch::nn::Module& net, const std::string& format, const std::string& config,
+                     const std::string& metadata, const std::string& path) {
+  torch::serialize::OutputArchive archive;
+  archive.write("format", c10::IValue(format));
+  archive.write("config", c10::IValue(config));
+  archive.write("metadata", c10::IValue(metadata));
+  WriteModule(net, "net.", &archive);
+  archive.write(kWeightsChecksumKey, c10::IValue(Crc32Hex(WeightsChecksum(net, {format, config, metadata}))));
+  SaveArchive(archive, path);
+}
+
+std::string OpenWeightsFile(const std::string& path, const std::string& format, const std::string& what,
+                            torch::serialize::InputArchive* archive) {
+  LoadArchive(path, archive);
+  c10::IValue fmt;
+  if (!archive->try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != format)
+    throw MakeError(path, ": not ", what, " (field 'format' is not '", format, "')");
+  return ReadArchiveString(*archive, "config", path);
+}
+
+std::string ReadWeightsFileModule(torch::serialize::InputArchive& archive, const std::string& format, const std::string& config,
+                                  const std::string& path, torch::nn::Module* net) {
+  ReadModule(archive, "net.", path, net);
+  std::string metadata = ReadArchiveString(archive, "metadata", path);
+  VerifyWeightsChecksum(archive, WeightsChecksum(*net, {format, config, metadata}), path);
+  return metadata;
+}
+
+void SaveTrainingCheckpoint(const std::string& path, const std::string& format, const std::string& config,
+                            const torch::nn::Module& net, const torch::optim::Optimizer& optimizer, const std::string& state_json,
+                            const std::vector<std::pair<std::string, std::string>>& texts) {
+  torch::serialize::OutputArchive a;
+  a.write("format", c10::IValue(format));
+  a.write("config", c10::IValue(config));
+  WriteModule(net, "net.", &a);
+  torch::serialize::OutputArchive opt;
+  optimizer.save(opt);
+  a.write("optimizer", opt);
+  a.write("state", c10::IValue(state_json));
+  for (const auto& [key, text] : texts) a.write(key, c10::IValue(text));
+  SaveArchive(a, path);
+}
+
+void LoadTrainingCheckpoint(const std::string& path, const std::string& format, const std::string& what,
+                            const std::string& config, torch::nn::Module* net, torch::optim::Optimizer* optimizer,
+                            torch::serialize::InputArchive* archive) {
+  LoadArchive(path, archive);
+  if (ReadArchiveString(*archive, "format", path) != format) throw MakeError(path, ": not ", what);
+  const std::string stored = ReadArchiveString(*archive, "config", path);
+  if (stored != config)
+    throw MakeError(path, ": checkpoint was trained with another network configuration (", stored,
+                    "); use another --work-dir or --no-resume");
+  ReadModule(*archive, "net.", path, net);
+  torch::serialize::InputArchive opt;
+  if (!archive->try_read("optimizer", opt)) throw MakeError(path, ": optimizer state missing");
+  optimizer->load(opt);
+}
+
 }  // namespace glamr::nn

@@ -7,6 +7,10 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include "src/core/error.h"
 
 namespace glamr::nn {
 
@@ -45,5 +49,46 @@ void VerifyWeightsChecksum(torch::serialize::InputArchive& archive, uint32_t act
 // Throws naming the path and the tensor when one is missing or has another shape.
 void ReadModule(torch::serialize::InputArchive& archive, const std::string& prefix, const std::string& path,
                 torch::nn::Module* module);
+
+// The weights file of every network (infiller, trajectory predictor, ConvAE): string fields
+// "format", "config" (JSON) and "metadata", the module's tensors under "net." and the checksum
+// of all of them (kWeightsChecksumKey). Written atomically.
+void SaveWeightsFile(const torch::nn::Module& net, const std::string& format, const std::string& config,
+                     const std::string& metadata, const std::string& path);
+// Opens a weights file into `archive` and returns its config text; throws "PATH: not WHAT
+// (field 'format' is not 'FORMAT')" for any other file.
+std::string OpenWeightsFile(const std::string& path, const std::string& format, const std::string& what,
+                            torch::serialize::InputArchive* archive);
+// Reads the module's tensors from an opened file into `net`, verifies the checksum
+// (VerifyWeightsChecksum) and returns the metadata.
+std::string ReadWeightsFileModule(torch::serialize::InputArchive& archive, const std::string& format, const std::string& config,
+                                  const std::string& path, torch::nn::Module* net);
+// Runs `read` (a network's Load): a damaged file can make torch's reader and its containers
+// throw anywhere, not only in LoadArchive; those become a glamr::Error naming the file.
+template <class T, class F>
+T GuardedWeightsRead(const std::string& path, F read) {
+  try {
+    return read();
+  } catch (const Error&) {
+    throw;
+  } catch (const c10::Error& e) {
+    throw MakeError(path, ": damaged weights file (", e.what_without_backtrace(), ")");
+  } catch (const std::exception& e) {
+    throw MakeError(path, ": damaged weights file (", e.what(), ")");
+  }
+}
+
+// Training checkpoints (infiller, ConvAE): "format", "config", the module under "net.", the
+// optimizer's state under "optimizer", a JSON "state" and named string fields. Written
+// atomically.
+void SaveTrainingCheckpoint(const std::string& path, const std::string& format, const std::string& config,
+                            const torch::nn::Module& net, const torch::optim::Optimizer& optimizer, const std::string& state_json,
+                            const std::vector<std::pair<std::string, std::string>>& texts);
+// Reads one into `net` and `optimizer` after checking format (`what` names it in the error) and
+// config (another configuration is an error that says to use another --work-dir or
+// --no-resume); `archive` keeps the file open for its "state" and string fields.
+void LoadTrainingCheckpoint(const std::string& path, const std::string& format, const std::string& what,
+                            const std::string& config, torch::nn::Module* net, torch::optim::Optimizer* optimizer,
+                            torch::serialize::InputArchive* archive);
 
 }  // namespace glamr::nn

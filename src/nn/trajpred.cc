@@ -21,20 +21,6 @@ namespace {
 
 constexpr const char* kFormat = "glamr-trajpred-v1";
 
-// Runs a Load of a network from `path`: a damaged file can make torch's reader (and its
-// containers) throw anywhere, not only in LoadArchive; those become a glamr::Error naming it.
-template <class T, class F> T GuardedRead(const std::string& path, F read) {
-  try {
-    return read();
-  } catch (const Error&) {
-    throw;
-  } catch (const c10::Error& e) {
-    throw MakeError(path, ": damaged weights file (", e.what_without_backtrace(), ")");
-  } catch (const std::exception& e) {
-    throw MakeError(path, ": damaged weights file (", e.what(), ")");
-  }
-}
-
 torch::nn::LSTM BiLstm(int in, int hidden, int layers) {
   return torch::nn::LSTM(torch::nn::LSTMOptions(in, hidden).num_layers(layers).bidirectional(true).batch_first(true));
 }
@@ -240,31 +226,16 @@ int64_t TrajPredictor::num_parameters() const {
 }
 
 void TrajPredictor::Save(const std::string& path, const std::string& metadata) const {
-  torch::serialize::OutputArchive archive;
-  archive.write("format", c10::IValue(std::string(kFormat)));
-  const std::string config = TrajPredConfigToJson(impl_->config);
-  archive.write("config", c10::IValue(config));
-  archive.write("metadata", c10::IValue(metadata));
-  WriteModule(*impl_->net, "net.", &archive);
-  const uint32_t crc = WeightsChecksum(*impl_->net, {kFormat, config, metadata});
-  archive.write(kWeightsChecksumKey, c10::IValue(Crc32Hex(crc)));
-  SaveArchive(archive, path);
+  SaveWeightsFile(*impl_->net, kFormat, TrajPredConfigToJson(impl_->config), metadata, path);
   impl_->metadata = metadata;
 }
 
 TrajPredictor TrajPredictor::Load(const std::string& path) {
-  return GuardedRead<TrajPredictor>(path, [&] {
+  return GuardedWeightsRead<TrajPredictor>(path, [&] {
     torch::serialize::InputArchive archive;
-    LoadArchive(path, &archive);
-    c10::IValue fmt;
-    if (!archive.try_read("format", fmt) || !fmt.isString() || fmt.toStringRef() != kFormat)
-      throw MakeError(path, ": not a trajectory-predictor checkpoint (field 'format' is not '", kFormat, "')");
-    const std::string config_text = ReadArchiveString(archive, "config", path);
-    const TrajPredConfig config = TrajPredConfigFromJson(config_text, path);
-    TrajPredictor p(config, 0);
-    ReadModule(archive, "net.", path, p.impl_->net.get());
-    p.impl_->metadata = ReadArchiveString(archive, "metadata", path);
-    VerifyWeightsChecksum(archive, WeightsChecksum(*p.impl_->net, {kFormat, config_text, p.impl_->metadata}), path);
+    const std::string config = OpenWeightsFile(path, kFormat, "a trajectory-predictor checkpoint", &archive);
+    TrajPredictor p(TrajPredConfigFromJson(config, path), 0);
+    p.impl_->metadata = ReadWeightsFileModule(archive, kFormat, config, path, p.impl_->net.get());
     p.impl_->net->eval();
     return p;
   });

@@ -8,32 +8,13 @@
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/core/rotation.h"
+#include "tests/motion/tiny_bvh.h"
 #include "tests/test_util.h"
 
 namespace glamr {
 namespace {
 
-const char* kTiny = R"(HIERARCHY
-ROOT Hips
-{
-  OFFSET 0 0 0
-  CHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation
-  JOINT Leg
-  {
-    OFFSET 0 -10 0
-    CHANNELS 3 Xrotation Zrotation Yrotation
-    End Site
-    {
-      OFFSET 0 -5 0
-    }
-  }
-}
-MOTION
-Frames: 2
-Frame Time: 0.0083333
-1 2 3 0 0 0 0 0 0
-0 90 0 90 0 0 90 0 0
-)";
+const char* const kTiny = test::kTinyBvh;
 
 std::string ErrorOf(const std::string& text) {
   try {

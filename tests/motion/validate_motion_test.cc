@@ -14,33 +14,14 @@
 #include "src/motion/clip_io.h"
 #include "src/motion/library.h"
 #include "src/motion/retarget.h"
+#include "tests/motion/tiny_bvh.h"
 #include "tests/test_util.h"
 
 namespace glamr {
 namespace {
 namespace fs = std::filesystem;
 
-const char* kTiny = R"(HIERARCHY
-ROOT Hips
-{
-  OFFSET 0 0 0
-  CHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation
-  JOINT Leg
-  {
-    OFFSET 0 -10 0
-    CHANNELS 3 Xrotation Zrotation Yrotation
-    End Site
-    {
-      OFFSET 0 -5 0
-    }
-  }
-}
-MOTION
-Frames: 2
-Frame Time: 0.0083333
-1 2 3 0 0 0 0 0 0
-0 90 0 90 0 0 90 0 0
-)";
+const char* const kTiny = test::kTinyBvh;
 
 std::string With(const std::string& from, const std::string& to) {
   std::string t = kTiny;

@@ -76,9 +76,6 @@ TEST(WeightsChecksum, CommittedModelsCarryOne) {
   int n = 0;
   for (const auto& e : fs::directory_iterator(std::string(GLAMR_SOURCE_DIR) + "/models")) {
     if (e.path().extension() != ".pt") continue;
-    // ConvAE weights (the baseline, models/convae.pt) do not store a checksum yet.
-    const std::string name = e.path().filename().string();
-    if (name.rfind("infiller", 0) != 0 && name.rfind("trajpred", 0) != 0) continue;
     const WeightsFileInfo info = InspectWeightsFile(e.path().string());
     EXPECT_TRUE(info.has_checksum) << e.path() << " has no weights checksum: `glamr model checksum --write " << e.path().string() << "`";
     ++n;
