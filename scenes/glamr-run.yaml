@@ -11,6 +11,8 @@ prior_mean: true    # the main result uses the priors' means
 infill_sample: true   # Stage II sample 0 is a seeded prior sample; Stage III keeps its prior mean (ours; docs/pipeline.md)
 use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (static level camera, no E_reg)
 trajpred_candidates: 1  # >1: also Stage III samples, each through Stage IV; the lowest energy wins
+trajpred_speed_scales: [1.0]  # each candidate also with its steps scaled by these factors, each through Stage IV (docs/pipeline.md)
+static_camera_start: false  # also start Stage IV from the level static camera (a diagnostic: the init or the energy?)
 heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)
 cleanup:
   max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations

@@ -56,7 +56,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   PipelineConfig c;
   if (!root || root.IsNull()) return c;
   CheckYamlKeys(root,
-                {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "oracle_trajectory",
+                {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "oracle_trajectory",
                  "heading_from_estimates", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
@@ -73,8 +73,16 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.trajpred_candidates = YamlGet<int>(root, "trajpred_candidates", c.trajpred_candidates, path, "");
   c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
   c.heading_from_estimates = YamlGet<bool>(root, "heading_from_estimates", c.heading_from_estimates, path, "");
+  c.static_camera_start = YamlGet<bool>(root, "static_camera_start", c.static_camera_start, path, "");
   if (c.trajpred_candidates < 1)
     throw MakeError(YamlWhere(path, root["trajpred_candidates"], "trajpred_candidates"), ": must be >= 1");
+  c.trajpred_speed_scales = YamlGet<std::vector<double>>(root, "trajpred_speed_scales", c.trajpred_speed_scales, path, "");
+  if (c.trajpred_speed_scales.empty())
+    throw MakeError(YamlWhere(path, root["trajpred_speed_scales"], "trajpred_speed_scales"), ": must hold at least one factor");
+  for (double f : c.trajpred_speed_scales)
+    if (!std::isfinite(f) || f <= 0 || f > 10)
+      throw MakeError(YamlWhere(path, root["trajpred_speed_scales"], "trajpred_speed_scales"), ": factor ", f,
+                      " is not in (0, 10]");
   if (const YAML::Node cl = root["cleanup"]) {
     CheckYamlKeys(cl, {"max_orientation_jump_rad"}, path, "cleanup");
     c.flip_threshold_rad = YamlGet<double>(cl, "max_orientation_jump_rad", c.flip_threshold_rad, path, "cleanup");
@@ -348,6 +356,24 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     }
     static_cams = config.fixed_cam_from_world;
   }
+  if (config.use_trajpred && config.oracle_trajectory.empty() &&
+      !(config.trajpred_speed_scales.size() == 1 && config.trajpred_speed_scales[0] == 1.0)) {
+    // Every candidate once per speed factor: its steps scaled, rebuilt into a trajectory.
+    std::vector<std::vector<nn::TrajSample>> scaled;
+    for (const auto& c : cand)
+      for (double f : config.trajpred_speed_scales) {
+        std::vector<nn::TrajSample> s = c;
+        for (nn::TrajSample& ts : s) {
+          for (int t = 1; t < ts.ego.rows(); ++t) ts.ego.block(t, kEgoDxy, 1, 2) *= f;
+          EgoToGlobal(ts.ego, &ts.trans, &ts.root_orient);
+        }
+        scaled.push_back(std::move(s));
+      }
+    cand = std::move(scaled);
+  }
+  const int KS = static_cast<int>(cand.size());  // Stage III candidates; one more: the static-camera start
+  const bool static_start = config.static_camera_start && config.use_trajpred && config.oracle_trajectory.empty();
+  const int KC = KS + (static_start ? 1 : 0);
   res.timings_s.emplace_back("trajpred", Seconds(t0));
 
   GlobalOptOptions stage4 = config.stage4;
@@ -368,11 +394,13 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   GlobalOptResult best_opt;
   std::vector<Eigen::Matrix4d> best_init_cams;
   std::vector<Eigen::MatrixXd> best_init_root(P), best_init_orient(P);
-  for (int k = 0; k < K; ++k) {
+  for (int k = 0; k < KC; ++k) {
     // Cameras from the anchor person, then everyone else placed where the cameras see them.
     auto tc = Clock::now();
     std::vector<Eigen::MatrixXd> init_root(P), init_orient(P), ego(P);
-    for (int i = 0; i < P; ++i) init_root[i] = cand[k][i].trans, init_orient[i] = cand[k][i].root_orient, ego[i] = cand[k][i].ego;
+    const int kc = std::min(k, KS - 1);  // the static-camera start keeps candidate 0's E_reg target
+    const bool from_static = k >= KS;
+    for (int i = 0; i < P; ++i) init_root[i] = cand[kc][i].trans, init_orient[i] = cand[kc][i].root_orient, ego[i] = cand[kc][i].ego;
     const PersonResult& a = res.people[anchor];
     if (heading_from_estimates) {
       // The authors' order: a static camera from the anchor's first visible frame, every
@@ -386,11 +414,20 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
         EgoToGlobal(ego[i], &init_root[i], &init_orient[i]);
       }
     }
-    std::vector<Eigen::Matrix4d> init_cams =
-        config.use_trajpred ? InitialCameras(init_root[anchor], init_orient[anchor], obs.est_root_cam[anchor],
-                                             obs.est_orient_cam[anchor], a.visible_used)
-                            : static_cams;
-    for (int i = 0; i < P && config.use_trajpred; ++i) {
+    std::vector<Eigen::Matrix4d> init_cams;
+    if (from_static) {
+      const Eigen::Matrix4d C = LevelStaticCamera(body, obs.est_root_cam[anchor], obs.est_orient_cam[anchor], a.pose_body,
+                                                  a.betas, a.visible_used);
+      init_cams.assign(T, C);
+      for (int i = 0; i < P; ++i)
+        StaticCameraTrajectory(C, obs.est_root_cam[i], obs.est_orient_cam[i], res.people[i].visible_used, false, &init_root[i],
+                               &init_orient[i]);
+    } else {
+      init_cams = config.use_trajpred ? InitialCameras(init_root[anchor], init_orient[anchor], obs.est_root_cam[anchor],
+                                                       obs.est_orient_cam[anchor], a.visible_used)
+                                      : static_cams;
+    }
+    for (int i = 0; i < P && config.use_trajpred && !from_static; ++i) {
       if (i == anchor) continue;
       const PersonResult& pr = res.people[i];
       int f = -1;

@@ -39,6 +39,12 @@ struct PipelineConfig {
   // Stage III candidates: the prior mean (or first sample) plus trajpred_candidates - 1
   // samples; Stage IV runs from each and the lowest final energy wins (1: the prior mean only).
   int trajpred_candidates = 1;
+  // Each Stage III candidate is also tried with its steps (ego dx, dy) scaled by each of these
+  // factors, as its own Stage IV run and E_reg target; the lowest energy wins (docs/pipeline.md).
+  std::vector<double> trajpred_speed_scales = {1.0};
+  // Also start Stage IV from the level static camera with every person where its estimates put
+  // them (the w/o-trajpred trajectory), keeping Stage III's E_reg target; the lowest energy wins.
+  bool static_camera_start = false;
   // Diagnostic ablation "oracle Stage III": a glamr synth gt.npz (trans and root_orient,
   // P x T x 3) whose true trajectories replace the predictor's in the initialisation and in
   // E_reg, bounding what a perfect predictor would give. Empty: the predictor.

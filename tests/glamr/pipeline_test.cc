@@ -195,6 +195,20 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   EXPECT_EQ(r3.stage4_final_cost, lowest);
   EXPECT_EQ(r3.stage4_candidate_costs[r3.stage4_candidate], lowest);
 
+  // Speed factors multiply the candidates (each its own Stage IV run); the static-camera start
+  // adds one more. Factor 1 alone is the single-candidate run; another factor changes the run.
+  PipelineConfig scaled = config;
+  scaled.trajpred_speed_scales = {1.0, 1.5};
+  scaled.static_camera_start = true;
+  const PipelineResult rsc = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, scaled);
+  ASSERT_EQ(rsc.stage4_candidate_costs.size(), 3u);
+  EXPECT_EQ(rsc.stage4_candidate_costs[0], r.stage4_final_cost);
+  EXPECT_NE(rsc.stage4_candidate_costs[1], r.stage4_final_cost);
+  EXPECT_NE(rsc.stage4_candidate_costs[2], r.stage4_final_cost);
+  EXPECT_EQ(rsc.stage4_final_cost, *std::min_element(rsc.stage4_candidate_costs.begin(), rsc.stage4_candidate_costs.end()));
+  if (rsc.stage4_candidate == 2)  // the static start begins with one camera on every frame
+    EXPECT_TRUE(rsc.init_cam_from_world.front().isApprox(rsc.init_cam_from_world.back()));
+
   // infill_sample (the default): Stage II's sample 0 is a seeded prior sample; visible frames
   // keep the estimate, the gap differs from the prior mean's, and the seed reproduces it.
   ASSERT_TRUE(config.infill_sample);
@@ -424,6 +438,22 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   const std::string e = ErrorOf([&] { LoadPipelineConfig(dir + "/b.yaml"); });
   EXPECT_NE(e.find("stage4.weights.reg_z"), std::string::npos) << e;
   EXPECT_NE(e.find(":3"), std::string::npos) << e;  // the line
+  for (const char* bad : {"trajpred_speed_scales: []\n", "trajpred_speed_scales: [1.0, 0]\n", "trajpred_speed_scales: [1.0, 20]\n"}) {
+    {
+      std::ofstream f(dir + "/c.yaml");
+      f << "seed: 1\n" << bad;
+    }
+    const std::string es = ErrorOf([&] { LoadPipelineConfig(dir + "/c.yaml"); });
+    EXPECT_NE(es.find("trajpred_speed_scales"), std::string::npos) << bad << es;
+    EXPECT_NE(es.find(":2"), std::string::npos) << bad << es;
+  }
+  {
+    std::ofstream f(dir + "/d.yaml");
+    f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\n";
+  }
+  const PipelineConfig d = LoadPipelineConfig(dir + "/d.yaml");
+  EXPECT_EQ(d.trajpred_speed_scales, (std::vector<double>{0.8, 1.25}));
+  EXPECT_TRUE(d.static_camera_start);
 }
 
 TEST(RunCommand, MissingWeightsAreNamed) {
