@@ -214,6 +214,18 @@ struct CamSmoothCost {
   }
 };
 
+// E_cam angular acceleration: w (Log(R_2 R_1^T) - Log(R_1 R_0^T)).
+struct CamRotAccelCost {
+  double w;
+  template <class T> bool operator()(const T* q0, const T* q1, const T* q2, T* r) const {
+    T a[3], b[3];
+    RelativeAngleAxis(q1, q0, a);
+    RelativeAngleAxis(q2, q1, b);
+    for (int k = 0; k < 3; ++k) r[k] = T(w) * (b[k] - a[k]);
+    return true;
+  }
+};
+
 // E_cam up-vector: |C^y + Y|^2 = 2 (1 + <C^y, Y>), C^y the camera's +y axis in the world.
 struct CamUpCost {
   double w;
@@ -305,6 +317,19 @@ struct RelCamSmoothCost {
     CamFromAnchor(qr0, tr0, qa0, pa0, q0, t0);
     CamFromAnchor(qr1, tr1, qa1, pa1, q1, t1);
     return c(q0, t0, q1, t1, r);
+  }
+};
+struct RelCamRotAccelCost {
+  CamRotAccelCost c;
+  template <class T> bool operator()(const T* qr0, const T* qa0, const T* qr1, const T* qa1, const T* qr2, const T* qa2, T* r) const {
+    T c0[4], c1[4], c2[4], q0[4], q1[4], q2[4];
+    Conj(qa0, c0);
+    Conj(qa1, c1);
+    Conj(qa2, c2);
+    ceres::QuaternionProduct(qr0, c0, q0);
+    ceres::QuaternionProduct(qr1, c1, q1);
+    ceres::QuaternionProduct(qr2, c2, q2);
+    return c(q0, q1, q2, r);
   }
 };
 struct RelCamUpCost {
@@ -705,6 +730,19 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
         else
           problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CamSmoothCost, 6, 4, 3, 4, 3>(new CamSmoothCost(c)), nullptr,
                                    &q_cam[4 * (t - 1)], &t_cam[3 * (t - 1)], &q_cam[4 * t], &t_cam[3 * t]);
+      }
+    }
+    if (W.cam_rot_accel > 0 && T > 2) {
+      const CamRotAccelCost c{std::sqrt(W.cam_rot_accel / (T - 2.0)) * fs * fs};
+      for (int t = 1; t + 1 < T; ++t) {
+        if (rel)
+          problem.AddResidualBlock(
+              new ceres::AutoDiffCostFunction<RelCamRotAccelCost, 3, 4, 4, 4, 4, 4, 4>(new RelCamRotAccelCost{c}), nullptr,
+              &q_cam[4 * (t - 1)], &q_root[0][4 * (t - 1)], &q_cam[4 * t], &q_root[0][4 * t], &q_cam[4 * (t + 1)],
+              &q_root[0][4 * (t + 1)]);
+        else
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CamRotAccelCost, 3, 4, 4, 4>(new CamRotAccelCost(c)), nullptr,
+                                   &q_cam[4 * (t - 1)], &q_cam[4 * t], &q_cam[4 * (t + 1)]);
       }
     }
     if (W.cam_up > 0) {

@@ -53,6 +53,9 @@ struct GlobalOptWeights {
   double root_smooth = 1e2;      // world root-orientation smoothness across occluded frames (ours; the implementation has 1e3 everywhere)
   double root_smooth_visible = 0.0;  // the same between two visible frames (0: E_traj alone holds them)
   double cam_rot_smooth = 1e1;   // camera rotation smoothness
+  // Camera angular acceleration (ours, 0 in the paper): w Log(R_t+1 R_t^T) - Log(R_t R_t-1^T),
+  // times fps^2, per (rad/s^2)^2. Unlike cam_rot_smooth it does not penalise a steady pan.
+  double cam_rot_accel = 0.0;
   double cam_centre_smooth = 1e1;  // camera centre smoothness (ours; the paper's 1e3 holds the camera still, docs/pipeline.md)
   double cam_up = 1e6;           // camera up-vector term
   double pen = 0.0;              // inter-person penetration (off by default, as in the implementation)

@@ -66,23 +66,31 @@ int main(int argc, char** argv) {
   const double truth_cost = OptimizeGlobal(DefaultBodyModel(), at_truth, one).initial_cost;
   one.weights.cam_rot_smooth = 0;
   const double truth_cost_no_rot = OptimizeGlobal(DefaultBodyModel(), at_truth, one).initial_cost;
+  one.weights.cam_rot_accel = 1e1;
+  const double truth_cost_accel = OptimizeGlobal(DefaultBodyModel(), at_truth, one).initial_cost;
   // The last run switches off the camera-rotation smoothness, the one prior that the truth
   // does not satisfy here (the camera pans to follow the walker): the optimum is then the truth.
-  for (int run = 0; run < 3; ++run) {
+  // Run 3 replaces it by the angular-acceleration prior (cam_rot_accel), which a steady pan
+  // does not pay.
+  for (int run = 0; run < 4; ++run) {
     const char* solver = run == 1 ? "sparse_schur" : "sparse_normal_cholesky";
     GlobalOptOptions o;
     o.num_threads = threads;
     o.linear_solver = solver;
     o.max_iterations = max_iterations;
-    if (run == 2) o.weights.cam_rot_smooth = 0;
+    if (run >= 2) o.weights.cam_rot_smooth = 0;
+    if (run == 3) o.weights.cam_rot_accel = 1e1;
     const auto t0 = Clock::now();
     const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, o);
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
     std::printf("stage IV, %d frames, 1 person, %s%s, %d thread(s): %.3f s, %d iterations, root error %.3f m, cost %.6g -> %.6g "
                 "(the truth's %.6g)\n",
-                frames, solver, run == 2 ? ", camera rotation smoothness 0" : "", threads, s, r.iterations,
-                test::MaxRootError(r.root_world[0], scene.truth[0].trans), r.initial_cost, r.final_cost,
-                run == 2 ? truth_cost_no_rot : truth_cost);
+                frames, solver,
+                run == 2   ? ", camera rotation smoothness 0"
+                : run == 3 ? ", camera rotation smoothness 0, angular acceleration 1e1"
+                           : "",
+                threads, s, r.iterations, test::MaxRootError(r.root_world[0], scene.truth[0].trans), r.initial_cost, r.final_cost,
+                run == 2 ? truth_cost_no_rot : run == 3 ? truth_cost_accel : truth_cost);
   }
   return 0;
 }

@@ -55,8 +55,11 @@ TEST(GlobalOpt, RecoversTheTruthOfLongSequences) {
     so.frames = frames;
     const test::Scene s = MakeScene(so);
     const GlobalOptInput in = MakeOptInput(s);
+    // The camera pans to follow the walker: a prior on its angular acceleration (which a steady
+    // pan does not pay) instead of the paper's on its angular velocity.
     GlobalOptOptions o;
     o.weights.cam_rot_smooth = 0;
+    o.weights.cam_rot_accel = 1e1;
     const GlobalOptResult r = OptimizeGlobal(DefaultBodyModel(), in, o);
     std::printf("%d frames: root error %.4f m from %.2f m, %d iterations\n", frames, MaxRootError(r.root_world[0], s.truth[0].trans),
                 MaxRootError(in.people[0].init_root_world, s.truth[0].trans), r.iterations);
@@ -77,6 +80,37 @@ TEST(GlobalOpt, RecoversTheTruthOfLongSequences) {
       EXPECT_GT(world, 1.0);
     }
   }
+}
+
+TEST(GlobalOpt, AngularAccelerationPriorIsFreeForASteadyPan) {
+  // Level cameras turning about world z by theta_t: the acceleration term costs
+  // 1/2 w / (T - 2) fps^4 sum (theta_t+1 - 2 theta_t + theta_t-1)^2, nothing for a steady pan.
+  test::SceneOptions so;
+  so.frames = 60;
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  const int T = so.frames;
+  const Eigen::Matrix3d level = (Eigen::Matrix3d() << 0, -1, 0, 0, 0, -1, 1, 0, 0).finished();  // optical axis +x
+  auto accel_cost = [&](const std::vector<double>& theta, double w) {
+    for (int t = 0; t < T; ++t) {
+      Eigen::Matrix4d C = Eigen::Matrix4d::Identity();
+      C.topLeftCorner<3, 3>() = level * Eigen::AngleAxisd(theta[t], Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
+      C.topRightCorner<3, 1>() = -C.topLeftCorner<3, 3>() * Eigen::Vector3d(-6, 0, 1.5);
+      in.init_cam_from_world[t] = C;
+    }
+    GlobalOptOptions o;
+    o.max_iterations = 1;
+    const double base = OptimizeGlobal(DefaultBodyModel(), in, o).initial_cost;
+    o.weights.cam_rot_accel = w;
+    return OptimizeGlobal(DefaultBodyModel(), in, o).initial_cost - base;
+  };
+  std::vector<double> steady(T), wobble(T);
+  double sum = 0;
+  for (int t = 0; t < T; ++t) steady[t] = 0.01 * t, wobble[t] = 0.1 * std::sin(2 * M_PI * t / 30.0);
+  for (int t = 1; t + 1 < T; ++t) sum += std::pow(wobble[t + 1] - 2 * wobble[t] + wobble[t - 1], 2);
+  const double fps = in.fps;
+  EXPECT_NEAR(accel_cost(steady, 10.0), 0.0, 1e-9);
+  EXPECT_NEAR(accel_cost(wobble, 10.0), 0.5 * 10.0 / (T - 2) * std::pow(fps, 4) * sum, 1e-6 * std::pow(fps, 4) * sum);
 }
 
 TEST(GlobalOpt, RecoversPanningCameraWithPaperWeights) {
