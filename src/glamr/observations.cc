@@ -95,7 +95,12 @@ Observations LoadObservations(const std::string& path) {
   const std::vector<double> vv = vis.As<double>();
   o.visible.assign(P, std::vector<bool>(T));
   for (int i = 0; i < P; ++i)
-    for (int t = 0; t < T; ++t) o.visible[i][t] = vv[static_cast<size_t>(i) * T + t] != 0;
+    for (int t = 0; t < T; ++t) {
+      const double v = vv[static_cast<size_t>(i) * T + t];
+      if (v != 0 && v != 1)
+        throw MakeError(path, ": field 'visible' person ", i, ", frame ", t, " holds ", ShortNumber(v), ", expected 0 or 1 (a bool)");
+      o.visible[i][t] = v != 0;
+    }
 
   const NdArray fps = Require(r, "fps", {});
   o.fps = fps.As<double>().at(0);

@@ -248,6 +248,9 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
                            const nn::TrajPredictor& predictor, const PipelineConfig& config) {
   CheckObservations(obs);  // the entry point: observations from any caller, checked once
   const int P = obs.num_people, T = obs.num_frames;
+  if (!obs.est_betas.empty() && obs.est_betas[0].cols() > body.num_betas())
+    throw MakeError(obs.path, ": field 'est_betas' holds ", obs.est_betas[0].cols(), " shape coefficients a frame; the body model '",
+                    body.name, "' has ", body.num_betas(), " (pass fewer, or that body's own)");
   PipelineResult res;
   res.fps = obs.fps;
   res.people.resize(P);

@@ -240,6 +240,20 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
 
 // The diagnostic "oracle Stage III": the true trajectories replace the (here untrained)
 // predictor, so a moving camera and a 20-frame occlusion are recovered to a few centimetres.
+TEST(Pipeline, MoreShapeCoefficientsThanTheBodyAreNamed) {
+  test::SceneOptions so;
+  so.frames = 20;
+  const test::Scene s = test::MakeScene(so);
+  const std::string dir = test::TempDir("pipeline-betas");
+  Observations obs = ObsWithGap(s, dir, 0, 5, 8);
+  const int B = DefaultBodyModel().num_betas();
+  obs.est_betas[0].conservativeResize(Eigen::NoChange, B + 2);
+  obs.est_betas[0].rightCols(2).setZero();
+  const UntrainedNetworks nets;
+  const std::string e = ErrorOf([&] { RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, PipelineConfig{}); });
+  EXPECT_NE(e.find(obs.path + ": field 'est_betas' holds " + std::to_string(B + 2) + " shape coefficients"), std::string::npos) << e;
+}
+
 TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
   test::SceneOptions so;
   so.frames = 60;

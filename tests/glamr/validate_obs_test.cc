@@ -47,6 +47,28 @@ TEST(ValidateObservations, HugeRootDepthKeypointsAndIntrinsicsAreNamed) {
   EXPECT_NE(e.find("field 'fps': inf is not a finite number"), std::string::npos) << e;
 }
 
+TEST(ValidateObservations, VisibilityIsZeroOrOne) {
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("validate-obs-vis");
+  test::WriteObsNpz(s, dir + "/obs.npz");
+  const NpzMap m = ReadNpz(dir + "/obs.npz");
+  std::vector<double> v(static_cast<size_t>(s.T), 1.0);
+  NpzMap ok = m;
+  ok["visible"] = NdArray::From<double>({1, s.T}, v);  // 0/1 as floats is a bool
+  WriteNpz(dir + "/ok.npz", ok);
+  EXPECT_EQ(test::ErrorOf([&] { LoadObservations(dir + "/ok.npz"); }), "");
+  for (double bad : {0.5, 2.0, static_cast<double>(NAN)}) {
+    std::vector<double> b = v;
+    b[7] = bad;
+    NpzMap nm = m;
+    nm["visible"] = NdArray::From<double>({1, s.T}, b);
+    WriteNpz(dir + "/bad.npz", nm);
+    const std::string e = test::ErrorOf([&] { LoadObservations(dir + "/bad.npz"); });
+    EXPECT_NE(e.find("bad.npz: field 'visible' person 0, frame 7 holds"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(e.find("expected 0 or 1"), std::string::npos) << e;
+  }
+}
+
 TEST(ValidateObservations, TheEntryCheckCatchesObservationsBuiltInMemory) {
   const test::Scene s = test::MakeScene({});
   const std::string dir = test::TempDir("validate-obs-mem");
