@@ -320,9 +320,15 @@ SequenceTruth LoadSequenceTruth(const std::string& seq_dir) {
   return s;
 }
 
-std::vector<WorldMotion> LoadResultMotion(const std::string& path, int P, int T) {
+std::vector<WorldMotion> LoadResultMotion(const std::string& path, int P, int T, double fps) {
   if (!fs::exists(path)) throw MakeError(path, ": does not exist (run `glamr run` on the sequence first)");
   NpzReader r(path);
+  if (std::isfinite(fps) && r.Has("fps")) {
+    const std::vector<double> f = r.Get("fps").As<double>();
+    if (f.size() != 1 || !(std::abs(f[0] - fps) <= 1e-6 * fps))
+      throw MakeError(path, ": field 'fps' is ", f.empty() ? std::string("empty") : ShortNumber(f[0]), ", the sequence's is ",
+                      ShortNumber(fps), " (a result of other input?)");
+  }
   const auto root = PerPerson(r, "root_world", P, T), orient = PerPerson(r, "root_orient", P, T), pose = PerPerson(r, "pose_body", P, T);
   const auto betas = PerPerson(r, "betas_per_frame", P, T);
   std::vector<WorldMotion> out(P);

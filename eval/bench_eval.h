@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
@@ -48,7 +49,8 @@ std::vector<std::string> BenchmarkSequences(const std::string& bench_dir);
 
 // A result.npz of `glamr run` (docs/pipeline.md) as world motions; throws when it does not
 // have P people and T frames.
-std::vector<WorldMotion> LoadResultMotion(const std::string& result_npz, int num_people, int num_frames);
+// With `fps` given, a result whose own 'fps' differs (it was run on other input) is an error.
+std::vector<WorldMotion> LoadResultMotion(const std::string& result_npz, int num_people, int num_frames, double fps = NAN);
 
 // The static-camera baselines: per person, the camera-frame estimates infilled over invisible
 // frames by linear interpolation (slerp for rotations) or by holding the last visible frame,

@@ -263,7 +263,7 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
     const eval::SequenceTruth truth = eval::LoadSequenceTruth(s);
     std::vector<std::pair<std::string, std::vector<eval::WorldMotion>>> methods;
     for (const auto& [name, dir] : req.results)
-      methods.emplace_back(name, eval::LoadResultMotion(ResultPath(dir, truth.name, single), truth.num_people, truth.num_frames));
+      methods.emplace_back(name, eval::LoadResultMotion(ResultPath(dir, truth.name, single), truth.num_people, truth.num_frames, truth.fps));
     auto pipeline_row = [&](const char* name, const PipelineConfig& config) {
       const PipelineResult r =
           RunPipeline(body, truth.obs, CachedInfiller(config.infiller_path),

@@ -43,5 +43,17 @@ TEST(ValidateResults, HugeOrNaNRootsNameTheFileAndField) {
             std::string::npos);
 }
 
+TEST(ValidateResults, AResultAtAnotherFrameRateIsNamed) {
+  const std::string dir = test::TempDir("validate-result-fps");
+  const int T = 12;
+  NpzMap m = Result(T);
+  m["fps"] = NdArray::From<double>({}, {25.0});
+  WriteNpz(dir + "/r.npz", m);
+  EXPECT_EQ(LoadResultMotion(dir + "/r.npz", 1, T, 25.0).size(), 1u);
+  EXPECT_EQ(LoadResultMotion(dir + "/r.npz", 1, T).size(), 1u);  // no rate given: not checked
+  const std::string e = test::ErrorOf([&] { LoadResultMotion(dir + "/r.npz", 1, T, 30.0); });
+  EXPECT_NE(e.find(dir + "/r.npz: field 'fps' is 25, the sequence's is 30"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace glamr::eval
