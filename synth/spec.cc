@@ -184,6 +184,16 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
     Get(n, "fov_deg", &k.fov_deg, c, p);
     GetVec<3>(n, "position", &k.position, c, p);
     GetVec<3>(n, "look_at", &k.look_at, c, p);
+    {
+      // render::LookAt needs a view direction that is not vertical (world z is up).
+      const Eigen::Vector3d d = k.look_at - k.position;
+      const YAML::Node at = n["look_at"] ? n["look_at"] : n;
+      if (d.norm() < 1e-9)
+        throw MakeError(YamlWhere(where, at, p + ".look_at"), ": is the camera's position; the camera needs a direction to look in");
+      if (d.head<2>().norm() < 1e-6 * d.norm())
+        throw MakeError(YamlWhere(where, at, p + ".look_at"), ": lies straight above or below camera.position; the view must not be "
+                        "vertical (world z is up)");
+    }
     Get(n, "radius_m", &k.radius_m, c, p);
     Get(n, "orbit_deg_s", &k.orbit_deg_s, c, p);
     Get(n, "shake_deg", &k.shake_deg, c, p);

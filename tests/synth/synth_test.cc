@@ -319,6 +319,14 @@ TEST(Spec, UnknownAndIllTypedFieldsAreNamed) {
   EXPECT_NE(m.find("start_jitter_m (1) must stay 0.1 m inside area_radius_m"), std::string::npos) << m;
   m = ErrorOf([] { ParseSynthSpec("people:\n  - motion: procedural\n    max_turn_rate_deg_s: 0\n", "s.yaml", "."); });
   EXPECT_NE(m.find("people[0].max_turn_rate_deg_s"), std::string::npos) << m;
+  m = ErrorOf([] {
+    ParseSynthSpec("people:\n  - motion: procedural\ncamera:\n  position: [0, 0, 1]\n  look_at: [0, 0, 1]\n", "s.yaml", ".");
+  });
+  EXPECT_NE(m.find("s.yaml:5: field 'camera.look_at': is the camera's position"), std::string::npos) << m;
+  m = ErrorOf([] {
+    ParseSynthSpec("people:\n  - motion: procedural\ncamera:\n  position: [0, 0, 5]\n  look_at: [0, 0, 0]\n", "s.yaml", ".");
+  });
+  EXPECT_NE(m.find("camera.look_at': lies straight above or below"), std::string::npos) << m;
 }
 
 TEST(Spec, PresetsParse) {
