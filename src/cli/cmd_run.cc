@@ -22,7 +22,7 @@ void RegisterRunCommands(CLI::App& app) {
   CLI::App* run = app.add_subcommand("run", "Run GLAMR (clean-up, infiller, trajectory predictor, global optimisation) on a sequence");
   run->add_option("SEQ_DIR", a->seq_dir, "Sequence folder with obs.npz (or the obs.npz itself)")->required();
   run->add_option("--out", a->out_dir, "Result folder; result.npz is written there")->required();
-  run->add_option("--samples", a->o.samples, "Stage II samples (default: the config's, 1)")->check(AtLeast(1));
+  run->add_option("--samples", a->o.samples, "Stage II samples (default: the config's, 1)")->check(Between(1, kMaxPipelineSamples));
   run->add_option("--config", a->o.config, "Pipeline config YAML (default weights: scenes/glamr-run.yaml)");
   run->add_option("--threads", a->o.threads, "Ceres threads (default: the config's)")->check(AtLeast(1));
   run->add_flag("--verbose", a->o.verbose, "Print Ceres' iterations");

@@ -10,6 +10,7 @@
 #include "src/core/error.h"
 #include "src/core/npy.h"
 #include "src/core/rotation.h"
+#include "src/core/validate.h"
 #include "src/motion/ego_trajectory.h"
 #include "src/motion/resample.h"
 #include "src/nn/infiller.h"
@@ -65,7 +66,8 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
     c.trajpred_path = YamlGet<std::string>(m, "trajpred", c.trajpred_path, path, "models");
   }
   c.num_samples = YamlGet<int>(root, "samples", c.num_samples, path, "");
-  if (c.num_samples < 1) throw MakeError(YamlWhere(path, root["samples"], "samples"), ": must be >= 1");
+  if (c.num_samples < 1 || c.num_samples > kMaxPipelineSamples)
+    throw MakeError(YamlWhere(path, root["samples"], "samples"), ": ", c.num_samples, " is not in [1, ", kMaxPipelineSamples, "]");
   c.seed = YamlGet<uint64_t>(root, "seed", c.seed, path, "");
   c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
   c.infill_sample = YamlGet<bool>(root, "infill_sample", c.infill_sample, path, "");
@@ -74,9 +76,13 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
   c.heading_from_estimates = YamlGet<bool>(root, "heading_from_estimates", c.heading_from_estimates, path, "");
   c.static_camera_start = YamlGet<bool>(root, "static_camera_start", c.static_camera_start, path, "");
-  if (c.trajpred_candidates < 1)
-    throw MakeError(YamlWhere(path, root["trajpred_candidates"], "trajpred_candidates"), ": must be >= 1");
+  if (c.trajpred_candidates < 1 || c.trajpred_candidates > kMaxTrajCandidates)
+    throw MakeError(YamlWhere(path, root["trajpred_candidates"], "trajpred_candidates"), ": ", c.trajpred_candidates,
+                    " is not in [1, ", kMaxTrajCandidates, "] (each candidate is a Stage IV run)");
   c.trajpred_speed_scales = YamlGet<std::vector<double>>(root, "trajpred_speed_scales", c.trajpred_speed_scales, path, "");
+  if (c.trajpred_speed_scales.size() > static_cast<size_t>(kMaxTrajCandidates))
+    throw MakeError(YamlWhere(path, root["trajpred_speed_scales"], "trajpred_speed_scales"), ": more than ", kMaxTrajCandidates,
+                    " factors (each is a Stage IV run per candidate)");
   if (c.trajpred_speed_scales.empty())
     throw MakeError(YamlWhere(path, root["trajpred_speed_scales"], "trajpred_speed_scales"), ": must hold at least one factor");
   for (double f : c.trajpred_speed_scales)
@@ -86,6 +92,9 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   if (const YAML::Node cl = root["cleanup"]) {
     CheckYamlKeys(cl, {"max_orientation_jump_rad"}, path, "cleanup");
     c.flip_threshold_rad = YamlGet<double>(cl, "max_orientation_jump_rad", c.flip_threshold_rad, path, "cleanup");
+    if (!(c.flip_threshold_rad > 0) || c.flip_threshold_rad > M_PI)
+      throw MakeError(YamlWhere(path, cl["max_orientation_jump_rad"], "cleanup.max_orientation_jump_rad"), ": ",
+                      ShortNumber(c.flip_threshold_rad), " is not in (0, pi]");
   }
   if (const YAML::Node s = root["stage4"]) {
     CheckYamlKeys(s, {"max_iterations", "num_threads", "linear_solver", "optimize_cameras", "weights"}, path, "stage4");
@@ -130,6 +139,9 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
       }
       W.scale_by_fps = YamlGet<bool>(w, "scale_by_fps", W.scale_by_fps, path, "stage4.weights");
       if (!(W.kp2d_sigma_px > 0)) throw MakeError(YamlWhere(path, w["kp2d_sigma_px"], "stage4.weights.kp2d_sigma_px"), ": must be > 0");
+      if (W.kp2d_min_conf > 1)  // confidences are in [0, 1]: above 1 every keypoint would be dropped
+        throw MakeError(YamlWhere(path, w["kp2d_min_conf"], "stage4.weights.kp2d_min_conf"), ": ", ShortNumber(W.kp2d_min_conf),
+                        " is above 1, which would drop every keypoint (confidences are in [0, 1])");
     }
   }
   return c;

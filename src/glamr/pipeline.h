@@ -19,6 +19,10 @@ class Infiller;
 class TrajPredictor;
 }  // namespace nn
 
+// Bounds of the config's counts: Stage II samples kept in memory, Stage IV runs.
+constexpr int kMaxPipelineSamples = 1000;
+constexpr int kMaxTrajCandidates = 100;
+
 struct PipelineConfig {
   std::string infiller_path = "models/infiller.pt";
   std::string trajpred_path = "models/trajpred_pipeline.pt";  // Stage III weights trained on infilled input (models/trajpred.md)
@@ -38,7 +42,7 @@ struct PipelineConfig {
   std::vector<Eigen::Matrix4d> fixed_cam_from_world;
   // Stage III candidates: the prior mean (or first sample) plus trajpred_candidates - 1
   // samples; Stage IV runs from each and the lowest final energy wins (1: the prior mean only).
-  int trajpred_candidates = 1;
+  int trajpred_candidates = 1;  // at most kMaxTrajCandidates
   // Each Stage III candidate is also tried with its steps (ego dx, dy) scaled by each of these
   // factors, as its own Stage IV run and E_reg target; the lowest energy wins (docs/pipeline.md).
   std::vector<double> trajpred_speed_scales = {1.0};

@@ -461,6 +461,18 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
     EXPECT_NE(es.find("trajpred_speed_scales"), std::string::npos) << bad << es;
     EXPECT_NE(es.find(":2"), std::string::npos) << bad << es;
   }
+  for (const auto& [text, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"samples: 100000\n", "field 'samples': 100000 is not in [1, 1000]"},
+           {"trajpred_candidates: 1000000\n", "field 'trajpred_candidates': 1000000 is not in [1, 100]"},
+           {"cleanup:\n  max_orientation_jump_rad: -1\n", "field 'cleanup.max_orientation_jump_rad': -1 is not in (0, pi]"},
+           {"stage4:\n  weights:\n    kp2d_min_conf: 2\n", "field 'stage4.weights.kp2d_min_conf': 2 is above 1"}}) {
+    {
+      std::ofstream f(dir + "/e.yaml");
+      f << text;
+    }
+    const std::string ee = ErrorOf([&] { LoadPipelineConfig(dir + "/e.yaml"); });
+    EXPECT_NE(ee.find(expect), std::string::npos) << text << ee;
+  }
   {
     std::ofstream f(dir + "/d.yaml");
     f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\n";
