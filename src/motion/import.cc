@@ -158,7 +158,11 @@ ImportSummary ImportMotionLibrary(const ImportOptions& o) {
   if (o.out_dir.empty()) throw Error("motion import: give --out DIR");
   const auto start = std::chrono::steady_clock::now();
   const std::vector<MotionSourceFile> files = FindMotionFiles(o.sources);
-  if (files.empty()) throw MakeError("motion import: no motion files (.bvh, .amc, AMASS .npz) under the given sources");
+  if (files.empty()) {
+    std::string names;
+    for (const auto& src : o.sources) names += std::string(names.empty() ? "'" : ", '") + src + "'";
+    throw MakeError("motion import: no motion files (.bvh, .amc, AMASS .npz) under ", names.empty() ? "the given sources" : names);
+  }
   SkeletonMapping user;
   const bool have_user = !o.mapping_yaml.empty();
   if (have_user) user = LoadMappingYaml(o.mapping_yaml);

@@ -46,9 +46,12 @@ TEST(CliValidate, OptionRangesAreChecked) {
       {"eval infiller --motions " + dir + " --threads 0", "--threads: must be at least 1, got 0"},
       {"eval infiller --motions " + dir + " --temperature -1", "--temperature: must be >= 0, got -1"},
       {"run " + dir + " --out " + dir + "/r --threads 0", "--threads: must be at least 1, got 0"},
+      {"run " + dir + " --out " + dir + "/r --samples 5000", "--samples: must be in [1, 1000], got 5000"},
+      {"motion import " + dir + "/empty-src --out " + dir + "/lib2", "no motion files (.bvh, .amc, AMASS .npz) under '" + dir + "/empty-src'"},
       {"eval " + dir + " --gt " + dir + " --window-s 0", "--window-s: must be positive, got 0"},
       {"eval " + dir + " --gt " + dir + " --window-s nan", "--window-s: 'nan' is not a finite number"},
   };
+  std::filesystem::create_directories(dir + "/empty-src");
   for (const Case& c : cases) {
     int code = 0;
     const std::string out = Glamr(c.args, &code);
