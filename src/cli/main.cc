@@ -95,6 +95,12 @@ int main(int argc, char** argv) {
   } catch (const glamr::Error& e) {
     std::fprintf(stderr, "glamr: error: %s\n", e.what());
     return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // "PATH: what went wrong" like every other error, not the library's "filesystem error: ...".
+    std::string what = e.code().message();
+    if (e.code() == std::errc::not_a_directory) what += " (a file stands where a folder is needed)";
+    std::fprintf(stderr, "glamr: error: %s: %s\n", e.path1().string().c_str(), what.c_str());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "glamr: error: %s\n", e.what());
     return 1;

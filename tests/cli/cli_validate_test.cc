@@ -48,10 +48,12 @@ TEST(CliValidate, OptionRangesAreChecked) {
       {"run " + dir + " --out " + dir + "/r --threads 0", "--threads: must be at least 1, got 0"},
       {"run " + dir + " --out " + dir + "/r --samples 5000", "--samples: must be in [1, 1000], got 5000"},
       {"motion import " + dir + "/empty-src --out " + dir + "/lib2", "no motion files (.bvh, .amc, AMASS .npz) under '" + dir + "/empty-src'"},
+      {"synth " + spec + " --out " + dir + "/afile --sequences 1", dir + "/afile: Not a directory (a file stands where a folder is needed)"},
       {"eval " + dir + " --gt " + dir + " --window-s 0", "--window-s: must be positive, got 0"},
       {"eval " + dir + " --gt " + dir + " --window-s nan", "--window-s: 'nan' is not a finite number"},
   };
   std::filesystem::create_directories(dir + "/empty-src");
+  AtomicWriteFile(dir + "/afile", std::string("not a folder\n"));
   for (const Case& c : cases) {
     int code = 0;
     const std::string out = Glamr(c.args, &code);
