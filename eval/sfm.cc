@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <sys/resource.h>
 #include <sstream>
 
 #include "src/core/config.h"
@@ -55,7 +56,8 @@ nlohmann::json RecordJson(const SfmRecord& r) {
           {"baseline_ratio", r.baseline_ratio},
           {"ground_inlier_fraction", r.ground_inlier_fraction},
           {"metres_per_unit", r.metres_per_unit},
-          {"seconds", r.seconds}};
+          {"seconds", r.seconds},
+          {"cpu_seconds", r.cpu_seconds}};
 }
 
 SfmRecord RecordFromJson(const nlohmann::json& j) {
@@ -73,6 +75,7 @@ SfmRecord RecordFromJson(const nlohmann::json& j) {
   r.ground_inlier_fraction = j.at("ground_inlier_fraction").get<double>();
   r.metres_per_unit = j.at("metres_per_unit").get<double>();
   r.seconds = j.at("seconds").get<double>();
+  r.cpu_seconds = j.value("cpu_seconds", 0.0);
   return r;
 }
 
@@ -94,6 +97,13 @@ std::string RunColmap(const SfmOptions& o, const std::string& args, const std::s
     if (!line.empty()) last = line;
   const std::string verb = args.substr(0, args.find(' '));
   return "colmap " + verb + " failed (exit status " + std::to_string(rc) + "): " + last;
+}
+
+// User + system time of the waited-for child processes so far (COLMAP under the shell and nice).
+double ChildrenCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 struct ColmapImage {
@@ -307,6 +317,7 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
   std::snprintf(params, sizeof(params), "%.6f,%.6f,%.6f,%.6f", K(0, 0), K(1, 1), cx_max, cy_max);
   const std::string th = std::to_string(o.threads);
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ChildrenCpuSeconds();
   std::string err = RunColmap(o,
                               "feature_extractor --database_path " + db + " --image_path " + ShellQuote((work / "images").string()) +
                                   " --ImageReader.mask_path " + ShellQuote((work / "masks").string()) +
@@ -329,6 +340,7 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
                     log);
   }
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
   if (!err.empty()) return Fail(res, err);
 
   // The largest model.
@@ -380,22 +392,14 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
     known[t] = true;
     centres.push_back(-it->second.R.transpose() * it->second.t);
   }
+  const std::string no_parallax = ParallaxFailure(centres, xyz, o.min_baseline_ratio, &rec.baseline_ratio);
+  if (!no_parallax.empty()) return Fail(res, no_parallax);
   Eigen::Vector3d cmean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& c : centres) cmean += c;
   cmean /= static_cast<double>(centres.size());
-  double spread = 0;
-  for (const Eigen::Vector3d& c : centres) spread += (c - cmean).squaredNorm();
-  spread = std::sqrt(spread / centres.size());
   std::vector<double> depth;
   for (const Eigen::Vector3d& p : xyz) depth.push_back((p - cmean).norm());
   const double scene_depth = Median(depth);
-  rec.baseline_ratio = scene_depth > 0 ? spread / scene_depth : 0;
-  if (!(rec.baseline_ratio >= o.min_baseline_ratio)) {
-    char b[200];
-    std::snprintf(b, sizeof(b), "no parallax: the camera centres spread %.4f of the scene depth (minimum %.3g)", rec.baseline_ratio,
-                  o.min_baseline_ratio);
-    return Fail(res, b);
-  }
 
   // The ground: the dominant plane, its normal pointing to the cameras.
   Eigen::Vector3d n(0, 0, 1);
@@ -497,6 +501,26 @@ SfmCameras SequenceSfmCameras(const BodyModel& body, const std::string& seq_dir,
   }
   WriteJsonFile(rec_path.string(), nlohmann::json{{"options", key}, {"record", RecordJson(c.record)}});
   return c;
+}
+
+std::string ParallaxFailure(const std::vector<Eigen::Vector3d>& centres, const std::vector<Eigen::Vector3d>& points, double min_ratio,
+                            double* ratio) {
+  *ratio = 0;
+  if (centres.empty() || points.empty()) return "no parallax: no registered cameras or no points";
+  Eigen::Vector3d cmean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& c : centres) cmean += c;
+  cmean /= static_cast<double>(centres.size());
+  double spread = 0;
+  for (const Eigen::Vector3d& c : centres) spread += (c - cmean).squaredNorm();
+  spread = std::sqrt(spread / centres.size());
+  std::vector<double> depth;
+  for (const Eigen::Vector3d& p : points) depth.push_back((p - cmean).norm());
+  const double scene_depth = Median(depth);
+  *ratio = scene_depth > 0 ? spread / scene_depth : 0;
+  if (*ratio >= min_ratio) return "";
+  char b[200];
+  std::snprintf(b, sizeof(b), "no parallax: the camera centres spread %.4f of the scene depth (minimum %.3g)", *ratio, min_ratio);
+  return b;
 }
 
 CameraPathErrors CompareCameraPaths(const std::vector<Eigen::Matrix4d>& est, const std::vector<Eigen::Matrix4d>& gt) {

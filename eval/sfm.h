@@ -50,7 +50,8 @@ struct SfmRecord {
   double baseline_ratio = 0;
   double ground_inlier_fraction = 0;
   double metres_per_unit = 0;
-  double seconds = 0;  // COLMAP's wall time (0 when read from the cache)
+  double seconds = 0;      // COLMAP's wall time (as recorded when it ran, also when read from the cache)
+  double cpu_seconds = 0;  // COLMAP's CPU time, user + system, all its threads (0 in a cache written before it was recorded)
   bool cached = false;
 };
 
@@ -84,6 +85,12 @@ struct SfmSequenceReport {
   bool has_truth = false;
   std::vector<std::pair<std::string, CameraPathErrors>> cameras;  // ("SfM", ...), ("level static camera", ...), results
 };
+
+// The parallax test: the spread of the camera centres (RMS about their mean) over the median
+// distance of the points from that mean, in `ratio`; returns why the cameras are not trusted
+// ("no parallax: ...", below `min_ratio`: a static camera whose crop moves, a pure rotation) or "".
+std::string ParallaxFailure(const std::vector<Eigen::Vector3d>& centres, const std::vector<Eigen::Vector3d>& points, double min_ratio,
+                            double* ratio);
 
 CameraPathErrors CompareCameraPaths(const std::vector<Eigen::Matrix4d>& cam_from_world,
                                     const std::vector<Eigen::Matrix4d>& true_cam_from_world);

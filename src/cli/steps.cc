@@ -103,7 +103,7 @@ void WriteSfmReports(const std::vector<eval::SfmSequenceReport>& reports, const 
   nlohmann::ordered_json sj = nlohmann::ordered_json::array();
   std::string md =
       "# SfM cameras (COLMAP)\n\n| sequence | ok | failure | frames used | registered | models | points | reproj. error (px) | "
-      "baseline ratio | m per unit | COLMAP s |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      "baseline ratio | m per unit | COLMAP wall s | COLMAP CPU s |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::string cam_md =
       "\n## Camera errors against the true cameras\n\nRotation: angle to the true rotation after the one world rotation that best "
       "aligns them all (median / max, deg); centre: after the similarity that best aligns the centres (median / max, m).\n\n| sequence | camera | rotation median | rotation max | "
@@ -125,10 +125,11 @@ void WriteSfmReports(const std::vector<eval::SfmSequenceReport>& reports, const 
                                 {"ground_inlier_fraction", c.ground_inlier_fraction},
                                 {"metres_per_unit", c.metres_per_unit},
                                 {"colmap_seconds", c.seconds},
+                                {"colmap_cpu_seconds", c.cpu_seconds},
                                 {"cached", c.cached}};
-    std::snprintf(b, sizeof(b), "| %s | %s | %s | %d | %d | %d | %d | %.2f | %.4f | %.3f | %.0f |\n", r.sequence.c_str(),
+    std::snprintf(b, sizeof(b), "| %s | %s | %s | %d | %d | %d | %d | %.2f | %.4f | %.3f | %.0f | %.0f |\n", r.sequence.c_str(),
                   c.ok ? "yes" : "no", c.failure.c_str(), c.frames_used, c.registered, c.models, c.points, c.reprojection_error_px,
-                  c.baseline_ratio, c.metres_per_unit, c.seconds);
+                  c.baseline_ratio, c.metres_per_unit, c.seconds, c.cpu_seconds);
     md += b;
     nlohmann::ordered_json cj = nlohmann::ordered_json::object();
     for (const auto& [name, err] : r.cameras) {

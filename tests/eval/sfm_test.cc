@@ -56,6 +56,48 @@ TEST(CompareCameraPaths, SimilarityAndWorldRotationAreFree) {
   EXPECT_THROW(CompareCameraPaths(truth, Orbit(10, 1.0)), Error);
 }
 
+// Points of a scene around the origin (a ground patch and a few standing ones), as COLMAP would
+// triangulate them, in its arbitrary units (`unit` metres each).
+std::vector<Eigen::Vector3d> ScenePoints(double unit) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = -5; i <= 5; ++i)
+    for (int j = -5; j <= 5; ++j) pts.emplace_back(0.4 * i / unit, 0.4 * j / unit, 0);
+  for (int k = 0; k < 20; ++k) pts.emplace_back(std::cos(k) * 2 / unit, std::sin(k) * 2 / unit, 0.1 * k / unit);
+  return pts;
+}
+
+std::vector<Eigen::Vector3d> Centres(const std::vector<Eigen::Matrix4d>& cams, double unit) {
+  std::vector<Eigen::Vector3d> out;
+  for (const Eigen::Matrix4d& C : cams) out.push_back(-C.topLeftCorner<3, 3>().transpose() * C.topRightCorner<3, 1>() / unit);
+  return out;
+}
+
+TEST(ParallaxFailure, StaticCameraAndPureRotationFailAnOrbitPasses) {
+  const double min_ratio = SfmOptions().min_baseline_ratio;
+  double ratio = -1;
+  // An orbit of 24 degrees at 5 m (120 frames of a 6 deg/s orbit): centres spread ~0.6 m.
+  for (double unit : {1.0, 0.13}) {  // COLMAP's scale is arbitrary: the ratio does not depend on it
+    EXPECT_EQ(ParallaxFailure(Centres(Orbit(120, 0.2), unit), ScenePoints(unit), min_ratio, &ratio), "");
+    EXPECT_NEAR(ratio, 0.12, 0.03);
+  }
+  // dynamic-h36m: a static camera whose crop moves; COLMAP puts the centres a few mm apart.
+  std::vector<Eigen::Vector3d> still;
+  for (int t = 0; t < 100; ++t) still.push_back(Eigen::Vector3d(5 + 0.003 * std::sin(t), 0.002 * std::cos(3 * t), 1.5));
+  const std::string why = ParallaxFailure(still, ScenePoints(1), min_ratio, &ratio);
+  EXPECT_EQ(why.rfind("no parallax", 0), 0u) << why;
+  EXPECT_LT(ratio, 0.002);
+  // A pure rotation (one centre) and a hand-held camera shaking by 3 cm at 5 m fail too.
+  EXPECT_NE(ParallaxFailure(std::vector<Eigen::Vector3d>(50, Eigen::Vector3d(5, 0, 1.5)), ScenePoints(1), min_ratio, &ratio), "");
+  EXPECT_EQ(ratio, 0);
+  std::vector<Eigen::Vector3d> shake;
+  for (int t = 0; t < 100; ++t) shake.push_back(Eigen::Vector3d(5 + 0.03 * std::sin(0.3 * t), 0.03 * std::cos(0.2 * t), 1.5));
+  EXPECT_NE(ParallaxFailure(shake, ScenePoints(1), min_ratio, &ratio), "");
+  EXPECT_GT(ratio, 0.002);
+  // Nothing registered or triangulated: a failure, not a division by zero.
+  EXPECT_NE(ParallaxFailure({}, ScenePoints(1), min_ratio, &ratio), "");
+  EXPECT_NE(ParallaxFailure(still, {}, min_ratio, &ratio), "");
+}
+
 TEST(SequenceSfmCameras, RecordsWhyWithoutMasksAndCachesTheRecord) {
   const std::string dir = test::TempDir("sfm-nomasks");
   std::filesystem::create_directories(dir + "/seq/frames");
