@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "tests/test_util.h"
@@ -90,6 +92,47 @@ TEST(GltfScene, ErrorsNameTheFileAndElement) {
   }
   AtomicWriteFile(dir + "/bad.gltf", std::string("{not json"));
   EXPECT_THROW(LoadGltfScene(dir + "/bad.gltf"), Error);
+}
+
+// The SfM backdrop (scenes/assets/make_textured_backdrop.py): a 24 m floor and a ring wall of
+// radius 11 m, each with one texture stretched once over it, and no two places of a texture
+// alike (unlike the checker ground, whose every square is every other square).
+TEST(GltfScene, TexturedBackdropIsLargeAndDoesNotRepeat) {
+  const auto s = LoadGltfScene(std::string(GLAMR_SOURCE_DIR) + "/scenes/assets/textured_backdrop.gltf");
+  ASSERT_EQ(s->primitives.size(), 2u);
+  ASSERT_EQ(s->textures.size(), 2u);
+  EXPECT_NEAR(s->bounds.min().x(), -12.0, 1e-5);
+  EXPECT_NEAR(s->bounds.max().y(), 12.0, 1e-5);
+  EXPECT_NEAR(s->bounds.min().z(), 0.0, 1e-5);
+  EXPECT_NEAR(s->bounds.max().z(), 5.0, 1e-5);
+  for (const ScenePrimitive& p : s->primitives) {
+    ASSERT_GE(p.texture, 0) << p.node_name;
+    float umin = 1e9f, umax = -1e9f;
+    for (size_t i = 0; i < p.uvs.size(); i += 2) umin = std::min(umin, p.uvs[i]), umax = std::max(umax, p.uvs[i]);
+    EXPECT_FLOAT_EQ(umin, 0.0f) << p.node_name;  // once over it, not tiled
+    EXPECT_FLOAT_EQ(umax, 1.0f) << p.node_name;
+  }
+  for (const SceneTexture& tex : s->textures) {
+    ASSERT_GE(tex.width, 256);
+    ASSERT_GE(tex.height, 256);
+    // 16 x 16 texel blocks on a coarse grid: all different, and each has some contrast.
+    std::vector<std::vector<uint8_t>> blocks;
+    for (int by = 0; by + 16 <= tex.height; by += 64)
+      for (int bx = 0; bx + 16 <= tex.width; bx += 64) {
+        std::vector<uint8_t> b;
+        for (int y = by; y < by + 16; ++y)
+          for (int x = bx; x < bx + 16; ++x)
+            for (int c = 0; c < 3; ++c) b.push_back(tex.rgba[4 * (static_cast<size_t>(y) * tex.width + x) + c]);
+        blocks.push_back(b);
+      }
+    ASSERT_GE(blocks.size(), 16u);
+    int flat = 0;
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      flat += *std::max_element(blocks[i].begin(), blocks[i].end()) == *std::min_element(blocks[i].begin(), blocks[i].end());
+      for (size_t j = i + 1; j < blocks.size(); ++j) EXPECT_NE(blocks[i], blocks[j]) << "blocks " << i << " and " << j;
+    }
+    EXPECT_LT(flat, static_cast<int>(blocks.size()) / 10);
+  }
 }
 
 }  // namespace
