@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <sstream>
 
 #include "src/core/config.h"
@@ -57,7 +58,8 @@ nlohmann::json RecordJson(const SfmRecord& r) {
           {"ground_inlier_fraction", r.ground_inlier_fraction},
           {"metres_per_unit", r.metres_per_unit},
           {"seconds", r.seconds},
-          {"cpu_seconds", r.cpu_seconds}};
+          {"cpu_seconds", r.cpu_seconds},
+          {"features_per_image", r.features_per_image}};
 }
 
 SfmRecord RecordFromJson(const nlohmann::json& j) {
@@ -76,6 +78,7 @@ SfmRecord RecordFromJson(const nlohmann::json& j) {
   r.metres_per_unit = j.at("metres_per_unit").get<double>();
   r.seconds = j.at("seconds").get<double>();
   r.cpu_seconds = j.value("cpu_seconds", 0.0);
+  r.features_per_image = j.value("features_per_image", 0.0);
   return r;
 }
 
@@ -89,14 +92,32 @@ std::string ShellQuote(const std::string& s) {
 std::string RunColmap(const SfmOptions& o, const std::string& args, const std::string& log) {
   const std::string cmd = "nice -n " + std::to_string(o.nice) + " " + ShellQuote(o.colmap) + " " + args + " >> " +
                           ShellQuote(log) + " 2>&1";
-  const int rc = std::system(cmd.c_str());
-  if (rc == 0) return "";
+  const int status = std::system(cmd.c_str());
+  if (status == 0) return "";
+  // std::system returns a wait status: the exit code, or the signal that ended the shell.
+  const std::string rc = WIFEXITED(status) ? "exit status " + std::to_string(WEXITSTATUS(status))
+                         : WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                               : "wait status " + std::to_string(status);
   std::string last;
   std::ifstream f(log);
   for (std::string line; std::getline(f, line);)
     if (!line.empty()) last = line;
   const std::string verb = args.substr(0, args.find(' '));
-  return "colmap " + verb + " failed (exit status " + std::to_string(rc) + "): " + last;
+  return "colmap " + verb + " failed (" + rc + "): " + last;
+}
+
+// The mean of the feature extractor's "Features: N" lines in the log (0 when there are none).
+double MeanFeaturesPerImage(const std::string& log) {
+  std::ifstream f(log);
+  double sum = 0;
+  int n = 0;
+  for (std::string line; std::getline(f, line);) {
+    const size_t k = line.find("Features:");
+    if (k == std::string::npos) continue;
+    sum += std::atof(line.c_str() + k + 9);
+    ++n;
+  }
+  return n ? sum / n : 0;
 }
 
 // User + system time of the waited-for child processes so far (COLMAP under the shell and nice).
@@ -330,7 +351,9 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
                     "sequential_matcher --database_path " + db + " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " + th +
                         " --SequentialMatching.overlap " + std::to_string(o.overlap) + " --SequentialMatching.loop_detection 0",
                     log);
+  bool mapper_ran = false;
   if (err.empty()) {
+    mapper_ran = true;
     char tri[32];
     std::snprintf(tri, sizeof(tri), "%g", o.init_min_tri_angle_deg);
     err = RunColmap(o,
@@ -341,6 +364,17 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
   }
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
+  rec.features_per_image = MeanFeaturesPerImage(log);
+  // COLMAP 3.8's mapper exits with status 1 ("failed to create sparse model") when it finds no
+  // initial pair: that is SfM failing on this sequence, not COLMAP failing to run.
+  if (mapper_ran && !err.empty() && fs::is_directory(work / "sparse") && fs::is_empty(work / "sparse")) {
+    char b[300];
+    std::snprintf(b, sizeof(b),
+                  "COLMAP made no reconstruction: no initial pair of frames with enough inlier matches and a triangulation "
+                  "angle of at least %g deg (%.0f features an image; a nearly pure rotation or too little texture)",
+                  o.init_min_tri_angle_deg, rec.features_per_image);
+    return Fail(res, b);
+  }
   if (!err.empty()) return Fail(res, err);
 
   // The largest model.
@@ -489,6 +523,10 @@ SfmCameras SequenceSfmCameras(const BodyModel& body, const std::string& seq_dir,
   }
   fs::create_directories(cache);
   SfmCameras c = Reconstruct(body, seq_dir, obs, cache / "work", options);
+  // COLMAP's log stays beside the record (colmap.log), the rest of the work files go.
+  std::error_code ec;
+  fs::remove(cache / "colmap.log", ec);
+  if (fs::exists(cache / "work" / "colmap.log")) fs::rename(cache / "work" / "colmap.log", cache / "colmap.log", ec);
   fs::remove_all(cache / "work");
   if (c.record.ok) {
     NpzMap m;

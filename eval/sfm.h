@@ -46,6 +46,7 @@ struct SfmRecord {
   double registered_fraction = 0;
   int models = 0;  // reconstructions COLMAP made (more than one: it split)
   int points = 0;  // 3D points of the largest model
+  double features_per_image = 0;  // SIFT features the extractor kept, mean over the frames used
   double reprojection_error_px = 0;  // mean over its points
   double baseline_ratio = 0;
   double ground_inlier_fraction = 0;
@@ -62,7 +63,7 @@ struct SfmCameras {
 
 // SfM cameras of the sequence in `seq_dir` (frames/, masks/, obs.npz loaded as `obs`), cached in
 // `cache_dir` (cameras.npz, record.json; a later call with the same options reads them). COLMAP's
-// work files go to cache_dir/work and are removed afterwards. Never throws for a failed
+// work files go to cache_dir/work and are removed afterwards, except its log (cache_dir/colmap.log). Never throws for a failed
 // reconstruction (the record says why); throws glamr::Error when the cache cannot be written.
 SfmCameras SequenceSfmCameras(const BodyModel& body, const std::string& seq_dir, const Observations& obs,
                               const std::string& cache_dir, const SfmOptions& options = {});

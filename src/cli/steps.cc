@@ -102,8 +102,8 @@ void WriteSfmReports(const std::vector<eval::SfmSequenceReport>& reports, const 
   if (reports.empty()) return;
   nlohmann::ordered_json sj = nlohmann::ordered_json::array();
   std::string md =
-      "# SfM cameras (COLMAP)\n\n| sequence | ok | failure | frames used | registered | models | points | reproj. error (px) | "
-      "baseline ratio | m per unit | COLMAP wall s | COLMAP CPU s |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      "# SfM cameras (COLMAP)\n\n| sequence | ok | failure | frames used | features an image | registered | models | points | reproj. error (px) | "
+      "baseline ratio | m per unit | COLMAP wall s | COLMAP CPU s |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::string cam_md =
       "\n## Camera errors against the true cameras\n\nRotation: angle to the true rotation after the one world rotation that best "
       "aligns them all (median / max, deg); centre: after the similarity that best aligns the centres (median / max, m).\n\n| sequence | camera | rotation median | rotation max | "
@@ -116,6 +116,7 @@ void WriteSfmReports(const std::vector<eval::SfmSequenceReport>& reports, const 
                                 {"failure", c.failure},
                                 {"frames", c.frames},
                                 {"frames_used", c.frames_used},
+                                {"features_per_image", c.features_per_image},
                                 {"registered", c.registered},
                                 {"registered_fraction", c.registered_fraction},
                                 {"models", c.models},
@@ -127,8 +128,8 @@ void WriteSfmReports(const std::vector<eval::SfmSequenceReport>& reports, const 
                                 {"colmap_seconds", c.seconds},
                                 {"colmap_cpu_seconds", c.cpu_seconds},
                                 {"cached", c.cached}};
-    std::snprintf(b, sizeof(b), "| %s | %s | %s | %d | %d | %d | %d | %.2f | %.4f | %.3f | %.0f | %.0f |\n", r.sequence.c_str(),
-                  c.ok ? "yes" : "no", c.failure.c_str(), c.frames_used, c.registered, c.models, c.points, c.reprojection_error_px,
+    std::snprintf(b, sizeof(b), "| %s | %s | %s | %d | %.0f | %d | %d | %d | %.2f | %.4f | %.3f | %.0f | %.0f |\n", r.sequence.c_str(),
+                  c.ok ? "yes" : "no", c.failure.c_str(), c.frames_used, c.features_per_image, c.registered, c.models, c.points, c.reprojection_error_px,
                   c.baseline_ratio, c.metres_per_unit, c.seconds, c.cpu_seconds);
     md += b;
     nlohmann::ordered_json cj = nlohmann::ordered_json::object();

@@ -4,6 +4,9 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <nlohmann/json.hpp>
 
 #include "src/body/default_body.h"
@@ -116,6 +119,61 @@ TEST(SequenceSfmCameras, RecordsWhyWithoutMasksAndCachesTheRecord) {
   EXPECT_TRUE(again.record.cached);
   EXPECT_EQ(again.record.failure, c.record.failure);
   EXPECT_EQ(ReadJsonFile(dir + "/cache/record.json")["record"]["ok"], false);
+}
+
+// COLMAP 3.8's mapper exits with status 1 when it finds no initial pair (a pure rotation, too
+// little texture): the record says SfM made no reconstruction, with the mean feature count, and
+// COLMAP's log is kept. A stand-in `colmap` script plays that run.
+TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
+  const std::string dir = test::TempDir("sfm-noinit");
+  const std::string seq = dir + "/seq";
+  std::filesystem::create_directories(seq + "/frames");
+  std::filesystem::create_directories(seq + "/masks");
+  const int T = 4;
+  Observations obs;
+  obs.num_frames = T;
+  obs.num_people = 1;
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  K(0, 0) = K(1, 1) = 100;
+  K(0, 2) = 32;
+  K(1, 2) = 24;
+  obs.K.assign(T, K);
+  for (int t = 0; t < T; ++t) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", t);
+    cv::imwrite(seq + "/frames/" + name, cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * t, 90, 160)));
+    cv::imwrite(seq + "/masks/" + name, cv::Mat::zeros(48, 64, CV_8U));
+  }
+  const std::string fake = dir + "/colmap";
+  {
+    std::ofstream f(fake);
+    f << "#!/bin/sh\n"
+         "case \"$1\" in\n"
+         "  feature_extractor) echo '  Features:        120'; echo '  Features:        80' ;;\n"
+         "  sequential_matcher) echo 'Matching image [1/4]' ;;\n"
+         "  mapper) echo 'ERROR: failed to create sparse model'; exit 1 ;;\n"
+         "  *) exit 3 ;;\n"
+         "esac\n";
+  }
+  std::filesystem::permissions(fake, std::filesystem::perms::owner_all);
+  SfmOptions o;
+  o.colmap = fake;
+  const SfmCameras c = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache", o);
+  EXPECT_FALSE(c.record.ok);
+  EXPECT_EQ(c.record.failure.rfind("COLMAP made no reconstruction: no initial pair", 0), 0u) << c.record.failure;
+  EXPECT_NE(c.record.failure.find("(100 features an image"), std::string::npos) << c.record.failure;
+  EXPECT_DOUBLE_EQ(c.record.features_per_image, 100);
+  EXPECT_EQ(c.record.frames_used, T);
+  EXPECT_TRUE(c.cam_from_world.empty());
+  EXPECT_TRUE(std::filesystem::exists(dir + "/cache/colmap.log"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/cache/work"));
+  // Any other COLMAP failure names the command and its exit status (not the raw wait status).
+  {
+    std::ofstream f(fake);
+    f << "#!/bin/sh\necho 'ERROR: no such database'; exit 2\n";
+  }
+  const SfmCameras d = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache2", o);
+  EXPECT_EQ(d.record.failure, "colmap feature_extractor failed (exit status 2): ERROR: no such database");
 }
 
 }  // namespace
