@@ -40,6 +40,7 @@ nlohmann::json OptionsJson(const SfmOptions& o) {
           {"person_dilate_px", o.person_dilate_px},
           {"min_registered_fraction", o.min_registered_fraction},
           {"min_baseline_ratio", o.min_baseline_ratio},
+          {"min_baseline_per_turn", o.min_baseline_per_turn},
           {"min_ground_inlier_fraction", o.min_ground_inlier_fraction},
           {"seed", o.seed}};
 }
@@ -55,6 +56,7 @@ nlohmann::json RecordJson(const SfmRecord& r) {
           {"points", r.points},
           {"reprojection_error_px", r.reprojection_error_px},
           {"baseline_ratio", r.baseline_ratio},
+          {"turn_deg", r.turn_deg},
           {"ground_inlier_fraction", r.ground_inlier_fraction},
           {"metres_per_unit", r.metres_per_unit},
           {"seconds", r.seconds},
@@ -74,6 +76,7 @@ SfmRecord RecordFromJson(const nlohmann::json& j) {
   r.points = j.at("points").get<int>();
   r.reprojection_error_px = j.at("reprojection_error_px").get<double>();
   r.baseline_ratio = j.at("baseline_ratio").get<double>();
+  r.turn_deg = j.value("turn_deg", 0.0);
   r.ground_inlier_fraction = j.at("ground_inlier_fraction").get<double>();
   r.metres_per_unit = j.at("metres_per_unit").get<double>();
   r.seconds = j.at("seconds").get<double>();
@@ -428,6 +431,13 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
   }
   const std::string no_parallax = ParallaxFailure(centres, xyz, o.min_baseline_ratio, &rec.baseline_ratio);
   if (!no_parallax.empty()) return Fail(res, no_parallax);
+  std::vector<Eigen::Matrix3d> rotations;
+  for (int t = 0; t < T; ++t)
+    if (known[t]) rotations.push_back(cams[t].topLeftCorner<3, 3>());
+  double turn = 0;
+  const std::string pan = PanFailure(rotations, rec.baseline_ratio, o.min_baseline_per_turn, &turn);
+  rec.turn_deg = turn * 180 / M_PI;
+  if (!pan.empty()) return Fail(res, pan);
   Eigen::Vector3d cmean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& c : centres) cmean += c;
   cmean /= static_cast<double>(centres.size());
@@ -558,6 +568,24 @@ std::string ParallaxFailure(const std::vector<Eigen::Vector3d>& centres, const s
   if (*ratio >= min_ratio) return "";
   char b[200];
   std::snprintf(b, sizeof(b), "no parallax: the camera centres spread %.4f of the scene depth (minimum %.3g)", *ratio, min_ratio);
+  return b;
+}
+
+std::string PanFailure(const std::vector<Eigen::Matrix3d>& rotations, double baseline_ratio, double min_per_rad, double* turn_rad) {
+  *turn_rad = 0;
+  if (rotations.empty()) return "";
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const Eigen::Matrix3d& R : rotations) sum += R;
+  const Eigen::Matrix3d mean = rot::ProjectToRotation<double>(sum);
+  double sq = 0;
+  for (const Eigen::Matrix3d& R : rotations) sq += std::pow(rot::GeodesicAngle<double>(R, mean), 2);
+  *turn_rad = std::sqrt(sq / rotations.size());
+  if (baseline_ratio >= min_per_rad * *turn_rad) return "";
+  char b[260];
+  std::snprintf(b, sizeof(b),
+                "no parallax: a pan; the cameras turn %.1f deg (RMS) but their centres spread only %.4f of the scene depth "
+                "(%.3f per radian, minimum %.3g)",
+                *turn_rad * 180 / M_PI, baseline_ratio, baseline_ratio / *turn_rad, min_per_rad);
   return b;
 }
 

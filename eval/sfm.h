@@ -32,6 +32,11 @@ struct SfmOptions {
   // Camera-centre spread (RMS about the mean) over the median scene depth; below it the
   // cameras barely move (a static camera, a pure rotation) and the reconstruction is not trusted.
   double min_baseline_ratio = 0.02;
+  // Baseline ratio per radian of the cameras' turn (RMS angle to their mean rotation); below it
+  // the cameras turn but barely move: a pan, whose small translation is the model's error (a
+  // moving crop under assumed intrinsics, as on dynamic-h36m), not a path. An orbit about the
+  // scene gives about 1, a camera that only moves sideways more.
+  double min_baseline_per_turn = 0.3;
   double min_ground_inlier_fraction = 0.2;  // of the points, on the dominant plane
   uint64_t seed = 0;  // of the ground-plane RANSAC
 };
@@ -49,6 +54,7 @@ struct SfmRecord {
   double features_per_image = 0;  // SIFT features the extractor kept, mean over the frames used
   double reprojection_error_px = 0;  // mean over its points
   double baseline_ratio = 0;
+  double turn_deg = 0;  // RMS angle of the registered cameras to their mean rotation
   double ground_inlier_fraction = 0;
   double metres_per_unit = 0;
   double seconds = 0;      // COLMAP's wall time (as recorded when it ran, also when read from the cache)
@@ -92,6 +98,11 @@ struct SfmSequenceReport {
 // ("no parallax: ...", below `min_ratio`: a static camera whose crop moves, a pure rotation) or "".
 std::string ParallaxFailure(const std::vector<Eigen::Vector3d>& centres, const std::vector<Eigen::Vector3d>& points, double min_ratio,
                             double* ratio);
+
+// The pan test: `baseline_ratio` (above) against the turn of the cameras `rotations` (RMS angle
+// to their chordal mean, in `turn_rad`); returns why the cameras are not trusted ("no parallax:
+// a pan ...", a baseline ratio below `min_per_rad` times the turn in radians) or "".
+std::string PanFailure(const std::vector<Eigen::Matrix3d>& rotations, double baseline_ratio, double min_per_rad, double* turn_rad);
 
 CameraPathErrors CompareCameraPaths(const std::vector<Eigen::Matrix4d>& cam_from_world,
                                     const std::vector<Eigen::Matrix4d>& true_cam_from_world);

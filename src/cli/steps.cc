@@ -123,6 +123,7 @@ void WriteSfmReports(const std::vector<eval::SfmSequenceReport>& reports, const 
                                 {"points", c.points},
                                 {"reprojection_error_px", c.reprojection_error_px},
                                 {"baseline_ratio", c.baseline_ratio},
+                                {"turn_deg", c.turn_deg},
                                 {"ground_inlier_fraction", c.ground_inlier_fraction},
                                 {"metres_per_unit", c.metres_per_unit},
                                 {"colmap_seconds", c.seconds},

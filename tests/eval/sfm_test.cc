@@ -101,6 +101,33 @@ TEST(ParallaxFailure, StaticCameraAndPureRotationFailAnOrbitPasses) {
   EXPECT_NE(ParallaxFailure(still, {}, min_ratio, &ratio), "");
 }
 
+TEST(PanFailure, APanWithASliverOfTranslationFailsAnOrbitAndASidewaysMovePass) {
+  const double min_per_rad = SfmOptions().min_baseline_per_turn;
+  auto rotations = [](const std::vector<Eigen::Matrix4d>& cams) {
+    std::vector<Eigen::Matrix3d> out;
+    for (const Eigen::Matrix4d& C : cams) out.push_back(C.topLeftCorner<3, 3>());
+    return out;
+  };
+  double ratio = 0, turn = 0;
+  // The orbit of 24 degrees: turn RMS ~ 24 / sqrt(12) deg, baseline ratio ~0.12: about 1 a radian.
+  const std::vector<Eigen::Matrix4d> orbit = Orbit(120, 0.2);
+  ASSERT_EQ(ParallaxFailure(Centres(orbit, 1), ScenePoints(1), 0.02, &ratio), "");
+  EXPECT_EQ(PanFailure(rotations(orbit), ratio, min_per_rad, &turn), "");
+  EXPECT_NEAR(turn * 180 / M_PI, 24 / std::sqrt(12.0), 0.3);
+  EXPECT_GT(ratio / turn, 0.7);
+  // dynamic-h36m as COLMAP reconstructed it (16 December 2026): the crop's swing read as a pan
+  // of +-18 degrees under the assumed intrinsics, with centres spread 0.028 of the scene depth.
+  std::vector<Eigen::Matrix3d> pan;
+  for (int t = 0; t < 101; ++t)
+    pan.push_back(Eigen::AngleAxisd(18 * M_PI / 180 * std::sin(2 * M_PI * t / 40.0), Eigen::Vector3d::UnitY()).toRotationMatrix());
+  const std::string why = PanFailure(pan, 0.028, min_per_rad, &turn);
+  EXPECT_EQ(why.rfind("no parallax: a pan", 0), 0u) << why;
+  EXPECT_NEAR(turn * 180 / M_PI, 18 / std::sqrt(2.0), 0.5);
+  // A camera that moves sideways without turning passes whatever its (non-zero) baseline.
+  EXPECT_EQ(PanFailure(std::vector<Eigen::Matrix3d>(30, Eigen::Matrix3d::Identity()), 0.05, min_per_rad, &turn), "");
+  EXPECT_EQ(turn, 0);
+}
+
 TEST(SequenceSfmCameras, RecordsWhyWithoutMasksAndCachesTheRecord) {
   const std::string dir = test::TempDir("sfm-nomasks");
   std::filesystem::create_directories(dir + "/seq/frames");
