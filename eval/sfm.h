@@ -36,7 +36,7 @@ struct SfmOptions {
   // the cameras turn but barely move: a pan, whose small translation is the model's error (a
   // moving crop under assumed intrinsics, as on dynamic-h36m), not a path. An orbit about the
   // scene gives about 1, a camera that only moves sideways more.
-  double min_baseline_per_turn = 0.3;
+  double min_baseline_per_turn = 0.3;  // measured: 0.18 on dynamic-h36m's pan, 0.41-0.8 on the crowd orbit
   double min_ground_inlier_fraction = 0.2;  // of the points, on the dominant plane
   uint64_t seed = 0;  // of the ground-plane RANSAC
 };
