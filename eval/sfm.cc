@@ -13,6 +13,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <sstream>
 
 #include "src/core/config.h"
@@ -38,6 +40,7 @@ nlohmann::json OptionsJson(const SfmOptions& o) {
           {"person_dilate_px", o.person_dilate_px},
           {"min_registered_fraction", o.min_registered_fraction},
           {"min_baseline_ratio", o.min_baseline_ratio},
+          {"min_baseline_per_turn", o.min_baseline_per_turn},
           {"min_ground_inlier_fraction", o.min_ground_inlier_fraction},
           {"seed", o.seed}};
 }
@@ -53,9 +56,12 @@ nlohmann::json RecordJson(const SfmRecord& r) {
           {"points", r.points},
           {"reprojection_error_px", r.reprojection_error_px},
           {"baseline_ratio", r.baseline_ratio},
+          {"turn_deg", r.turn_deg},
           {"ground_inlier_fraction", r.ground_inlier_fraction},
           {"metres_per_unit", r.metres_per_unit},
-          {"seconds", r.seconds}};
+          {"seconds", r.seconds},
+          {"cpu_seconds", r.cpu_seconds},
+          {"features_per_image", r.features_per_image}};
 }
 
 SfmRecord RecordFromJson(const nlohmann::json& j) {
@@ -70,9 +76,12 @@ SfmRecord RecordFromJson(const nlohmann::json& j) {
   r.points = j.at("points").get<int>();
   r.reprojection_error_px = j.at("reprojection_error_px").get<double>();
   r.baseline_ratio = j.at("baseline_ratio").get<double>();
+  r.turn_deg = j.value("turn_deg", 0.0);
   r.ground_inlier_fraction = j.at("ground_inlier_fraction").get<double>();
   r.metres_per_unit = j.at("metres_per_unit").get<double>();
   r.seconds = j.at("seconds").get<double>();
+  r.cpu_seconds = j.value("cpu_seconds", 0.0);
+  r.features_per_image = j.value("features_per_image", 0.0);
   return r;
 }
 
@@ -86,14 +95,39 @@ std::string ShellQuote(const std::string& s) {
 std::string RunColmap(const SfmOptions& o, const std::string& args, const std::string& log) {
   const std::string cmd = "nice -n " + std::to_string(o.nice) + " " + ShellQuote(o.colmap) + " " + args + " >> " +
                           ShellQuote(log) + " 2>&1";
-  const int rc = std::system(cmd.c_str());
-  if (rc == 0) return "";
+  const int status = std::system(cmd.c_str());
+  if (status == 0) return "";
+  // std::system returns a wait status: the exit code, or the signal that ended the shell.
+  const std::string rc = WIFEXITED(status) ? "exit status " + std::to_string(WEXITSTATUS(status))
+                         : WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                               : "wait status " + std::to_string(status);
   std::string last;
   std::ifstream f(log);
   for (std::string line; std::getline(f, line);)
     if (!line.empty()) last = line;
   const std::string verb = args.substr(0, args.find(' '));
-  return "colmap " + verb + " failed (exit status " + std::to_string(rc) + "): " + last;
+  return "colmap " + verb + " failed (" + rc + "): " + last;
+}
+
+// The mean of the feature extractor's "Features: N" lines in the log (0 when there are none).
+double MeanFeaturesPerImage(const std::string& log) {
+  std::ifstream f(log);
+  double sum = 0;
+  int n = 0;
+  for (std::string line; std::getline(f, line);) {
+    const size_t k = line.find("Features:");
+    if (k == std::string::npos) continue;
+    sum += std::atof(line.c_str() + k + 9);
+    ++n;
+  }
+  return n ? sum / n : 0;
+}
+
+// User + system time of the waited-for child processes so far (COLMAP under the shell and nice).
+double ChildrenCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 struct ColmapImage {
@@ -307,6 +341,7 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
   std::snprintf(params, sizeof(params), "%.6f,%.6f,%.6f,%.6f", K(0, 0), K(1, 1), cx_max, cy_max);
   const std::string th = std::to_string(o.threads);
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ChildrenCpuSeconds();
   std::string err = RunColmap(o,
                               "feature_extractor --database_path " + db + " --image_path " + ShellQuote((work / "images").string()) +
                                   " --ImageReader.mask_path " + ShellQuote((work / "masks").string()) +
@@ -319,7 +354,9 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
                     "sequential_matcher --database_path " + db + " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " + th +
                         " --SequentialMatching.overlap " + std::to_string(o.overlap) + " --SequentialMatching.loop_detection 0",
                     log);
+  bool mapper_ran = false;
   if (err.empty()) {
+    mapper_ran = true;
     char tri[32];
     std::snprintf(tri, sizeof(tri), "%g", o.init_min_tri_angle_deg);
     err = RunColmap(o,
@@ -329,6 +366,18 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
                     log);
   }
   rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
+  rec.features_per_image = MeanFeaturesPerImage(log);
+  // COLMAP 3.8's mapper exits with status 1 ("failed to create sparse model") when it finds no
+  // initial pair: that is SfM failing on this sequence, not COLMAP failing to run.
+  if (mapper_ran && !err.empty() && fs::is_directory(work / "sparse") && fs::is_empty(work / "sparse")) {
+    char b[300];
+    std::snprintf(b, sizeof(b),
+                  "COLMAP made no reconstruction: no initial pair of frames with enough inlier matches and a triangulation "
+                  "angle of at least %g deg (%.0f features an image; a nearly pure rotation or too little texture)",
+                  o.init_min_tri_angle_deg, rec.features_per_image);
+    return Fail(res, b);
+  }
   if (!err.empty()) return Fail(res, err);
 
   // The largest model.
@@ -380,22 +429,21 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
     known[t] = true;
     centres.push_back(-it->second.R.transpose() * it->second.t);
   }
+  const std::string no_parallax = ParallaxFailure(centres, xyz, o.min_baseline_ratio, &rec.baseline_ratio);
+  if (!no_parallax.empty()) return Fail(res, no_parallax);
+  std::vector<Eigen::Matrix3d> rotations;
+  for (int t = 0; t < T; ++t)
+    if (known[t]) rotations.push_back(cams[t].topLeftCorner<3, 3>());
+  double turn = 0;
+  const std::string pan = PanFailure(rotations, rec.baseline_ratio, o.min_baseline_per_turn, &turn);
+  rec.turn_deg = turn * 180 / M_PI;
+  if (!pan.empty()) return Fail(res, pan);
   Eigen::Vector3d cmean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& c : centres) cmean += c;
   cmean /= static_cast<double>(centres.size());
-  double spread = 0;
-  for (const Eigen::Vector3d& c : centres) spread += (c - cmean).squaredNorm();
-  spread = std::sqrt(spread / centres.size());
   std::vector<double> depth;
   for (const Eigen::Vector3d& p : xyz) depth.push_back((p - cmean).norm());
   const double scene_depth = Median(depth);
-  rec.baseline_ratio = scene_depth > 0 ? spread / scene_depth : 0;
-  if (!(rec.baseline_ratio >= o.min_baseline_ratio)) {
-    char b[200];
-    std::snprintf(b, sizeof(b), "no parallax: the camera centres spread %.4f of the scene depth (minimum %.3g)", rec.baseline_ratio,
-                  o.min_baseline_ratio);
-    return Fail(res, b);
-  }
 
   // The ground: the dominant plane, its normal pointing to the cameras.
   Eigen::Vector3d n(0, 0, 1);
@@ -485,6 +533,10 @@ SfmCameras SequenceSfmCameras(const BodyModel& body, const std::string& seq_dir,
   }
   fs::create_directories(cache);
   SfmCameras c = Reconstruct(body, seq_dir, obs, cache / "work", options);
+  // COLMAP's log stays beside the record (colmap.log), the rest of the work files go.
+  std::error_code ec;
+  fs::remove(cache / "colmap.log", ec);
+  if (fs::exists(cache / "work" / "colmap.log")) fs::rename(cache / "work" / "colmap.log", cache / "colmap.log", ec);
   fs::remove_all(cache / "work");
   if (c.record.ok) {
     NpzMap m;
@@ -497,6 +549,44 @@ SfmCameras SequenceSfmCameras(const BodyModel& body, const std::string& seq_dir,
   }
   WriteJsonFile(rec_path.string(), nlohmann::json{{"options", key}, {"record", RecordJson(c.record)}});
   return c;
+}
+
+std::string ParallaxFailure(const std::vector<Eigen::Vector3d>& centres, const std::vector<Eigen::Vector3d>& points, double min_ratio,
+                            double* ratio) {
+  *ratio = 0;
+  if (centres.empty() || points.empty()) return "no parallax: no registered cameras or no points";
+  Eigen::Vector3d cmean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& c : centres) cmean += c;
+  cmean /= static_cast<double>(centres.size());
+  double spread = 0;
+  for (const Eigen::Vector3d& c : centres) spread += (c - cmean).squaredNorm();
+  spread = std::sqrt(spread / centres.size());
+  std::vector<double> depth;
+  for (const Eigen::Vector3d& p : points) depth.push_back((p - cmean).norm());
+  const double scene_depth = Median(depth);
+  *ratio = scene_depth > 0 ? spread / scene_depth : 0;
+  if (*ratio >= min_ratio) return "";
+  char b[200];
+  std::snprintf(b, sizeof(b), "no parallax: the camera centres spread %.4f of the scene depth (minimum %.3g)", *ratio, min_ratio);
+  return b;
+}
+
+std::string PanFailure(const std::vector<Eigen::Matrix3d>& rotations, double baseline_ratio, double min_per_rad, double* turn_rad) {
+  *turn_rad = 0;
+  if (rotations.empty()) return "";
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (const Eigen::Matrix3d& R : rotations) sum += R;
+  const Eigen::Matrix3d mean = rot::ProjectToRotation<double>(sum);
+  double sq = 0;
+  for (const Eigen::Matrix3d& R : rotations) sq += std::pow(rot::GeodesicAngle<double>(R, mean), 2);
+  *turn_rad = std::sqrt(sq / rotations.size());
+  if (baseline_ratio >= min_per_rad * *turn_rad) return "";
+  char b[260];
+  std::snprintf(b, sizeof(b),
+                "no parallax: a pan; the cameras turn %.1f deg (RMS) but their centres spread only %.4f of the scene depth "
+                "(%.3f per radian, minimum %.3g)",
+                *turn_rad * 180 / M_PI, baseline_ratio, baseline_ratio / *turn_rad, min_per_rad);
+  return b;
 }
 
 CameraPathErrors CompareCameraPaths(const std::vector<Eigen::Matrix4d>& est, const std::vector<Eigen::Matrix4d>& gt) {

@@ -32,6 +32,11 @@ struct SfmOptions {
   // Camera-centre spread (RMS about the mean) over the median scene depth; below it the
   // cameras barely move (a static camera, a pure rotation) and the reconstruction is not trusted.
   double min_baseline_ratio = 0.02;
+  // Baseline ratio per radian of the cameras' turn (RMS angle to their mean rotation); below it
+  // the cameras turn but barely move: a pan, whose small translation is the model's error (a
+  // moving crop under assumed intrinsics, as on dynamic-h36m), not a path. An orbit about the
+  // scene gives about 1, a camera that only moves sideways more.
+  double min_baseline_per_turn = 0.3;  // measured: 0.18 on dynamic-h36m's pan, 0.41-0.8 on the crowd orbit
   double min_ground_inlier_fraction = 0.2;  // of the points, on the dominant plane
   uint64_t seed = 0;  // of the ground-plane RANSAC
 };
@@ -46,11 +51,14 @@ struct SfmRecord {
   double registered_fraction = 0;
   int models = 0;  // reconstructions COLMAP made (more than one: it split)
   int points = 0;  // 3D points of the largest model
+  double features_per_image = 0;  // SIFT features the extractor kept, mean over the frames used
   double reprojection_error_px = 0;  // mean over its points
   double baseline_ratio = 0;
+  double turn_deg = 0;  // RMS angle of the registered cameras to their mean rotation
   double ground_inlier_fraction = 0;
   double metres_per_unit = 0;
-  double seconds = 0;  // COLMAP's wall time (0 when read from the cache)
+  double seconds = 0;      // COLMAP's wall time (as recorded when it ran, also when read from the cache)
+  double cpu_seconds = 0;  // COLMAP's CPU time, user + system, all its threads (0 in a cache written before it was recorded)
   bool cached = false;
 };
 
@@ -61,7 +69,7 @@ struct SfmCameras {
 
 // SfM cameras of the sequence in `seq_dir` (frames/, masks/, obs.npz loaded as `obs`), cached in
 // `cache_dir` (cameras.npz, record.json; a later call with the same options reads them). COLMAP's
-// work files go to cache_dir/work and are removed afterwards. Never throws for a failed
+// work files go to cache_dir/work and are removed afterwards, except its log (cache_dir/colmap.log). Never throws for a failed
 // reconstruction (the record says why); throws glamr::Error when the cache cannot be written.
 SfmCameras SequenceSfmCameras(const BodyModel& body, const std::string& seq_dir, const Observations& obs,
                               const std::string& cache_dir, const SfmOptions& options = {});
@@ -84,6 +92,17 @@ struct SfmSequenceReport {
   bool has_truth = false;
   std::vector<std::pair<std::string, CameraPathErrors>> cameras;  // ("SfM", ...), ("level static camera", ...), results
 };
+
+// The parallax test: the spread of the camera centres (RMS about their mean) over the median
+// distance of the points from that mean, in `ratio`; returns why the cameras are not trusted
+// ("no parallax: ...", below `min_ratio`: a static camera whose crop moves, a pure rotation) or "".
+std::string ParallaxFailure(const std::vector<Eigen::Vector3d>& centres, const std::vector<Eigen::Vector3d>& points, double min_ratio,
+                            double* ratio);
+
+// The pan test: `baseline_ratio` (above) against the turn of the cameras `rotations` (RMS angle
+// to their chordal mean, in `turn_rad`); returns why the cameras are not trusted ("no parallax:
+// a pan ...", a baseline ratio below `min_per_rad` times the turn in radians) or "".
+std::string PanFailure(const std::vector<Eigen::Matrix3d>& rotations, double baseline_ratio, double min_per_rad, double* turn_rad);
 
 CameraPathErrors CompareCameraPaths(const std::vector<Eigen::Matrix4d>& cam_from_world,
                                     const std::vector<Eigen::Matrix4d>& true_cam_from_world);

@@ -4,6 +4,9 @@
 
 #include <Eigen/Geometry>
 #include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <nlohmann/json.hpp>
 
 #include "src/body/default_body.h"
@@ -56,6 +59,77 @@ TEST(CompareCameraPaths, SimilarityAndWorldRotationAreFree) {
   EXPECT_THROW(CompareCameraPaths(truth, Orbit(10, 1.0)), Error);
 }
 
+// Points of a scene around the origin (a ground patch and a few standing ones), as COLMAP would
+// triangulate them, in its arbitrary units (`unit` metres each).
+std::vector<Eigen::Vector3d> ScenePoints(double unit) {
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = -5; i <= 5; ++i)
+    for (int j = -5; j <= 5; ++j) pts.emplace_back(0.4 * i / unit, 0.4 * j / unit, 0);
+  for (int k = 0; k < 20; ++k) pts.emplace_back(std::cos(k) * 2 / unit, std::sin(k) * 2 / unit, 0.1 * k / unit);
+  return pts;
+}
+
+std::vector<Eigen::Vector3d> Centres(const std::vector<Eigen::Matrix4d>& cams, double unit) {
+  std::vector<Eigen::Vector3d> out;
+  for (const Eigen::Matrix4d& C : cams) out.push_back(-C.topLeftCorner<3, 3>().transpose() * C.topRightCorner<3, 1>() / unit);
+  return out;
+}
+
+TEST(ParallaxFailure, StaticCameraAndPureRotationFailAnOrbitPasses) {
+  const double min_ratio = SfmOptions().min_baseline_ratio;
+  double ratio = -1;
+  // An orbit of 24 degrees at 5 m (120 frames of a 6 deg/s orbit): centres spread ~0.6 m.
+  for (double unit : {1.0, 0.13}) {  // COLMAP's scale is arbitrary: the ratio does not depend on it
+    EXPECT_EQ(ParallaxFailure(Centres(Orbit(120, 0.2), unit), ScenePoints(unit), min_ratio, &ratio), "");
+    EXPECT_NEAR(ratio, 0.12, 0.03);
+  }
+  // dynamic-h36m: a static camera whose crop moves; COLMAP puts the centres a few mm apart.
+  std::vector<Eigen::Vector3d> still;
+  for (int t = 0; t < 100; ++t) still.push_back(Eigen::Vector3d(5 + 0.003 * std::sin(t), 0.002 * std::cos(3 * t), 1.5));
+  const std::string why = ParallaxFailure(still, ScenePoints(1), min_ratio, &ratio);
+  EXPECT_EQ(why.rfind("no parallax", 0), 0u) << why;
+  EXPECT_LT(ratio, 0.002);
+  // A pure rotation (one centre) and a hand-held camera shaking by 3 cm at 5 m fail too.
+  EXPECT_NE(ParallaxFailure(std::vector<Eigen::Vector3d>(50, Eigen::Vector3d(5, 0, 1.5)), ScenePoints(1), min_ratio, &ratio), "");
+  EXPECT_EQ(ratio, 0);
+  std::vector<Eigen::Vector3d> shake;
+  for (int t = 0; t < 100; ++t) shake.push_back(Eigen::Vector3d(5 + 0.03 * std::sin(0.3 * t), 0.03 * std::cos(0.2 * t), 1.5));
+  EXPECT_NE(ParallaxFailure(shake, ScenePoints(1), min_ratio, &ratio), "");
+  EXPECT_GT(ratio, 0.002);
+  // Nothing registered or triangulated: a failure, not a division by zero.
+  EXPECT_NE(ParallaxFailure({}, ScenePoints(1), min_ratio, &ratio), "");
+  EXPECT_NE(ParallaxFailure(still, {}, min_ratio, &ratio), "");
+}
+
+TEST(PanFailure, APanWithASliverOfTranslationFailsAnOrbitAndASidewaysMovePass) {
+  const double min_per_rad = SfmOptions().min_baseline_per_turn;
+  auto rotations = [](const std::vector<Eigen::Matrix4d>& cams) {
+    std::vector<Eigen::Matrix3d> out;
+    for (const Eigen::Matrix4d& C : cams) out.push_back(C.topLeftCorner<3, 3>());
+    return out;
+  };
+  double ratio = 0, turn = 0;
+  // The orbit of 24 degrees: turn RMS ~ 24 / sqrt(12) deg, baseline ratio ~0.12: about 1 a radian.
+  const std::vector<Eigen::Matrix4d> orbit = Orbit(120, 0.2);
+  ASSERT_EQ(ParallaxFailure(Centres(orbit, 1), ScenePoints(1), 0.02, &ratio), "");
+  EXPECT_EQ(PanFailure(rotations(orbit), ratio, min_per_rad, &turn), "");
+  EXPECT_NEAR(turn * 180 / M_PI, 24 / std::sqrt(12.0), 0.3);
+  EXPECT_GT(ratio / turn, 0.7);
+  // dynamic-h36m as COLMAP reconstructed it (16 December 2026): the crop's swing read as a pan
+  // of +-18 degrees under the assumed intrinsics (13.8 deg RMS), with centres spread 0.028 and,
+  // in a second run, 0.043 of the scene depth: both above the 2 % parallax floor.
+  std::vector<Eigen::Matrix3d> pan;
+  for (int t = 0; t < 101; ++t)
+    pan.push_back(Eigen::AngleAxisd(18 * M_PI / 180 * std::sin(2 * M_PI * t / 40.0), Eigen::Vector3d::UnitY()).toRotationMatrix());
+  const std::string why = PanFailure(pan, 0.028, min_per_rad, &turn);
+  EXPECT_EQ(why.rfind("no parallax: a pan", 0), 0u) << why;
+  EXPECT_NEAR(turn * 180 / M_PI, 18 / std::sqrt(2.0), 0.5);
+  EXPECT_NE(PanFailure(pan, 0.043, min_per_rad, &turn), "");
+  // A camera that moves sideways without turning passes whatever its (non-zero) baseline.
+  EXPECT_EQ(PanFailure(std::vector<Eigen::Matrix3d>(30, Eigen::Matrix3d::Identity()), 0.05, min_per_rad, &turn), "");
+  EXPECT_EQ(turn, 0);
+}
+
 TEST(SequenceSfmCameras, RecordsWhyWithoutMasksAndCachesTheRecord) {
   const std::string dir = test::TempDir("sfm-nomasks");
   std::filesystem::create_directories(dir + "/seq/frames");
@@ -74,6 +148,61 @@ TEST(SequenceSfmCameras, RecordsWhyWithoutMasksAndCachesTheRecord) {
   EXPECT_TRUE(again.record.cached);
   EXPECT_EQ(again.record.failure, c.record.failure);
   EXPECT_EQ(ReadJsonFile(dir + "/cache/record.json")["record"]["ok"], false);
+}
+
+// COLMAP 3.8's mapper exits with status 1 when it finds no initial pair (a pure rotation, too
+// little texture): the record says SfM made no reconstruction, with the mean feature count, and
+// COLMAP's log is kept. A stand-in `colmap` script plays that run.
+TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
+  const std::string dir = test::TempDir("sfm-noinit");
+  const std::string seq = dir + "/seq";
+  std::filesystem::create_directories(seq + "/frames");
+  std::filesystem::create_directories(seq + "/masks");
+  const int T = 4;
+  Observations obs;
+  obs.num_frames = T;
+  obs.num_people = 1;
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  K(0, 0) = K(1, 1) = 100;
+  K(0, 2) = 32;
+  K(1, 2) = 24;
+  obs.K.assign(T, K);
+  for (int t = 0; t < T; ++t) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", t);
+    cv::imwrite(seq + "/frames/" + name, cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * t, 90, 160)));
+    cv::imwrite(seq + "/masks/" + name, cv::Mat::zeros(48, 64, CV_8U));
+  }
+  const std::string fake = dir + "/colmap";
+  {
+    std::ofstream f(fake);
+    f << "#!/bin/sh\n"
+         "case \"$1\" in\n"
+         "  feature_extractor) echo '  Features:        120'; echo '  Features:        80' ;;\n"
+         "  sequential_matcher) echo 'Matching image [1/4]' ;;\n"
+         "  mapper) echo 'ERROR: failed to create sparse model'; exit 1 ;;\n"
+         "  *) exit 3 ;;\n"
+         "esac\n";
+  }
+  std::filesystem::permissions(fake, std::filesystem::perms::owner_all);
+  SfmOptions o;
+  o.colmap = fake;
+  const SfmCameras c = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache", o);
+  EXPECT_FALSE(c.record.ok);
+  EXPECT_EQ(c.record.failure.rfind("COLMAP made no reconstruction: no initial pair", 0), 0u) << c.record.failure;
+  EXPECT_NE(c.record.failure.find("(100 features an image"), std::string::npos) << c.record.failure;
+  EXPECT_DOUBLE_EQ(c.record.features_per_image, 100);
+  EXPECT_EQ(c.record.frames_used, T);
+  EXPECT_TRUE(c.cam_from_world.empty());
+  EXPECT_TRUE(std::filesystem::exists(dir + "/cache/colmap.log"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/cache/work"));
+  // Any other COLMAP failure names the command and its exit status (not the raw wait status).
+  {
+    std::ofstream f(fake);
+    f << "#!/bin/sh\necho 'ERROR: no such database'; exit 2\n";
+  }
+  const SfmCameras d = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache2", o);
+  EXPECT_EQ(d.record.failure, "colmap feature_extractor failed (exit status 2): ERROR: no such database");
 }
 
 }  // namespace
