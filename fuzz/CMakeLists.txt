@@ -1,7 +1,8 @@
 # Fuzz targets (libFuzzer with AddressSanitizer and UndefinedBehaviorSanitizer) for every reader
 # of outside input: BVH, ASF/AMC, npy/npz, AMASS npz, the YAML benchmark spec, obs/estimates npz
-# and glTF scenes. A project of its own, built with clang by scripts/fuzz.sh in build-fuzz/; it
-# compiles only the modules the readers need (core, body, motion and three single files), so
+# glTF scenes and network weights files (.pt, read without LibTorch). A project of its own, built
+# with clang by scripts/fuzz.sh in build-fuzz/; it compiles only the modules the readers need
+# (core, body, motion and four single files), so
 # LibTorch, Ceres, Embree and GL stay out.
 cmake_minimum_required(VERSION 3.22)
 project(glamr_fuzz LANGUAGES CXX C)
@@ -25,6 +26,7 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 set(san -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1)
 file(GLOB lib_sources ${root}/src/core/*.cc ${root}/src/body/*.cc ${root}/src/motion/*.cc)
 add_library(glamr_fuzz_readers STATIC ${lib_sources} ${root}/synth/spec.cc ${root}/src/glamr/observations.cc
+                                      ${root}/src/nn/weights_reader.cc
                                       ${root}/render/gltf_scene.cc)
 target_include_directories(glamr_fuzz_readers PUBLIC ${root})
 target_compile_options(glamr_fuzz_readers PUBLIC ${san} -fsanitize=fuzzer-no-link)

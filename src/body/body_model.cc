@@ -40,6 +40,10 @@ std::vector<std::string> CheckBodyModel(const BodyModel& m) {
   // Every number must be finite: NaN in one array passes every shape test and poses to a mesh
   // of NaN.
   auto finite = [&](const char* name, const Eigen::MatrixXd& a) {
+    // One pass over the storage; the row-major copy that names the element only on failure.
+    bool ok = true;
+    for (Eigen::Index i = 0; i < a.size() && ok; ++i) ok = std::abs(a.data()[i]) <= 1e6;  // false for NaN too
+    if (ok) return;
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> r = a;
     const std::string bad = FirstBadElement(r.data(), r.rows(), r.cols(), 1e6);
     if (!bad.empty()) add(std::string(name) + ": " + bad);

@@ -544,11 +544,11 @@ bool ReadCachedBody(const std::string& path, const std::string& key, BodyModel* 
     m.shapedirs = r.Get("shapedirs").ToMatrixXd();
     m.weights = r.Get("weights").ToMatrixXd();
     m.j_regressor = r.Get("J_regressor").ToMatrixXd();
-    m.posedirs = Eigen::MatrixXd::Zero(3 * m.v_template.rows(), kNumPoseBlend);
     m.shape_names = DefaultShapeNames();
     if (m.shapedirs.rows() != 3 * v.rows() || m.weights.rows() != v.rows() || m.j_regressor.cols() != v.rows() ||
-        !CheckBodyModel(m).empty())
+        !CheckBodyModel(m).empty())  // checked before the (zero, so valid) posedirs are added: no scan of 34 MB
       return false;
+    m.posedirs = Eigen::MatrixXd::Zero(3 * m.v_template.rows(), kNumPoseBlend);
     *out = std::move(m);
     return true;
   } catch (const std::exception&) {

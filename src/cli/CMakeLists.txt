@@ -15,7 +15,7 @@
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM cli_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 set(cli_libs)
-foreach(lib glamr_core glamr_body glamr_motion glamr_nn glamr_pipeline glamr_synth glamr_render glamr_eval)
+foreach(lib glamr_core glamr_body glamr_motion glamr_nn_infer glamr_nn glamr_pipeline glamr_synth glamr_render glamr_eval)
   if(TARGET ${lib})
     list(APPEND cli_libs ${lib})
   endif()
@@ -31,6 +31,9 @@ set(cli_part_libs_default ${cli_libs})
 foreach(part ${cli_base} ${GLAMR_CLI_LAUNCHER_PARTS})
   set(cli_part_libs_${part} glamr_motion)
 endforeach()
+# glamr run: the pipeline with the torch-free networks (glamr_nn_infer), never LibTorch.
+set(cli_part_libs_cmd_run glamr_pipeline glamr_nn_infer)
+set(cli_part_libs_steps glamr_pipeline glamr_nn_infer)
 set(cli_part_libs_cmd_render glamr_render)
 set(cli_part_libs_cmd_render_result glamr_render)
 
@@ -85,7 +88,7 @@ glamr_cli_executable(glamr ${PROJECT_BINARY_DIR} ${GLAMR_CLI_LAUNCHER_PARTS})
 
 # Heavy commands, each helper with what its commands use. `glamr-full` has everything and
 # serves whatever is not routed elsewhere.
-glamr_cli_helper(run COMMANDS run PARTS cmd_run steps)
+glamr_cli_helper(run COMMANDS run PARTS cmd_run steps)  # no LibTorch (see cli_part_libs_steps)
 glamr_cli_helper(render COMMANDS render PARTS cmd_render cmd_render_result)  # OpenCV, GL
 set(full_parts ${cli_parts})
 list(REMOVE_ITEM full_parts ${cli_base})

@@ -10,6 +10,8 @@
 
 #include "eval/bench_eval.h"
 #include "src/glamr/pipeline.h"
+#include "src/nn/infiller.h"
+#include "src/nn/trajpred.h"
 
 namespace glamr::cli {
 
@@ -28,6 +30,11 @@ struct RunOverrides {
 // anywhere). A missing weights file is an error naming it and its config key; the trajectory
 // predictor is only required when use_trajpred is on.
 PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who);
+
+// The networks of a weights file, loaded once per process and kept for later sequences
+// (torch-free: src/nn's glamr_nn_infer). CachedPredictor("") is TrajPredictor::None().
+const nn::Infiller& CachedInfiller(const std::string& path);
+const nn::TrajPredictor& CachedPredictor(const std::string& path);
 
 // A weights file as every command finds it: a relative path is looked up in the working
 // directory, then in the source tree (models/infiller.pt works from any folder). Throws naming

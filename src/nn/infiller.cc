@@ -1,31 +1,23 @@
+// The infiller's inference, torch-free: weights read by weights_reader.h into InfillerEigenNet,
+// and the windowed, two-pass infilling (InfillWith) on any InfillerBackend. The seeded
+// constructor and Save (LibTorch) are in infiller_torch.cc.
 #include "src/nn/infiller.h"
+
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "src/core/checksum.h"
 #include "src/core/error.h"
 #include "src/core/mask.h"
 #include "src/core/rotation.h"
-#include "src/nn/infiller_net.h"
+#include "src/nn/infiller_backend.h"
 #include "src/nn/nn_common.h"
-#include "src/nn/nn_common_torch.h"
 
 namespace glamr::nn {
-namespace {
 
-constexpr const char* kFormat = "glamr-infiller-v1";
-
-}  // namespace
-
-Infiller::Infiller(const InfillerConfig& config, uint64_t seed) {
-  CheckInfillerConfig(config);
-  torch::manual_seed(seed);
-  impl_ = std::make_unique<Impl>(config);
-  impl_->net->eval();
-}
-
+Infiller::Infiller(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Infiller::~Infiller() = default;
 Infiller::Infiller(Infiller&&) noexcept = default;
 Infiller& Infiller::operator=(Infiller&&) noexcept = default;
@@ -35,25 +27,126 @@ const std::string& Infiller::metadata() const { return impl_->metadata; }
 
 int64_t Infiller::num_parameters() const {
   int64_t n = 0;
-  for (const auto& p : impl_->net->parameters()) n += p.numel();
+  for (const NamedTensor& t : impl_->tensors) n += t.numel();
   return n;
 }
 
-void Infiller::Save(const std::string& path, const std::string& metadata) const {
-  SaveWeightsFile(*impl_->net, kFormat, InfillerConfigToJson(impl_->config), metadata, path);
-  impl_->metadata = metadata;
+Infiller Infiller::Load(const std::string& path) {
+  WeightsFileContents f = ReadWeightsFileNoTorch(path);
+  if (f.format != kInfillerFormat) throw MakeError(path, ": not an infiller checkpoint (field 'format' is not '", kInfillerFormat, "')");
+  const InfillerConfig config = InfillerConfigFromJson(f.config, path);
+  VerifyWeightsFileChecksum(f, path);
+  return Infiller(std::make_unique<Impl>(config, std::move(f.tensors), std::move(f.metadata), path));
 }
 
-Infiller Infiller::Load(const std::string& path) {
-  return GuardedWeightsRead<Infiller>(path, [&] {
-    torch::serialize::InputArchive archive;
-    const std::string config = OpenWeightsFile(path, kFormat, "an infiller checkpoint", &archive);
-    Infiller inf(InfillerConfigFromJson(config, path), 0);
-    inf.impl_->metadata = ReadWeightsFileModule(archive, kFormat, config, path, inf.impl_->net.get());
-    inf.impl_->net->eval();
-    return inf;
-  });
+// ---------------------------------------------------------------------------------------------
+// The network in Eigen (what InfillerNetImpl in infiller_net.cc computes in eval mode).
+
+MatF InfillerTimeCodes(int W, int d) {
+  // As FrameIndexCode: float32 frequencies exp(k * (-2 ln 10000 / d)), interleaved sin/cos.
+  MatF tc(W, d);
+  const float step = static_cast<float>(-2.0 * std::log(10000.0) / static_cast<double>(d));
+  for (int k = 0; k < d / 2; ++k) {
+    const float w = std::exp(static_cast<float>(k) * step);
+    for (int t = 0; t < W; ++t) {
+      const float a = static_cast<float>(t) * w;
+      tc(t, 2 * k) = std::sin(a);
+      tc(t, 2 * k + 1) = std::cos(a);
+    }
+  }
+  return tc;
 }
+
+InfillerEigenNet::InfillerEigenNet(const InfillerConfig& c, const NamedTensors& tensors, const std::string& path) : config_(c) {
+  CheckInfillerConfig(c);
+  const TensorSource src(tensors, path);
+  const int64_t d = c.d_model;
+  time_codes_ = InfillerTimeCodes(c.window(), c.d_model);
+  context_in_.Load(src, "context_in", kPose6D + d, d);
+  decoder_in_.Load(src, "decoder_in", c.latent + d, d);
+  summary_token_ = src.Reshaped("summary_token", {1, 1, d}, 1, d);
+  prior_tokens_ = src.Reshaped("prior_tokens", {2, 1, d}, 2, d);
+  encoder_.resize(c.encoder_layers);
+  for (int i = 0; i < c.encoder_layers; ++i) encoder_[i].Load(src, "encoder." + std::to_string(i), d, c.heads, c.feedforward);
+  prior_.resize(c.prior_layers);
+  for (int i = 0; i < c.prior_layers; ++i) prior_[i].Load(src, "prior." + std::to_string(i), d, c.heads, c.feedforward);
+  decoder_.resize(c.decoder_layers);
+  for (int i = 0; i < c.decoder_layers; ++i) decoder_[i].Load(src, "decoder." + std::to_string(i), d, c.heads, c.feedforward);
+  prior_mu_.Load(src, "prior_mu", d, c.latent);
+  prior_logvar_.Load(src, "prior_logvar", d, c.latent);
+  head1_.Load(src, "head.0", d, c.mlp_hidden1);
+  head2_.Load(src, "head.2", c.mlp_hidden1, c.mlp_hidden2);
+  head3_.Load(src, "head.4", c.mlp_hidden2, kPose6D);
+}
+
+InfillerMemory InfillerEigenNet::EncodeContext(const MatF& pose6d, const std::vector<char>& visible, int N) const {
+  const int W = static_cast<int>(pose6d.rows()) / std::max(N, 1), d = config_.d_model;
+  if (pose6d.rows() != static_cast<Eigen::Index>(N) * W || pose6d.cols() != kPose6D || static_cast<Eigen::Index>(visible.size()) != pose6d.rows())
+    throw MakeError("InfillerEigenNet::EncodeContext: ", pose6d.rows(), " x ", pose6d.cols(), " input, ", visible.size(), " flags, ", N,
+                    " samples");
+  MatF in(pose6d.rows(), kPose6D + d);
+  for (int n = 0; n < N; ++n)
+    for (int t = 0; t < W; ++t) {
+      const Eigen::Index r = static_cast<Eigen::Index>(n) * W + t;
+      if (visible[r]) in.row(r).head(kPose6D) = pose6d.row(r);
+      else in.row(r).head(kPose6D).setZero();  // occluded frames are zeroed as well as masked
+      in.row(r).tail(d) = time_codes_.row(t).head(d);
+    }
+  MatF h0 = context_in_.Forward(in);
+  InfillerMemory m;
+  m.n = N;
+  m.memory.resize(static_cast<Eigen::Index>(N) * (W + 1), d);
+  m.ignored.assign(static_cast<size_t>(N) * (W + 1), 0);
+  for (int n = 0; n < N; ++n) {
+    m.memory.row(static_cast<Eigen::Index>(n) * (W + 1)) = summary_token_;
+    for (int t = 0; t < W; ++t) {
+      const Eigen::Index r = static_cast<Eigen::Index>(n) * W + t;
+      m.memory.row(static_cast<Eigen::Index>(n) * (W + 1) + 1 + t) = h0.row(r) + time_codes_.row(t);
+      m.ignored[static_cast<size_t>(n) * (W + 1) + 1 + t] = !visible[r];
+    }
+  }
+  for (const EncoderLayerF& layer : encoder_) m.memory = layer.Forward(m.memory, N, W + 1, m.ignored);
+  return m;
+}
+
+MatF InfillerEigenNet::RunStack(const std::vector<DecoderLayerF>& stack, MatF x, int N, int L, const InfillerMemory& m) const {
+  const int Lm = static_cast<int>(m.memory.rows()) / N;
+  for (const DecoderLayerF& layer : stack) x = layer.Forward(x, N, L, m.memory, Lm, m.ignored);
+  return x;
+}
+
+void InfillerEigenNet::Prior(const InfillerMemory& m, MatF* mu, MatF* logvar) const {
+  const int N = m.n;
+  MatF x(2 * N, config_.d_model);
+  for (int n = 0; n < N; ++n) x.middleRows(2 * n, 2) = prior_tokens_;
+  x = RunStack(prior_, std::move(x), N, 2, m);
+  MatF first(N, config_.d_model), second(N, config_.d_model);
+  for (int n = 0; n < N; ++n) first.row(n) = x.row(2 * n), second.row(n) = x.row(2 * n + 1);
+  *mu = prior_mu_.Forward(first);
+  *logvar = prior_logvar_.Forward(second).cwiseMax(-12.0f).cwiseMin(8.0f);
+}
+
+MatF InfillerEigenNet::Decode(const MatF& z, const InfillerMemory& m) const {
+  const int N = static_cast<int>(z.rows()), W = config_.window(), d = config_.d_model;
+  if (z.cols() != config_.latent || N != m.n) throw MakeError("InfillerEigenNet::Decode: z is ", z.rows(), " x ", z.cols());
+  MatF in(static_cast<Eigen::Index>(N) * W, config_.latent + d);
+  for (int n = 0; n < N; ++n)
+    for (int t = 0; t < W; ++t) {
+      in.row(static_cast<Eigen::Index>(n) * W + t).head(config_.latent) = z.row(n);
+      in.row(static_cast<Eigen::Index>(n) * W + t).tail(d) = time_codes_.row(t);
+    }
+  MatF x = decoder_in_.Forward(in);
+  for (int n = 0; n < N; ++n) x.middleRows(static_cast<Eigen::Index>(n) * W, W) += time_codes_;
+  x = RunStack(decoder_, std::move(x), N, W, m);
+  MatF h = head1_.Forward(x);
+  GeluInPlace(&h);
+  h = head2_.Forward(h);
+  GeluInPlace(&h);
+  return head3_.Forward(h);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Inference.
 
 Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible) {
   const int T = static_cast<int>(visible.size());
@@ -144,7 +237,12 @@ Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& b
 
 InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
                     const InfillOptions& options) {
-  const InfillerConfig& c = infiller.config();
+  return InfillWith(infiller.impl().net, pose_body, visible, options);
+}
+
+InfillResult InfillWith(const InfillerBackend& net, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
+                        const InfillOptions& options) {
+  const InfillerConfig& c = net.config();
   const int T = static_cast<int>(pose_body.rows());
   if (pose_body.cols() != 3 * kBodyJoints)
     throw MakeError("Infill: pose_body has ", pose_body.cols(), " columns, expected ", 3 * kBodyJoints);
@@ -163,11 +261,11 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
   if (options.bidirectional) {
     InfillOptions one = options;
     one.bidirectional = false;
-    InfillResult fwd = Infill(infiller, pose_body, visible, one);
+    InfillResult fwd = InfillWith(net, pose_body, visible, one);
     one.seed = options.seed + kReverseSeedOffset;
     const Eigen::MatrixXd rev_pose = pose_body.colwise().reverse();
     const std::vector<bool> rev_vis(visible.rbegin(), visible.rend());
-    InfillResult bwd = Infill(infiller, rev_pose, rev_vis, one);
+    InfillResult bwd = InfillWith(net, rev_pose, rev_vis, one);
     result.windows_run = fwd.windows_run + bwd.windows_run;
     for (int i = 0; i < N; ++i)
       result.samples.push_back(BlendPasses(fwd.samples[i], bwd.samples[i].colwise().reverse(), visible, options));
@@ -178,24 +276,23 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
   Eigen::MatrixXd clean = pose_body;
   for (int t = 0; t < T; ++t)
     if (!visible[t]) clean.row(t).setZero();
-  const torch::Tensor raw6d = ToTensor(AxisAngleRowsTo6D(clean));  // (T, 138)
+  const MatF raw6d = AxisAngleRowsTo6D(clean).cast<float>();  // T x 138
 
   const int W = c.window(), stride = c.infill;
-  // filled: (T + W, N, 138) so that the last window can run past the end; known: (N, T + W).
-  torch::Tensor filled = torch::zeros({T + W, N, kPose6D});
-  filled.narrow(0, 0, T).copy_(raw6d.unsqueeze(1).expand({T, N, kPose6D}));
-  torch::Tensor known = torch::zeros({N, T + W}, torch::kBool);
-  for (int t = 0; t < T; ++t)
-    if (visible[t]) known.narrow(1, t, 1).fill_(true);
+  // filled: per sample T + W rows so that the last window can run past the end; known: T + W
+  // flags, the same for every sample.
+  std::vector<MatF> filled(N, MatF::Zero(T + W, kPose6D));
+  for (MatF& f : filled) f.topRows(T) = raw6d;
+  std::vector<char> known(static_cast<size_t>(T + W), 0);
+  for (int t = 0; t < T; ++t) known[t] = visible[t];
   std::vector<bool> done(visible.begin(), visible.end());
-  torch::Tensor recon = torch::zeros({T, N, kPose6D});  // network output at visible frames beside gaps
+  std::vector<MatF> recon(N, MatF::Zero(T, kPose6D));  // network output at visible frames beside gaps
 
   std::vector<NormalStream> noise;
   for (int i = 0; i < N; ++i) noise.emplace_back(options.seed + static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ULL);
 
-  torch::NoGradGuard no_grad;
-  InfillerNetImpl& net = *infiller.impl().net;
-  net.eval();
+  MatF x(static_cast<Eigen::Index>(N) * W, kPose6D);
+  std::vector<char> vis(static_cast<size_t>(N) * W);
   for (int w0 = 0;; w0 += stride) {
     // Frames this window writes: its infill span, plus its context for the first window
     // and everything to the end for the last.
@@ -207,42 +304,48 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
     bool any_missing = false;
     for (int t = lo; t < hi; ++t) any_missing |= !done[t];
     if (any_missing) {
-      const torch::Tensor x = filled.narrow(0, w0, W);
-      const torch::Tensor vis = known.narrow(1, w0, W);
-      auto [memory, mask] = net.EncodeContext(x, vis);
-      GaussianParams prior = net.Prior(memory, mask);
-      torch::Tensor z = prior.mu;
+      for (int i = 0; i < N; ++i) {
+        x.middleRows(static_cast<Eigen::Index>(i) * W, W) = filled[i].middleRows(w0, W);
+        std::copy(known.begin() + w0, known.begin() + w0 + W, vis.begin() + static_cast<std::ptrdiff_t>(i) * W);
+      }
+      const InfillerMemory memory = net.EncodeContext(x, vis, N);
+      MatF mu, logvar;
+      net.Prior(memory, &mu, &logvar);
+      MatF z = mu;
       if (!options.prior_mean) {
-        torch::Tensor eps = torch::empty({N, c.latent});
-        float* e = eps.data_ptr<float>();
+        MatF eps(N, c.latent);
         for (int i = 0; i < N; ++i)
-          for (int k = 0; k < c.latent; ++k) e[i * c.latent + k] = static_cast<float>(noise[i].Next());
-        z = prior.mu + static_cast<float>(options.temperature) * torch::exp(0.5 * prior.logvar) * eps;
+          for (int k = 0; k < c.latent; ++k) eps(i, k) = static_cast<float>(noise[i].Next());
+        const float temp = static_cast<float>(options.temperature);
+        z = mu + ((temp * (0.5f * logvar).array().exp()) * eps.array()).matrix();
       }
-      const torch::Tensor out = net.Decode(z, memory, mask);  // (W, N, 138)
-      for (int t = lo; t < hi; ++t) {
-        if (options.keep_visible && visible[t]) continue;
-        filled[t].copy_(out[t - w0]);
-      }
-      // The reconstruction of the visible frames next to the gap frames this window wrote.
-      for (int t = w0; t < std::min(T, w0 + W); ++t) {
-        if (!visible[t]) continue;
-        const bool next_to = (t + 1 < T && !visible[t + 1] && t + 1 >= lo && t + 1 < hi) ||
-                             (t > 0 && !visible[t - 1] && t - 1 >= lo && t - 1 < hi);
-        if (next_to) recon[t].copy_(out[t - w0]);
+      const MatF out = net.Decode(z, memory);  // N * W rows
+      for (int i = 0; i < N; ++i) {
+        const Eigen::Index base = static_cast<Eigen::Index>(i) * W - w0;
+        for (int t = lo; t < hi; ++t) {
+          if (options.keep_visible && visible[t]) continue;
+          filled[i].row(t) = out.row(base + t);
+        }
+        // The reconstruction of the visible frames next to the gap frames this window wrote.
+        for (int t = w0; t < std::min(T, w0 + W); ++t) {
+          if (!visible[t]) continue;
+          const bool next_to = (t + 1 < T && !visible[t + 1] && t + 1 >= lo && t + 1 < hi) ||
+                               (t > 0 && !visible[t - 1] && t - 1 >= lo && t - 1 < hi);
+          if (next_to) recon[i].row(t) = out.row(base + t);
+        }
       }
       ++result.windows_run;
     }
     for (int t = lo; t < hi; ++t) done[t] = true;
-    known.narrow(1, lo, hi - lo).fill_(true);
+    std::fill(known.begin() + lo, known.begin() + hi, 1);
     if (last) break;
   }
 
   const bool correct = options.boundary_correction && options.keep_visible;
   for (int i = 0; i < N; ++i) {
-    Eigen::MatrixXd pose = SixDRowsToAxisAngle(ToEigen(filled.narrow(0, 0, T).select(1, i)));
+    Eigen::MatrixXd pose = SixDRowsToAxisAngle(filled[i].topRows(T).cast<double>());
     if (correct) {
-      const Eigen::MatrixXd rec = SixDRowsToAxisAngle(ToEigen(recon.select(1, i)));
+      const Eigen::MatrixXd rec = SixDRowsToAxisAngle(recon[i].cast<double>());
       for (int t = 0; t < T; ++t)
         if (visible[t]) pose.row(t) = rec.row(t);
       pose = CorrectGapBoundaries(pose, pose_body, visible);
@@ -253,5 +356,92 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
   }
   return result;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Configuration.
+
+void CheckInfillerConfig(const InfillerConfig& c) {
+  auto positive = [](int v, const char* name) {
+    if (v <= 0) throw MakeError("infiller config: ", name, " = ", v, " must be positive");
+  };
+  positive(c.d_model, "d_model");
+  positive(c.heads, "heads");
+  positive(c.feedforward, "feedforward");
+  positive(c.latent, "latent");
+  positive(c.encoder_layers, "encoder_layers");
+  positive(c.posterior_layers, "posterior_layers");
+  positive(c.prior_layers, "prior_layers");
+  positive(c.decoder_layers, "decoder_layers");
+  positive(c.mlp_hidden1, "mlp_hidden1");
+  positive(c.mlp_hidden2, "mlp_hidden2");
+  positive(c.infill, "infill");
+  if (c.context < 0 || c.lookahead < 0) throw MakeError("infiller config: context and lookahead must be >= 0");
+  if (c.d_model % c.heads != 0 || c.d_model % 2 != 0)
+    throw MakeError("infiller config: d_model ", c.d_model, " must be even and divisible by heads ", c.heads);
+  if (!(c.dropout >= 0.0 && c.dropout < 1.0)) throw MakeError("infiller config: dropout ", c.dropout, " must be in [0, 1)");
+}
+
+std::string InfillerConfigToJson(const InfillerConfig& c) {
+  nlohmann::json j = {{"d_model", c.d_model},
+                      {"heads", c.heads},
+                      {"feedforward", c.feedforward},
+                      {"latent", c.latent},
+                      {"encoder_layers", c.encoder_layers},
+                      {"posterior_layers", c.posterior_layers},
+                      {"prior_layers", c.prior_layers},
+                      {"decoder_layers", c.decoder_layers},
+                      {"mlp_hidden1", c.mlp_hidden1},
+                      {"mlp_hidden2", c.mlp_hidden2},
+                      {"dropout", c.dropout},
+                      {"context", c.context},
+                      {"infill", c.infill},
+                      {"lookahead", c.lookahead}};
+  return j.dump();
+}
+
+InfillerConfig InfillerConfigFromJson(const std::string& text, const std::string& where) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw MakeError(where, ": infiller config is not JSON (", e.what(), ")");
+  }
+  if (!j.is_object()) throw MakeError(where, ": infiller config is not a JSON object");
+  InfillerConfig c;
+  std::vector<std::pair<const char*, int*>> ints = {{"d_model", &c.d_model},
+                                                    {"heads", &c.heads},
+                                                    {"feedforward", &c.feedforward},
+                                                    {"latent", &c.latent},
+                                                    {"encoder_layers", &c.encoder_layers},
+                                                    {"posterior_layers", &c.posterior_layers},
+                                                    {"prior_layers", &c.prior_layers},
+                                                    {"decoder_layers", &c.decoder_layers},
+                                                    {"mlp_hidden1", &c.mlp_hidden1},
+                                                    {"mlp_hidden2", &c.mlp_hidden2},
+                                                    {"context", &c.context},
+                                                    {"infill", &c.infill},
+                                                    {"lookahead", &c.lookahead}};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool known = it.key() == "dropout";
+    for (const auto& kv : ints) known |= it.key() == kv.first;
+    if (!known) throw MakeError(where, ": infiller config field '", it.key(), "' is unknown");
+  }
+  for (const auto& kv : ints) {
+    if (!j.contains(kv.first)) continue;
+    if (!j[kv.first].is_number_integer()) throw MakeError(where, ": infiller config field '", kv.first, "' must be an integer");
+    *kv.second = j[kv.first].get<int>();
+  }
+  if (j.contains("dropout")) {
+    if (!j["dropout"].is_number()) throw MakeError(where, ": infiller config field 'dropout' must be a number");
+    c.dropout = j["dropout"].get<double>();
+  }
+  try {
+    CheckInfillerConfig(c);
+  } catch (const Error& e) {
+    throw MakeError(where, ": ", e.what());
+  }
+  return c;
+}
+
 
 }  // namespace glamr::nn

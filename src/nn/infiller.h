@@ -3,7 +3,9 @@
 // N samples from the learned prior, or the prior mean. Only the 69-d body pose theta is
 // infilled; root orientation and translation belong to the trajectory predictor.
 //
-// LibTorch stays behind the pimpl: this header needs only Eigen and the standard library.
+// This header needs only Eigen and the standard library. Inference (Load, Infill) is torch-free
+// (library glamr_nn_infer: the network runs in Eigen); the seeded constructor and Save are in
+// glamr_nn, with training.
 #pragma once
 
 #include <Eigen/Core>
@@ -36,16 +38,22 @@ struct InfillerConfig {
 // A trained (or freshly initialised) infiller. Movable, not copyable.
 class Infiller {
  public:
-  // Randomly initialised weights, deterministic in `seed`.
+  // Randomly initialised weights, deterministic in `seed`. Needs LibTorch: defined in glamr_nn
+  // (infiller_torch.cc), not in the torch-free glamr_nn_infer.
   explicit Infiller(const InfillerConfig& config = {}, uint64_t seed = 0);
+  // A network read elsewhere (Load; the torch side's conversions). Impl: infiller_backend.h.
+  struct Impl;
+  explicit Infiller(std::unique_ptr<Impl> impl);
   ~Infiller();
   Infiller(Infiller&&) noexcept;
   Infiller& operator=(Infiller&&) noexcept;
 
-  // Reads weights and configuration written by Save; throws naming the file when it is not
-  // an infiller checkpoint.
+  // Reads weights and configuration written by Save, without LibTorch (weights_reader.h), and
+  // verifies their checksum; throws naming the file when it is not an infiller checkpoint or is
+  // damaged.
   static Infiller Load(const std::string& path);
-  // Writes weights, configuration and `metadata` (free text, e.g. JSON) atomically.
+  // Writes weights, configuration and `metadata` (free text, e.g. JSON) atomically. Needs
+  // LibTorch (glamr_nn).
   void Save(const std::string& path, const std::string& metadata = "") const;
 
   const InfillerConfig& config() const;
@@ -53,7 +61,6 @@ class Infiller {
   const std::string& metadata() const;
   int64_t num_parameters() const;
 
-  struct Impl;
   Impl& impl() const { return *impl_; }
 
  private:

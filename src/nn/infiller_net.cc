@@ -1,7 +1,5 @@
 #include "src/nn/infiller_net.h"
 
-#include <nlohmann/json.hpp>
-
 #include "src/core/error.h"
 #include "src/nn/nn_common_torch.h"
 
@@ -93,89 +91,6 @@ torch::Tensor InfillerNetImpl::Decode(const torch::Tensor& z, const torch::Tenso
   torch::Tensor x = decoder_in_->forward(torch::cat({zr, tc}, -1)) + tc;
   x = RunDecoderStack(decoder_, x, memory, memory_mask);
   return head_->forward(x);
-}
-
-void CheckInfillerConfig(const InfillerConfig& c) {
-  auto positive = [](int v, const char* name) {
-    if (v <= 0) throw MakeError("infiller config: ", name, " = ", v, " must be positive");
-  };
-  positive(c.d_model, "d_model");
-  positive(c.heads, "heads");
-  positive(c.feedforward, "feedforward");
-  positive(c.latent, "latent");
-  positive(c.encoder_layers, "encoder_layers");
-  positive(c.posterior_layers, "posterior_layers");
-  positive(c.prior_layers, "prior_layers");
-  positive(c.decoder_layers, "decoder_layers");
-  positive(c.mlp_hidden1, "mlp_hidden1");
-  positive(c.mlp_hidden2, "mlp_hidden2");
-  positive(c.infill, "infill");
-  if (c.context < 0 || c.lookahead < 0) throw MakeError("infiller config: context and lookahead must be >= 0");
-  if (c.d_model % c.heads != 0 || c.d_model % 2 != 0)
-    throw MakeError("infiller config: d_model ", c.d_model, " must be even and divisible by heads ", c.heads);
-  if (!(c.dropout >= 0.0 && c.dropout < 1.0)) throw MakeError("infiller config: dropout ", c.dropout, " must be in [0, 1)");
-}
-
-std::string InfillerConfigToJson(const InfillerConfig& c) {
-  nlohmann::json j = {{"d_model", c.d_model},
-                      {"heads", c.heads},
-                      {"feedforward", c.feedforward},
-                      {"latent", c.latent},
-                      {"encoder_layers", c.encoder_layers},
-                      {"posterior_layers", c.posterior_layers},
-                      {"prior_layers", c.prior_layers},
-                      {"decoder_layers", c.decoder_layers},
-                      {"mlp_hidden1", c.mlp_hidden1},
-                      {"mlp_hidden2", c.mlp_hidden2},
-                      {"dropout", c.dropout},
-                      {"context", c.context},
-                      {"infill", c.infill},
-                      {"lookahead", c.lookahead}};
-  return j.dump();
-}
-
-InfillerConfig InfillerConfigFromJson(const std::string& text, const std::string& where) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw MakeError(where, ": infiller config is not JSON (", e.what(), ")");
-  }
-  if (!j.is_object()) throw MakeError(where, ": infiller config is not a JSON object");
-  InfillerConfig c;
-  std::vector<std::pair<const char*, int*>> ints = {{"d_model", &c.d_model},
-                                                    {"heads", &c.heads},
-                                                    {"feedforward", &c.feedforward},
-                                                    {"latent", &c.latent},
-                                                    {"encoder_layers", &c.encoder_layers},
-                                                    {"posterior_layers", &c.posterior_layers},
-                                                    {"prior_layers", &c.prior_layers},
-                                                    {"decoder_layers", &c.decoder_layers},
-                                                    {"mlp_hidden1", &c.mlp_hidden1},
-                                                    {"mlp_hidden2", &c.mlp_hidden2},
-                                                    {"context", &c.context},
-                                                    {"infill", &c.infill},
-                                                    {"lookahead", &c.lookahead}};
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    bool known = it.key() == "dropout";
-    for (const auto& kv : ints) known |= it.key() == kv.first;
-    if (!known) throw MakeError(where, ": infiller config field '", it.key(), "' is unknown");
-  }
-  for (const auto& kv : ints) {
-    if (!j.contains(kv.first)) continue;
-    if (!j[kv.first].is_number_integer()) throw MakeError(where, ": infiller config field '", kv.first, "' must be an integer");
-    *kv.second = j[kv.first].get<int>();
-  }
-  if (j.contains("dropout")) {
-    if (!j["dropout"].is_number()) throw MakeError(where, ": infiller config field 'dropout' must be a number");
-    c.dropout = j["dropout"].get<double>();
-  }
-  try {
-    CheckInfillerConfig(c);
-  } catch (const Error& e) {
-    throw MakeError(where, ": ", e.what());
-  }
-  return c;
 }
 
 }  // namespace glamr::nn

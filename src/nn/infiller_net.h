@@ -10,11 +10,9 @@
 #include <torch/torch.h>
 
 #include "src/nn/infiller.h"
+#include "src/nn/infiller_backend.h"
 
 namespace glamr::nn {
-
-constexpr int kBodyJoints = 23;
-constexpr int kPose6D = 6 * kBodyJoints;  // 138
 
 struct GaussianParams {
   torch::Tensor mu, logvar;  // (N, latent)
@@ -51,17 +49,25 @@ class InfillerNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(InfillerNet);
 
-// Validates sizes; throws glamr::Error naming the offending field.
-void CheckInfillerConfig(const InfillerConfig& config);
-// JSON text of a configuration, and back (unknown or ill-typed fields throw naming `where`).
-std::string InfillerConfigToJson(const InfillerConfig& config);
-InfillerConfig InfillerConfigFromJson(const std::string& text, const std::string& where);
+// A randomly initialised network (torch::manual_seed(seed) first), in eval mode.
+InfillerNet NewInfillerNet(const InfillerConfig& config, uint64_t seed);
+// The torch network of an infiller's weights (to train from them, or to compare against), and
+// an infiller of a torch network's weights.
+InfillerNet ToTorchNet(const Infiller& infiller);
+Infiller FromTorchNet(const InfillerNetImpl& net, const std::string& metadata);
 
-struct Infiller::Impl {
-  explicit Impl(const InfillerConfig& c) : config(c), net(c) {}
-  InfillerConfig config;
-  InfillerNet net;
-  std::string metadata;
+// The torch network as an InfillerBackend: InfillWith on it runs the same inference as Infill
+// with LibTorch's layers (tests; validation of a network in training).
+class TorchInfillerBackend : public InfillerBackend {
+ public:
+  explicit TorchInfillerBackend(InfillerNetImpl& net) : net_(net) {}
+  const InfillerConfig& config() const override { return net_.config(); }
+  InfillerMemory EncodeContext(const MatF& pose6d, const std::vector<char>& visible, int N) const override;
+  void Prior(const InfillerMemory& memory, MatF* mu, MatF* logvar) const override;
+  MatF Decode(const MatF& z, const InfillerMemory& memory) const override;
+
+ private:
+  InfillerNetImpl& net_;
 };
 
 }  // namespace glamr::nn

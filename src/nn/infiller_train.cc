@@ -473,8 +473,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   rep.plot_png = work + "/loss.png";
   rep.train_windows_available = static_cast<int>(train_src.num_starts());
 
-  Infiller model(o.model, o.seed);
-  InfillerNetImpl& net = *model.impl().net;
+  InfillerNet model = NewInfillerNet(o.model, o.seed);
+  InfillerNetImpl& net = *model;
   net.train();
   torch::optim::Adam adam(net.parameters(), torch::optim::AdamOptions(o.lr));
   int step = 0;
@@ -492,9 +492,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     if (InfillerConfigToJson(src.config()) != config_json)
       throw MakeError(o.init_from, ": --init-from model's sizes ", InfillerConfigToJson(src.config()), " differ from this run's ",
                       config_json);
-    torch::NoGradGuard no_grad;
-    const auto from = src.impl().net->named_parameters();
-    for (auto& kv : net.named_parameters()) kv.value().copy_(from[kv.key()]);
+    CopyIntoModule(src.impl().tensors, o.init_from, &net);
     say("weights initialised from " + o.init_from);
   }
   if (o.resume && std::filesystem::exists(rep.checkpoint)) {
@@ -578,7 +576,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     if (v.loss < best_val) {
       best_val = v.loss;
       best_step = step;
-      model.Save(o.out, metadata(step, v.loss));
+      SaveWeightsFile(net, kInfillerFormat, config_json, metadata(step, v.loss), o.out);
     }
     char b[256];
     std::snprintf(b, sizeof(b),

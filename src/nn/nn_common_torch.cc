@@ -1,8 +1,7 @@
 #include "src/nn/nn_common_torch.h"
 
 #include <cmath>
-#include <mutex>
-#include <set>
+#include <map>
 #include <sstream>
 
 #include "src/core/checksum.h"
@@ -111,34 +110,46 @@ void SetNumThreads(int threads) {
 
 const char* const kWeightsChecksumKey = "weights_crc32";
 
-uint32_t WeightsChecksum(const torch::nn::Module& module, const std::vector<std::string>& texts) {
-  uint32_t crc = 0;
-  for (const std::string& t : texts) crc = Crc32(t.data(), t.size(), crc);
+NamedTensors ModuleTensors(const torch::nn::Module& module) {
+  NamedTensors out;
   auto add = [&](const std::string& name, const torch::Tensor& v) {
-    crc = Crc32(name.data(), name.size(), crc);
     const torch::Tensor c = v.detach().to(torch::kCPU, torch::kFloat32).contiguous();
-    crc = Crc32(c.data_ptr<float>(), static_cast<size_t>(c.numel()) * sizeof(float), crc);
+    NamedTensor t;
+    t.name = name;
+    t.shape.assign(c.sizes().begin(), c.sizes().end());
+    t.data.assign(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+    out.push_back(std::move(t));
   };
   for (const auto& p : module.named_parameters()) add(p.key(), p.value());
   for (const auto& b : module.named_buffers()) add(b.key(), b.value());
-  return crc;
+  return out;
+}
+
+void CopyIntoModule(const NamedTensors& tensors, const std::string& where, torch::nn::Module* module) {
+  torch::NoGradGuard no_grad;
+  std::map<std::string, const NamedTensor*> by_name;
+  for (const NamedTensor& t : tensors) by_name[t.name] = &t;
+  auto copy = [&](const std::string& name, torch::Tensor& dst) {
+    const auto it = by_name.find(name);
+    if (it == by_name.end()) throw MakeError(where, ": tensor '", name, "' is missing");
+    const NamedTensor& t = *it->second;
+    if (std::vector<int64_t>(dst.sizes().begin(), dst.sizes().end()) != t.shape)
+      throw MakeError(where, ": tensor '", name, "' has shape ", t.ShapeString(), ", the network expects another");
+    dst.copy_(torch::from_blob(const_cast<float*>(t.data.data()), dst.sizes(), torch::kFloat32));
+  };
+  for (auto& p : module->named_parameters()) copy(p.key(), p.value());
+  for (auto& b : module->named_buffers()) copy(b.key(), b.value());
+}
+
+uint32_t WeightsChecksum(const torch::nn::Module& module, const std::vector<std::string>& texts) {
+  return NamedTensorsChecksum(ModuleTensors(module), texts);
 }
 
 void VerifyWeightsChecksum(torch::serialize::InputArchive& archive, uint32_t actual, const std::string& path) {
   c10::IValue v;
-  if (!archive.try_read(kWeightsChecksumKey, v) || !v.isString()) {
-    static std::mutex mu;
-    static std::set<std::string> warned;
-    std::lock_guard<std::mutex> lock(mu);
-    if (warned.insert(path).second)
-      Warn(path + ": weights file without a checksum (written before checksums were stored): corruption cannot be detected; "
-                  "`glamr model checksum --write " + path + "` adds one");
-    return;
-  }
-  const std::string stored = v.toStringRef();
-  if (stored != Crc32Hex(actual))
-    throw MakeError(path, ": weights checksum mismatch (the file records ", stored, ", its weights give ", Crc32Hex(actual),
-                    "): the file is corrupt; restore it (git checkout, a backup) or retrain");
+  const bool has = archive.try_read(kWeightsChecksumKey, v) && v.isString();
+  const std::string stored = has ? v.toStringRef() : "";
+  CheckStoredWeightsChecksum(has ? &stored : nullptr, actual, path);
 }
 
 void SaveWeightsFile(const torch::nn::Module& net, const std::string& format, const std::string& config,

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "src/core/error.h"
+#include "src/nn/weights_reader.h"
 
 namespace glamr::nn {
 
@@ -38,6 +39,11 @@ std::string ReadArchiveString(torch::serialize::InputArchive& archive, const std
                               const std::string& path);
 // Copies every parameter and buffer of `module` into / out of `archive` under `prefix`.
 void WriteModule(const torch::nn::Module& module, const std::string& prefix, torch::serialize::OutputArchive* archive);
+// Every parameter and buffer of `module` in module order (parameters, then buffers), float32:
+// what a weights file stores under "net.". CopyIntoModule copies them back (every tensor of the
+// module must be there with its shape; errors name `where`).
+NamedTensors ModuleTensors(const torch::nn::Module& module);
+void CopyIntoModule(const NamedTensors& tensors, const std::string& where, torch::nn::Module* module);
 // The checksum of a network: CRC-32 of the name and float32 bytes of every parameter and
 // buffer of `module` (in module order) and of `texts` (format, config, metadata). Save writes it
 // as the string field kWeightsChecksumKey; Load recomputes it from what it read.

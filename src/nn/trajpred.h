@@ -9,7 +9,9 @@
 // instead outputs the global position and 6D orientation directly, in the frame of the
 // sequence's first frame (xy = 0, heading 0).
 //
-// LibTorch stays behind the pimpl: this header needs only Eigen and the standard library.
+// This header needs only Eigen and the standard library. Inference (Load, PredictTrajectory) is
+// torch-free (library glamr_nn_infer: the network runs in Eigen); the seeded constructor, Save
+// and SetTrajPredThreads are in glamr_nn, with training.
 #pragma once
 
 #include <Eigen/Core>
@@ -42,23 +44,32 @@ struct TrajPredConfig {
 // A trained (or freshly initialised) trajectory predictor. Movable, not copyable.
 class TrajPredictor {
  public:
-  // Randomly initialised weights, deterministic in `seed`.
+  // Randomly initialised weights, deterministic in `seed`. Needs LibTorch: defined in glamr_nn
+  // (trajpred_torch.cc), not in the torch-free glamr_nn_infer.
   explicit TrajPredictor(const TrajPredConfig& config = {}, uint64_t seed = 0);
+  // A network read elsewhere (Load; the torch side's conversions). Impl: trajpred_backend.h.
+  struct Impl;
+  explicit TrajPredictor(std::unique_ptr<Impl> impl);
+  // A predictor without weights, for callers that need one but never predict (the pipeline
+  // without Stage III): PredictTrajectory on it throws. Torch-free.
+  static TrajPredictor None();
   ~TrajPredictor();
   TrajPredictor(TrajPredictor&&) noexcept;
   TrajPredictor& operator=(TrajPredictor&&) noexcept;
 
-  // Reads weights and configuration written by Save; throws naming the file when it is not a
-  // trajectory-predictor checkpoint.
+  // Reads weights and configuration written by Save, without LibTorch (weights_reader.h), and
+  // verifies their checksum; throws naming the file when it is not a trajectory-predictor
+  // checkpoint or is damaged.
   static TrajPredictor Load(const std::string& path);
-  // Writes weights, configuration and `metadata` (free text, e.g. JSON) atomically.
+  // Writes weights, configuration and `metadata` (free text, e.g. JSON) atomically. Needs
+  // LibTorch (glamr_nn).
   void Save(const std::string& path, const std::string& metadata = "") const;
 
   const TrajPredConfig& config() const;
   const std::string& metadata() const;
   int64_t num_parameters() const;
+  bool has_weights() const { return impl_ != nullptr; }
 
-  struct Impl;
   Impl& impl() const { return *impl_; }
 
  private:

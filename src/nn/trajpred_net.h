@@ -10,10 +10,9 @@
 #include <torch/torch.h>
 
 #include "src/nn/trajpred.h"
+#include "src/nn/trajpred_backend.h"
 
 namespace glamr::nn {
-
-constexpr int kTrajFeatureDim = 69;
 
 struct TrajGaussian {
   torch::Tensor mu, logvar;  // (N, latent)
@@ -56,15 +55,24 @@ torch::Tensor SquaredGeodesic(const torch::Tensor& A, const torch::Tensor& B);
 // The base orientation's matrix (3, 3).
 torch::Tensor BaseMatrix();
 
-void CheckTrajPredConfig(const TrajPredConfig& config);
-std::string TrajPredConfigToJson(const TrajPredConfig& config);
-TrajPredConfig TrajPredConfigFromJson(const std::string& text, const std::string& where);
+// A randomly initialised network (torch::manual_seed(seed) first), in eval mode.
+TrajPredNet NewTrajPredNet(const TrajPredConfig& config, uint64_t seed);
+// The torch network of a predictor's weights, and a predictor of a torch network's weights.
+TrajPredNet ToTorchNet(const TrajPredictor& predictor);
+TrajPredictor FromTorchNet(const TrajPredNetImpl& net, const std::string& metadata);
 
-struct TrajPredictor::Impl {
-  explicit Impl(const TrajPredConfig& c) : config(c), net(c) {}
-  TrajPredConfig config;
-  TrajPredNet net;
-  std::string metadata;
+// The torch network as a TrajPredBackend: PredictWith on it runs the same inference as
+// PredictTrajectory with LibTorch's layers (tests).
+class TorchTrajPredBackend : public TrajPredBackend {
+ public:
+  explicit TorchTrajPredBackend(TrajPredNetImpl& net) : net_(net) {}
+  const TrajPredConfig& config() const override { return net_.config(); }
+  MatF Context(const MatF& features) const override;
+  void Prior(const MatF& context, MatF* mu, MatF* logvar) const override;
+  MatF Decode(const MatF& z, const MatF& context) const override;
+
+ private:
+  TrajPredNetImpl& net_;
 };
 
 }  // namespace glamr::nn

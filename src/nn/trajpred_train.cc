@@ -233,8 +233,9 @@ std::string RunKey(const TrajTrainOptions& o) {
 // the visibility column, which starts at zero).
 void InitFrom(const TrajPredictor& src, TrajPredNet& dst, const std::string& path) {
   torch::NoGradGuard ng;
-  auto sp = src.impl().net->named_parameters(true);
-  auto sb = src.impl().net->named_buffers(true);
+  const TrajPredNet src_net = ToTorchNet(src);
+  auto sp = src_net->named_parameters(true);
+  auto sb = src_net->named_buffers(true);
   for (auto& kv : dst->named_parameters(true)) {
     const torch::Tensor* s = sp.find(kv.key());
     if (!s) throw MakeError(path, ": --init-from model has no parameter '", kv.key(), "'");
@@ -377,8 +378,7 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
     for (int s = 0; s + L <= val[c].rows() && val_windows.size() < 128; s += L)
       val_windows.push_back({static_cast<int>(c), s, static_cast<int>(val[c].inputs.size()) - 1});
 
-  TrajPredictor predictor(o.config, o.seed);
-  TrajPredNet& net = predictor.impl().net;
+  TrajPredNet net = NewTrajPredNet(o.config, o.seed);
   if (!o.init_from.empty() && !(o.resume && std::filesystem::exists(o.out + ".ckpt"))) {
     const TrajPredictor src = TrajPredictor::Load(o.init_from);
     TrajPredConfig a = src.config(), b = o.config;
@@ -467,7 +467,7 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
     a.write("optimizer", oa);
     SaveArchive(a, ckpt);
     net->eval();
-    predictor.Save(o.out, metadata(done));
+    SaveWeightsFile(*net, kTrajPredFormat, TrajPredConfigToJson(o.config), metadata(done), o.out);
     net->train();
     AtomicWriteFile(csv_path, csv);
     WritePlot(png_path, csv);
@@ -553,7 +553,7 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
   if (start_it >= o.iterations) {
     // Nothing left to do: still write the model so that --resume of a finished run is idempotent.
     net->eval();
-    predictor.Save(o.out, metadata(start_it));
+    SaveWeightsFile(*net, kTrajPredFormat, TrajPredConfigToJson(o.config), metadata(start_it), o.out);
   }
   result.iterations_done = std::max(it, start_it);
   result.finished = !stopped;
