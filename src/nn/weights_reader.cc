@@ -2,6 +2,7 @@
 
 #include <zip.h>
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -68,12 +69,19 @@ class Zip {
 
   bool Has(const std::string& name) const { return zip_name_locate(za_, name.c_str(), 0) >= 0; }
 
-  std::string Read(const std::string& name) const {
+  // The entry's bytes; `expect` (when given) is the size it must have, checked before anything
+  // is allocated.
+  std::string Read(const std::string& name, size_t expect = std::string::npos, size_t max_bytes = kMaxEntryBytes) const {
     zip_stat_t st;
     zip_stat_init(&st);
-    if (zip_stat(za_, name.c_str(), 0, &st) != 0 || !(st.valid & ZIP_STAT_SIZE))
+    if (zip_stat(za_, name.c_str(), 0, &st) != 0 || !(st.valid & ZIP_STAT_SIZE) || !(st.valid & ZIP_STAT_COMP_SIZE))
       throw MakeError(path_, ": damaged weights file (zip entry '", name, "' is missing)");
-    if (st.size > kMaxEntryBytes) throw MakeError(path_, ": damaged weights file (zip entry '", name, "' claims ", st.size, " bytes)");
+    // No entry may claim more than deflate can expand its stored bytes to (a damaged header
+    // must not make us allocate gigabytes).
+    if (st.size > max_bytes || st.size > st.comp_size * 1100 + 4096)
+      throw MakeError(path_, ": damaged weights file (zip entry '", name, "' claims ", st.size, " bytes)");
+    if (expect != std::string::npos && st.size != expect)
+      throw MakeError(path_, ": damaged weights file (zip entry '", name, "' has ", st.size, " bytes, expected ", expect, ")");
     zip_file_t* f = zip_fopen(za_, name.c_str(), 0);
     if (!f) throw MakeError(path_, ": damaged weights file (cannot open zip entry '", name, "': ", zip_strerror(za_), ")");
     std::string out(static_cast<size_t>(st.size), '\0');
@@ -111,6 +119,7 @@ struct Value {
   std::string s, s2;            // string; global module/name; storage key/dtype
   std::vector<ValuePtr> items;  // tuple; dict as key, value, key, value, ...; object: [class, state]
   NamedTensor tensor;           // kTensor (name empty)
+  int depth = 0;                // nesting of tuples (bounded, so that destruction cannot recurse deeply)
 };
 
 ValuePtr Make(Value::Kind k) {
@@ -207,7 +216,7 @@ class Unpickler {
         case 't': {
           auto v = Make(Value::kTuple);
           v->items = PopToMark(at);
-          Push(v);
+          PushTuple(v, at);
           break;
         }
         case 0x85:
@@ -220,7 +229,7 @@ class Unpickler {
           stack_.resize(stack_.size() - n);
           for (const auto& x : v->items)
             if (x->kind == Value::kMark) Bad(at, "mark inside a tuple");
-          Push(v);
+          PushTuple(v, at);
           break;
         }
         case '}': Push(Make(Value::kDict)); break;
@@ -228,6 +237,8 @@ class Unpickler {
           ValuePtr val = Pop(at), key = Pop(at);
           ValuePtr d = Top(at);
           if (d->kind != Value::kDict) Bad(at, "SETITEM on a non-dict");
+          CheckDictValue(key, at);
+          CheckDictValue(val, at);
           d->items.push_back(key);
           d->items.push_back(val);
           break;
@@ -237,6 +248,7 @@ class Unpickler {
           if (kv.size() % 2) Bad(at, "odd number of items in SETITEMS");
           ValuePtr d = Top(at);
           if (d->kind != Value::kDict) Bad(at, "SETITEMS on a non-dict");
+          for (const ValuePtr& x : kv) CheckDictValue(x, at);
           d->items.insert(d->items.end(), kv.begin(), kv.end());
           break;
         }
@@ -317,6 +329,18 @@ class Unpickler {
     if (stack_.size() > 100000) Bad(pos_, "stack too deep");
     stack_.push_back(std::move(v));
   }
+  void PushTuple(const ValuePtr& v, size_t at) {
+    for (const auto& x : v->items) v->depth = std::max(v->depth, x->depth + 1);
+    if (v->depth > 32) Bad(at, "tuples nested too deeply");
+    Push(v);
+  }
+  // What a dict may hold: the module state's strings and tensors, and numbers; no containers,
+  // so that no value can end up inside itself.
+  void CheckDictValue(const ValuePtr& v, size_t at) const {
+    if (v->kind == Value::kDict || v->kind == Value::kObject || v->kind == Value::kTuple || v->kind == Value::kGlobal ||
+        v->kind == Value::kStorage)
+      Bad(at, std::string("a dict holds a ") + KindName(v->kind));
+  }
   void PushInt(int64_t i) {
     auto v = Make(Value::kInt);
     v->i = i;
@@ -363,7 +387,7 @@ class Unpickler {
     auto v = Make(Value::kStorage);
     v->s = t->items[2]->s;
     v->i = t->items[4]->i;
-    if (v->i < 0) Bad(at, "negative storage size");
+    if (v->i < 0 || v->i > static_cast<int64_t>(kMaxEntryBytes / sizeof(float))) Bad(at, "storage size out of range");
     return v;
   }
 
@@ -397,7 +421,7 @@ class Unpickler {
       if (numel > (int64_t{1} << 31)) Bad(at, "tensor too large");
       if (n > 0) last += (n - 1) * s;
     }
-    if (offset < 0 || (numel > 0 && last >= storage->i)) Bad(at, "tensor lies outside its storage");
+    if (offset < 0 || (numel > 0 && last >= storage->i) || numel > storage->i) Bad(at, "tensor lies outside its storage");
     const std::vector<float>& data = StorageData(*storage, at);
     v->tensor.data.resize(static_cast<size_t>(numel));
     bool contiguous = true;
@@ -432,10 +456,7 @@ class Unpickler {
     if (storage.s.empty() || storage.s.find_first_not_of("0123456789") != std::string::npos)
       Bad(at, "storage key '" + storage.s + "' is not a number");
     const std::string name = prefix_ + "data/" + storage.s;
-    const std::string raw = zip_.Read(name);
-    if (raw.size() != static_cast<size_t>(storage.i) * sizeof(float))
-      throw MakeError(path_, ": damaged weights file (storage '", name, "' has ", raw.size(), " bytes, expected ",
-                      storage.i * static_cast<int64_t>(sizeof(float)), ")");
+    const std::string raw = zip_.Read(name, static_cast<size_t>(storage.i) * sizeof(float));
     std::vector<float> f(static_cast<size_t>(storage.i));
     if (!raw.empty()) std::memcpy(f.data(), raw.data(), raw.size());  // little-endian, as torch writes on x86/ARM
     return storages_.emplace(storage.s, std::move(f)).first->second;
@@ -467,10 +488,10 @@ WeightsFileContents ParseWeightsFile(const void* data, size_t size, const std::s
   }
   if (!found) throw MakeError(path, ": not a weights file (no data.pkl in the zip archive)");
   if (zip.Has(prefix + "byteorder")) {
-    const std::string order = zip.Read(prefix + "byteorder");
+    const std::string order = zip.Read(prefix + "byteorder", std::string::npos, 64);
     if (order != "little") throw MakeError(path, ": weights stored in byte order '", order, "' (only little-endian is supported)");
   }
-  const std::string pkl = zip.Read(prefix + "data.pkl");
+  const std::string pkl = zip.Read(prefix + "data.pkl", std::string::npos, size_t{64} << 20);
   const ValuePtr root = Unpickler(pkl, zip, prefix, path).Run();
   if (root->kind != Value::kObject || root->items.size() != 2 || root->items[1]->kind != Value::kDict)
     throw MakeError(path, ": not a weights file (data.pkl does not hold a module with state)");

@@ -40,11 +40,15 @@ TEST(CliLauncher, LinksNoHeavyLibrary) {
   // The helpers link what their commands use, no more (their direct dependencies: Debian's
   // LibTorch itself pulls in OpenCV).
   const std::string libexec = std::string(GLAMR_BINARY_DIR) + "/libexec/glamr/";
+  // glamr run: Ceres (static) and the torch-free networks (src/nn's glamr_nn_infer), no LibTorch
+  // (its ~290 libraries cost about 0.6 s a process) and no OpenCV.
   ASSERT_EQ(test::RunCommand("readelf -d " + libexec + "glamr-run", &out), 0) << out;
-  EXPECT_NE(out.find("libtorch"), std::string::npos) << out;
-  // (OpenCV is linked: steps.cc, shared with eval and bench, reads frames for the SfM cameras.)
-  for (const char* lib : {"libembree", "libtinygltf"})
+  EXPECT_NE(out.find("libzip"), std::string::npos) << out;
+  for (const char* lib : {"libtorch", "libc10", "libopencv", "libembree", "libtinygltf", "libOSMesa", "libEGL"})
     EXPECT_EQ(out.find(lib), std::string::npos) << "glamr-run links " << lib << ":\n" << out;
+  ASSERT_EQ(test::RunCommand("ldd " + libexec + "glamr-run", &out), 0) << out;
+  for (const char* lib : {"libtorch", "libc10", "libopencv"})
+    EXPECT_EQ(out.find(lib), std::string::npos) << "glamr-run loads " << lib << ":\n" << out;
   ASSERT_EQ(test::RunCommand("readelf -d " + libexec + "glamr-render", &out), 0) << out;
   EXPECT_NE(out.find("libopencv_core"), std::string::npos) << out;
   for (const char* lib : {"libembree", "libtorch", "libceres"})

@@ -300,20 +300,27 @@ TEST(TorchFree, DamagedFilesGiveClearErrors) {
   EXPECT_NE(ParseError(Zipped(entries)).find("weights checksum mismatch"), std::string::npos);
 
   // The pickle truncated or mutated anywhere (a consistent zip around it): an error naming the
-  // file or a clean parse, never a crash or another exception.
-  entries = Entries(path);
+  // file or a clean parse, never a crash or another exception. On a small network's file, whose
+  // pickle has the same structure (every opcode of the committed files).
+  TrajPredConfig small;
+  small.mlp_hidden1 = small.mlp_hidden2 = small.posterior_hidden = small.dec_hidden1 = small.dec_hidden2 = 8;
+  small.lstm_hidden = 4, small.latent = 2;
+  const std::string small_path = test::TempDir("torch_free_small") + "/small.pt";
+  TrajPredictor(small, 1).Save(small_path, "small");
+  entries = Entries(small_path);
   size_t pkl = 0;
   for (size_t i = 0; i < entries.size(); ++i)
     if (entries[i].first.find("data.pkl") != std::string::npos) pkl = i;
+  ASSERT_EQ(ParseError(Zipped(entries)), "");
   const std::string original = entries[pkl].second;
-  for (size_t n = 0; n < original.size(); n += 37) {
+  for (size_t n = 0; n < original.size(); n += 5) {
     entries[pkl].second = original.substr(0, n);
     const std::string e = ParseError(Zipped(entries));
     EXPECT_EQ(e.rfind("damaged.pt: ", 0), 0u) << n << ": " << e;
   }
   std::mt19937 rng(3);
   int clean = 0;
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 400; ++k) {
     std::string m = original;
     for (int j = 0; j < 3; ++j) m[rng() % m.size()] = static_cast<char>(rng());
     entries[pkl].second = m;
@@ -321,7 +328,7 @@ TEST(TorchFree, DamagedFilesGiveClearErrors) {
     if (e.empty()) ++clean;
     else EXPECT_EQ(e.rfind("damaged.pt: ", 0), 0u) << e;
   }
-  EXPECT_LT(clean, 200);
+  EXPECT_LT(clean, 400);
   // Another dtype, a foreign call, a missing field.
   entries[pkl].second = original;
   std::string d = original;
