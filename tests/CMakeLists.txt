@@ -43,6 +43,9 @@ foreach(src ${bench_srcs})
   glamr_test_flags(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+if(TARGET glamr_test)
+  target_link_libraries(glamr_test PRIVATE glamr_nn)  # fresh (seeded) networks: LibTorch
+endif()
 if(TARGET nn_test)
   # tests/nn/torch_free_test.cc compares the torch-free networks with LibTorch's and writes zips.
   target_link_libraries(nn_test PRIVATE ${TORCH_LIBRARIES} PkgConfig::LIBZIP)

@@ -105,7 +105,8 @@ void SaveBodyModelNpz(const BodyModel& m, const std::string& path) {
   NpzMap a;
   a["v_template"] = NdArray::FromMatrix<double>(m.v_template);
   a["shapedirs"] = Unflatten3(m.shapedirs);
-  a["posedirs"] = Unflatten3(m.posedirs);
+  // The file always has (N, 3, 207) posedirs; a body without them writes zeros.
+  a["posedirs"] = Unflatten3(m.posedirs.size() ? m.posedirs : Eigen::MatrixXd::Zero(3 * m.v_template.rows(), kNumPoseBlend));
   a["J_regressor"] = NdArray::FromMatrix<double>(m.j_regressor);
   a["weights"] = NdArray::FromMatrix<double>(m.weights);
   std::vector<int32_t> kt(2 * kNumJoints);

@@ -28,7 +28,7 @@ struct BodyModel {
   std::string name;             // "glamr-default" or the file it came from
   RowMatX3d v_template;         // N x 3
   Eigen::MatrixXd shapedirs;    // 3N x B; row 3 i + k is coordinate k of vertex i
-  Eigen::MatrixXd posedirs;     // 3N x 207; SMPL's (R_j - I) features of joints 1..23
+  Eigen::MatrixXd posedirs;     // 3N x 207; SMPL's (R_j - I) features of joints 1..23; empty: none (the default body)
   Eigen::MatrixXd j_regressor;  // 24 x N
   Eigen::MatrixXd weights;      // N x 24, rows sum to 1
   std::array<int, kNumJoints> parents = kSmplParents;
@@ -37,7 +37,7 @@ struct BodyModel {
 
   int num_vertices() const { return static_cast<int>(v_template.rows()); }
   int num_betas() const { return static_cast<int>(shapedirs.cols()); }
-  bool has_pose_blend() const;  // false when posedirs is all zero
+  bool has_pose_blend() const;  // false when posedirs is empty or all zero
 };
 
 // Problems with a model's arrays (shapes, weights summing to 1, parents, face indices);

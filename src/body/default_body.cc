@@ -496,7 +496,7 @@ BodyModel BuildDefaultBody(const DefaultBodyOptions& options) {
   m.weights = SkinWeights(prims, mesh, nb);
   const JointMat J = SkeletonJoints();
   m.shapedirs = ShapeDirections(m.v_template, m.weights, J);
-  m.posedirs = Eigen::MatrixXd::Zero(3 * m.v_template.rows(), kNumPoseBlend);
+  m.posedirs.resize(0, 0);  // no pose blend shapes
   m.j_regressor = SolveRegressor(m.v_template, m.weights, Eigen::MatrixXd(m.shapedirs.rows(), 0), J);
   m.shape_names = DefaultShapeNames();
   return m;
@@ -546,9 +546,8 @@ bool ReadCachedBody(const std::string& path, const std::string& key, BodyModel* 
     m.j_regressor = r.Get("J_regressor").ToMatrixXd();
     m.shape_names = DefaultShapeNames();
     if (m.shapedirs.rows() != 3 * v.rows() || m.weights.rows() != v.rows() || m.j_regressor.cols() != v.rows() ||
-        !CheckBodyModel(m).empty())  // checked before the (zero, so valid) posedirs are added: no scan of 34 MB
+        !CheckBodyModel(m).empty())  // posedirs stays empty: no pose blend shapes
       return false;
-    m.posedirs = Eigen::MatrixXd::Zero(3 * m.v_template.rows(), kNumPoseBlend);
     *out = std::move(m);
     return true;
   } catch (const std::exception&) {

@@ -17,7 +17,8 @@ TEST(DefaultBody, SizeAndLayout) {
   EXPECT_LE(m.num_vertices(), 10000);
   EXPECT_EQ(m.num_betas(), 10);
   EXPECT_EQ(m.shape_names.size(), 10u);
-  EXPECT_EQ(m.posedirs.cols(), kNumPoseBlend);
+  EXPECT_EQ(m.posedirs.size(), 0);  // no pose blend shapes (and no 34 MB of zeros)
+  EXPECT_FALSE(m.has_pose_blend());
   EXPECT_EQ(m.parents, kSmplParents);
   EXPECT_TRUE(CheckBodyModel(m).empty());
 }
