@@ -93,7 +93,8 @@ class Zip {
     if (more < 0) why = zip_file_strerror(f);
     zip_fclose(f);
     if (got != static_cast<zip_int64_t>(out.size()) || more != 0)
-      throw MakeError(path_, ": damaged weights file (zip entry '", name, "' is unreadable", why.empty() ? "" : ": ", why, ")");
+      throw MakeError(path_, ": damaged weights file (zip entry '", name, "' is unreadable", why.empty() ? "" : ": ", why,
+                      "): the file is corrupt; restore it (git checkout, a backup) or retrain");
     return out;
   }
 

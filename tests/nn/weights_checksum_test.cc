@@ -65,11 +65,12 @@ TEST(WeightsChecksum, SavedFilesCarryOneAndFlippedBytesNeverChangeTheNumbers) {
       ++rejected;
       const std::string m = e.what();
       EXPECT_NE(m.find(dir + "/f.pt"), std::string::npos) << m;
-      by_checksum += m.find("weights checksum mismatch") != std::string::npos;
+      // Our weights checksum, or the zip entry's CRC-32 (the torch-free reader checks both).
+      by_checksum += m.find("weights checksum mismatch") != std::string::npos || m.find("CRC error") != std::string::npos;
     }
   }
   EXPECT_GT(rejected, 32);
-  EXPECT_GT(by_checksum, 16);  // most of the file is tensor data: the checksum is what catches it
+  EXPECT_GT(by_checksum, 16);  // most of the file is tensor data: a checksum is what catches it
 }
 
 TEST(WeightsChecksum, CommittedModelsCarryOne) {
