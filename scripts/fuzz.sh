@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets of fuzz/ (clang's libFuzzer with ASan and UBSan) in build-fuzz/ and
 # runs them, each from its committed seed corpus (fuzz/corpus/<target>/):
-#   bash scripts/fuzz.sh TARGET SECONDS     one target (bvh, asf_amc, npy, amass, spec, obs, gltf)
+#   bash scripts/fuzz.sh TARGET SECONDS     one target (bvh, asf_amc, npy, amass, spec, obs, gltf, weights)
 #   bash scripts/fuzz.sh all SECONDS        every target, one after the other
 # New inputs go to build-fuzz/corpus/<target>/ (the committed corpus is only read); a crash,
 # leak or sanitizer report stops the run with its input saved as build-fuzz/crash-<target>-*.
@@ -11,7 +11,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build="${GLAMR_FUZZ_BUILD:-$root/build-fuzz}"
 jobs="${GLAMR_JOBS:-$(nproc)}"
-targets=(bvh asf_amc npy amass spec obs gltf)
+targets=(bvh asf_amc npy amass spec obs gltf weights)
 what="${1:-}"
 seconds="${2:-60}"
 if [ -z "$what" ]; then

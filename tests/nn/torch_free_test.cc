@@ -230,13 +230,19 @@ TEST(TorchFree, SavedFreshNetworksReadBack) {
   EXPECT_TRUE(pb.config().visibility_input);
   EXPECT_EQ(MaxDiff(PredictTrajectory(pa, pose).at(0).trans, PredictTrajectory(pb, pose).at(0).trans), 0.0);
   EXPECT_THROW(PredictTrajectory(TrajPredictor::None(), pose), Error);
+  std::filesystem::remove_all(dir);
 }
 
 // ---------------------------------------------------------------------------------------------
 // Damaged files.
 
+const std::string& ZipDir() {
+  static const std::string dir = test::TempDir("torch_free_zip");
+  return dir;
+}
+
 std::string Zipped(const std::vector<std::pair<std::string, std::string>>& entries) {
-  static const std::string path = test::TempDir("torch_free_zip") + "/x.zip";
+  const std::string path = ZipDir() + "/x.zip";
   std::filesystem::remove(path);
   int err = 0;
   zip_t* z = zip_open(path.c_str(), ZIP_CREATE | ZIP_TRUNCATE, &err);
@@ -350,6 +356,7 @@ TEST(TorchFree, DamagedFilesGiveClearErrors) {
   AtomicWriteFile(dir + "/t.pt", bytes.substr(0, bytes.size() / 2));
   EXPECT_NE(test::ErrorOf([&] { TrajPredictor::Load(dir + "/t.pt"); }).find(dir + "/t.pt: "), std::string::npos);
   EXPECT_NE(test::ErrorOf([&] { Infiller::Load(path); }).find("not an infiller checkpoint"), std::string::npos);
+  for (const std::string& d : {dir, ZipDir(), std::filesystem::path(small_path).parent_path().string()}) std::filesystem::remove_all(d);
 }
 
 }  // namespace
