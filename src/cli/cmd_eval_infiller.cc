@@ -113,7 +113,7 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
       ->capture_default_str()->check(AtLeast(1));
   c->add_option("--max-windows", a->o.max_windows, "Stop after this many windows (0: all)")->capture_default_str()->check(AtLeast(0));
-  c->add_option("--threads", a->threads, "Torch threads")->capture_default_str()->check(AtLeast(1));
+  c->add_option("--threads", a->threads, "LibTorch threads of the ConvAE baseline (the infiller runs torch-free on one thread)")->capture_default_str()->check(AtLeast(1));
   c->add_option("--fid-reference", a->fid_reference,
                 "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
       ->capture_default_str();

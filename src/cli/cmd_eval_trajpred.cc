@@ -83,7 +83,7 @@ void RegisterEvalTrajpredCommands(CLI::App& app) {
   c->add_option("--out", a->out, "Output stem: writes STEM.md and STEM.csv")->capture_default_str();
   c->add_option("--samples", a->samples, "Samples per window for best-of-N")->capture_default_str();
   c->add_option("--seed", a->seed, "Seed; window k uses seed + k")->capture_default_str();
-  c->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str()->check(AtLeast(1));
+  c->add_option("--threads", a->threads, "LibTorch threads (unused by the predictor, which runs torch-free on one thread)")->capture_default_str()->check(AtLeast(1));
   c->add_option("--max-windows", a->max_windows, "Evaluate only the first N windows (0: all)")->capture_default_str();
   c->add_flag("--no-vertices", a->no_vertices, "Skip G-PVE (no skinning)");
   c->add_flag("--quiet", a->quiet, "No progress lines");
