@@ -25,7 +25,7 @@ Eigen::MatrixXd FrameIndexEncoding(const std::vector<double>& frame_index, int d
 
 namespace glamr::nn {
 
-// Threads LibTorch may use for the networks of this process (intra-op).
+// Threads LibTorch may use in this process (intra-op: training, ConvAE); defined in glamr_nn.
 void SetNumThreads(int threads);
 
 // Standard normal numbers from a seed, identical on every platform (SplitMix64 and
