@@ -35,7 +35,7 @@ file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench
 foreach(src ${bench_srcs})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  foreach(lib glamr_core glamr_body glamr_motion glamr_nn glamr_pipeline glamr_synth glamr_render glamr_eval)
+  foreach(lib glamr_core glamr_body glamr_motion glamr_nn_infer glamr_nn glamr_pipeline glamr_synth glamr_render glamr_eval)
     if(TARGET ${lib})
       target_link_libraries(${name} PRIVATE ${lib})
     endif()
@@ -43,6 +43,13 @@ foreach(src ${bench_srcs})
   glamr_test_flags(${name})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+if(TARGET glamr_test)
+  target_link_libraries(glamr_test PRIVATE glamr_nn)  # fresh (seeded) networks: LibTorch
+endif()
+if(TARGET nn_test)
+  # tests/nn/torch_free_test.cc compares the torch-free networks with LibTorch's and writes zips.
+  target_link_libraries(nn_test PRIVATE ${TORCH_LIBRARIES} PkgConfig::LIBZIP)
+endif()
 if(TARGET render_test)
   target_link_libraries(render_test PRIVATE TinyGLTF::TinyGLTF)  # tests/render/gltf_export_test.cc reads files back
 endif()

@@ -206,8 +206,9 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   EXPECT_NE(rsc.stage4_candidate_costs[1], r.stage4_final_cost);
   EXPECT_NE(rsc.stage4_candidate_costs[2], r.stage4_final_cost);
   EXPECT_EQ(rsc.stage4_final_cost, *std::min_element(rsc.stage4_candidate_costs.begin(), rsc.stage4_candidate_costs.end()));
-  if (rsc.stage4_candidate == 2)  // the static start begins with one camera on every frame
+  if (rsc.stage4_candidate == 2) {  // the static start begins with one camera on every frame
     EXPECT_TRUE(rsc.init_cam_from_world.front().isApprox(rsc.init_cam_from_world.back()));
+  }
 
   // infill_sample (the default): Stage II's sample 0 is a seeded prior sample; visible frames
   // keep the estimate, the gap differs from the prior mean's, and the seed reproduces it.
