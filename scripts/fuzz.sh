@@ -53,9 +53,10 @@ for t in "${run[@]}"; do
   # shellcheck disable=SC2086
   if ! "$build/fuzz_$t" "$build/corpus/$t" "$seeds" -max_total_time="$seconds" -max_len=65536 -rss_limit_mb=2048 \
       -timeout=10 -print_final_stats=1 -artifact_prefix="$build/crash-$t-" ${GLAMR_FUZZ_ARGS:-} 2>&1 |
-      tee "$build/fuzz_$t.log" | grep -E "^#[0-9]+ +(INITED|DONE)|ERROR|SUMMARY|stat::|^fuzz:" ; then
+      tee "$build/fuzz_$t.log" | grep -E "^#[0-9]+[[:space:]]+(INITED|DONE)|ERROR|SUMMARY|stat::|^fuzz:" ; then
     :
   fi
+  echo "fuzz_$t: corpus $build/corpus/$t: $(find "$build/corpus/$t" -type f | wc -l) files, $(du -sk --apparent-size "$build/corpus/$t" | cut -f1) KiB"
   if grep -qE "ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|^fuzz: |SUMMARY: " "$build/fuzz_$t.log"; then
     echo "fuzz_$t: FOUND A PROBLEM (see $build/fuzz_$t.log and $build/crash-$t-*)" >&2
     status=1
