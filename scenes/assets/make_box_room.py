@@ -6,30 +6,12 @@ must compute them), a back and a left wall, a rotated crate and a pillar nested 
 node (node hierarchy with translation/rotation/scale). Buffers and the texture are embedded
 as data URIs so the scene is one file. Run from anywhere: python3 make_box_room.py [OUT].
 """
-import base64
-import json
 import math
 import os
-import struct
 import sys
-import zlib
 
-
-def png_rgb(width, height, pixel):
-    """Minimal PNG encoder (8-bit RGB, no filtering)."""
-    raw = bytearray()
-    for y in range(height):
-        raw.append(0)
-        for x in range(width):
-            raw.extend(pixel(x, y))
-
-    def chunk(tag, data):
-        c = struct.pack(">I", len(data)) + tag + data
-        return c + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
-
-    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(bytes(raw), 9)) +
-            chunk(b"IEND", b""))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from gltf_build import Builder, image_uris, png_rgb, write_gltf  # noqa: E402
 
 
 def tile(x, y):
@@ -38,38 +20,6 @@ def tile(x, y):
         return (70, 60, 50)
     v = 165 + (x + y) // 2
     return (v, int(v * 0.82), int(v * 0.62))
-
-
-class Builder:
-    def __init__(self):
-        self.blob = bytearray()
-        self.views = []
-        self.accessors = []
-
-    def add(self, values, fmt, gltf_type, component, target, minmax=False):
-        while len(self.blob) % 4:
-            self.blob.append(0)
-        offset = len(self.blob)
-        for v in values:
-            self.blob.extend(struct.pack("<" + fmt * (len(v) if isinstance(v, tuple) else 1),
-                                         *(v if isinstance(v, tuple) else (v,))))
-        self.views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(self.blob) - offset, "target": target})
-        acc = {"bufferView": len(self.views) - 1, "componentType": component, "count": len(values), "type": gltf_type}
-        if minmax:
-            n = len(values[0])
-            acc["min"] = [min(v[i] for v in values) for i in range(n)]
-            acc["max"] = [max(v[i] for v in values) for i in range(n)]
-        self.accessors.append(acc)
-        return len(self.accessors) - 1
-
-    def vec3(self, v):
-        return self.add(v, "f", "VEC3", 5126, 34962, minmax=True)
-
-    def vec2(self, v):
-        return self.add(v, "f", "VEC2", 5126, 34962)
-
-    def indices(self, idx):
-        return self.add(idx, "H", "SCALAR", 5123, 34963)
 
 
 def cube():
@@ -160,19 +110,12 @@ def main():
         "materials": materials,
         "textures": [{"source": 0, "sampler": 0}],
         "samplers": [{"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 10497}],
-        "images": [{"uri": "data:image/png;base64," + base64.b64encode(texture).decode()}],
-        "buffers": [{"byteLength": len(b.blob),
-                     "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(b.blob)).decode()}],
+        "images": image_uris([texture]),
+        "buffers": b.buffers(),
         "bufferViews": b.views,
         "accessors": b.accessors,
     }
-    tmp = out + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(gltf, f, indent=1)
-        f.write("\n")
-    os.replace(tmp, out)
-    print("wrote %s (%d bytes)" % (out, os.path.getsize(out)))
-
+    write_gltf(out, gltf)
 
 if __name__ == "__main__":
     main()

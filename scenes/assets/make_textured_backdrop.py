@@ -14,30 +14,13 @@ small. Use it with `scene: <path>/textured_backdrop.gltf` and `ground: none` in 
 Generated here: CC0 (no third-party content). Buffers and textures are embedded as data URIs.
 Run: python3 make_textured_backdrop.py [OUT] (deterministic; seed 20).
 """
-import base64
-import json
 import math
 import os
 import random
-import struct
 import sys
-import zlib
 
-
-def png_rgb(width, height, rows):
-    """Minimal PNG encoder (8-bit RGB; `rows` is a list of bytearrays of 3 * width bytes)."""
-    raw = bytearray()
-    for r in rows:
-        raw.append(0)
-        raw.extend(r)
-
-    def chunk(tag, data):
-        c = struct.pack(">I", len(data)) + tag + data
-        return c + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
-
-    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(bytes(raw), 9)) +
-            chunk(b"IEND", b""))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from gltf_build import Builder, image_uris, png_rgb_rows, write_gltf  # noqa: E402
 
 
 def shapes_texture(width, height, count, size_range, base, rng, wrap_x=False):
@@ -87,42 +70,13 @@ def shapes_texture(width, height, count, size_range, base, rng, wrap_x=False):
     return img
 
 
-class Builder:
-    def __init__(self):
-        self.blob = bytearray()
-        self.views = []
-        self.accessors = []
-
-    def add(self, values, fmt, gltf_type, component, target, minmax=False):
-        while len(self.blob) % 4:
-            self.blob.append(0)
-        offset = len(self.blob)
-        for v in values:
-            v = v if isinstance(v, tuple) else (v,)
-            self.blob.extend(struct.pack("<" + fmt * len(v), *v))
-        self.views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(self.blob) - offset, "target": target})
-        acc = {"bufferView": len(self.views) - 1, "componentType": component, "count": len(values), "type": gltf_type}
-        if minmax:
-            n = len(values[0])
-            acc["min"] = [min(v[i] for v in values) for i in range(n)]
-            acc["max"] = [max(v[i] for v in values) for i in range(n)]
-        self.accessors.append(acc)
-        return len(self.accessors) - 1
-
-    def primitive(self, pos, nrm, uv, idx, material):
-        return {"attributes": {"POSITION": self.add(pos, "f", "VEC3", 5126, 34962, minmax=True),
-                               "NORMAL": self.add(nrm, "f", "VEC3", 5126, 34962),
-                               "TEXCOORD_0": self.add(uv, "f", "VEC2", 5126, 34962)},
-                "indices": self.add(idx, "H", "SCALAR", 5123, 34963), "material": material}
-
-
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                               "textured_backdrop.gltf")
     rng = random.Random(20)
     floor_tex = shapes_texture(1024, 1024, 5000, (4, 40), (118, 112, 100), rng)
     wall_tex = shapes_texture(2048, 256, 3500, (3, 36), (150, 150, 156), rng, wrap_x=True)
-    images = [png_rgb(1024, 1024, floor_tex), png_rgb(2048, 256, wall_tex)]
+    images = [png_rgb_rows(1024, 1024, floor_tex), png_rgb_rows(2048, 256, wall_tex)]
 
     b = Builder()
     # Floor: glTF y = 0, seen from above (+y), uv once over it.
@@ -161,19 +115,12 @@ def main():
         "textures": [{"source": 0, "sampler": 0}, {"source": 1, "sampler": 1}],
         "samplers": [{"magFilter": 9729, "minFilter": 9987, "wrapS": 33071, "wrapT": 33071},
                      {"magFilter": 9729, "minFilter": 9987, "wrapS": 10497, "wrapT": 33071}],
-        "images": [{"uri": "data:image/png;base64," + base64.b64encode(im).decode()} for im in images],
-        "buffers": [{"byteLength": len(b.blob),
-                     "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(b.blob)).decode()}],
+        "images": image_uris(images),
+        "buffers": b.buffers(),
         "bufferViews": b.views,
         "accessors": b.accessors,
     }
-    tmp = out + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(gltf, f, indent=1)
-        f.write("\n")
-    os.replace(tmp, out)
-    print("wrote %s (%d bytes)" % (out, os.path.getsize(out)))
-
+    write_gltf(out, gltf)
 
 if __name__ == "__main__":
     main()
