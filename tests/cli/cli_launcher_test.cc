@@ -119,7 +119,7 @@ TEST(CliLauncher, MissingHelperIsNamed) {
 TEST(CliLauncher, RangeErrorsAreShort) {
   std::string out;
   EXPECT_NE(test::RunCommand(test::GlamrBinary() + " run some/seq --out x --samples 0", &out), 0);
-  EXPECT_NE(out.find("--samples: must be at least 1, got 0"), std::string::npos) << out;
+  EXPECT_NE(out.find("--samples: must be in [1, 1000], got 0"), std::string::npos) << out;
   EXPECT_LT(out.size(), 200u) << out;
   EXPECT_EQ(test::RunCommand(test::GlamrBinary() + " eval fid-reference --help", &out), 0);
   EXPECT_NE(out.find("[3, 100000]"), std::string::npos) << out;
