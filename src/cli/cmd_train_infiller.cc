@@ -49,19 +49,11 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
   CLI::App* c = train->add_subcommand("infiller", "Train the Stage II motion infiller (Transformer CVAE)");
   nn::InfillerTrainOptions& o = a->o;
   nn::InfillerConfig& m = o.model;
-  c->add_option("--motions", a->motions, "Motion library folder (index.json; train and val splits)");
-  c->add_option("--procedural", a->procedural, "Train on N procedural clips instead (for smoke tests)");
-  c->add_option("--out", a->out, "Weights to write (the best validation checkpoint)")->capture_default_str();
+  AddSharedTrainOptions(c, *a, o);
   c->add_option("--work-dir", o.work_dir, "Checkpoint, log.csv and loss.png (default: OUT.train)");
-  c->add_option("--steps", o.max_steps, "Training steps")->capture_default_str();
-  c->add_option("--time-limit-min", a->time_limit_min, "Stop after this many minutes of training in total (0: none)");
-  c->add_option("--batch", o.batch_size, "Windows per step")->capture_default_str();
-  c->add_option("--lr", o.lr, "Adam learning rate (peak, after the warm-up)")->capture_default_str();
   c->add_option("--lr-final", o.lr_final, "Learning rate at the last step (cosine decay; = --lr for a constant rate)")
       ->capture_default_str();
-  c->add_option("--warmup", o.warmup_steps, "Linear learning-rate warm-up steps")->capture_default_str();
   c->add_option("--kl-weight", o.kl_weight, "Weight of KL(q || p)")->capture_default_str();
-  c->add_option("--grad-clip", o.grad_clip, "Gradient-norm clipping")->capture_default_str();
   c->add_option("--min-occlusion", o.min_occlusion, "Shortest training occlusion, frames")->capture_default_str();
   c->add_option("--max-occlusion", o.max_occlusion, "Longest training occlusion, frames")->capture_default_str();
   c->add_option("--start-occlusion-prob", o.start_occlusion_prob,
@@ -89,12 +81,6 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
       ->capture_default_str()->check(FractionValidator());
   c->add_option("--init-from", o.init_from, "Start from these infiller weights (same sizes) instead of random ones");
   c->add_option("--seed", o.seed, "Seed of initialisation, data sampling and dropout")->capture_default_str();
-  c->add_option("--threads", o.threads, "Torch threads")->capture_default_str();
-  c->add_option("--val-every", o.val_every, "Validation and checkpoint interval, steps")->capture_default_str();
-  c->add_option("--val-windows", o.val_windows, "Validation windows (fixed, seeded)")->capture_default_str();
-  c->add_option("--log-every", o.log_every, "Training-loss rows in log.csv, steps")->capture_default_str();
-  c->add_flag("--no-resume", a->no_resume, "Start afresh even when a checkpoint exists");
-  c->add_flag("--no-mirror", a->no_mirror, "No left-right mirroring augmentation");
   c->add_option("--d-model", m.d_model, "Transformer width")->capture_default_str();
   c->add_option("--heads", m.heads, "Attention heads")->capture_default_str();
   c->add_option("--feedforward", m.feedforward, "Feed-forward width")->capture_default_str();

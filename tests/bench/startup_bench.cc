@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/help_text.h"
+
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
@@ -68,27 +70,6 @@ Timing RunTimed(const std::vector<std::string>& argv, std::string* out = nullptr
   t.cpu_s = ru.ru_utime.tv_sec + 1e-6 * ru.ru_utime.tv_usec + ru.ru_stime.tv_sec + 1e-6 * ru.ru_stime.tv_usec;
   t.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return t;
-}
-
-// Names listed under "Subcommands:" in a CLI11 help text.
-std::vector<std::string> Subcommands(const std::string& help) {
-  std::vector<std::string> names;
-  std::istringstream in(help);
-  std::string line;
-  bool in_list = false;
-  while (std::getline(in, line)) {
-    if (line.rfind("Subcommands:", 0) == 0) {
-      in_list = true;
-      continue;
-    }
-    if (!in_list) continue;
-    if (line.size() < 3 || line[0] != ' ' || line[1] != ' ' || line[2] == ' ') {
-      if (!line.empty() && line[0] != ' ') in_list = false;
-      continue;
-    }
-    names.push_back(line.substr(2, line.find(' ', 2) - 2));
-  }
-  return names;
 }
 
 double Median(std::vector<double> v) {
@@ -141,11 +122,11 @@ int main(int argc, char** argv) {
   std::vector<std::vector<std::string>> jobs = {{"--version"}, {"--help"}};
   std::string help;
   RunTimed({glamr, "--help"}, &help);
-  for (const std::string& c : Subcommands(help)) {
+  for (const std::string& c : glamr::test::HelpSubcommands(help)) {
     jobs.push_back({c, "--help"});
     std::string sub_help;
     RunTimed({glamr, c, "--help"}, &sub_help);
-    for (const std::string& s : Subcommands(sub_help)) jobs.push_back({c, s, "--help"});
+    for (const std::string& s : glamr::test::HelpSubcommands(sub_help)) jobs.push_back({c, s, "--help"});
   }
   const std::string clip = std::string(GLAMR_SOURCE_DIR) + "/scenes/motion/cmu-walk-turns-a.npz";
   jobs.push_back({"motion", "stats", clip});

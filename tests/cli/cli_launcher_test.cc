@@ -8,29 +8,12 @@
 #include <set>
 #include <sstream>
 
+#include "tests/help_text.h"
 #include "tests/test_util.h"
 
 namespace glamr {
 namespace {
 namespace fs = std::filesystem;
-
-// Names under "Subcommands:" in CLI11's help.
-std::vector<std::string> Subcommands(const std::string& help) {
-  std::vector<std::string> names;
-  std::istringstream in(help);
-  std::string line;
-  bool in_list = false;
-  while (std::getline(in, line)) {
-    if (line.rfind("Subcommands:", 0) == 0) {
-      in_list = true;
-    } else if (in_list && line.size() > 2 && line[0] == ' ' && line[1] == ' ' && line[2] != ' ') {
-      names.push_back(line.substr(2, line.find(' ', 2) - 2));
-    } else if (in_list && !line.empty() && line[0] != ' ') {
-      in_list = false;
-    }
-  }
-  return names;
-}
 
 TEST(CliLauncher, LinksNoHeavyLibrary) {
   std::string out;
@@ -70,7 +53,7 @@ TEST(CliLauncher, EveryHelpWorksThroughTheLauncher) {
   const std::string bin = test::GlamrBinary();
   std::string top;
   ASSERT_EQ(test::RunCommand(bin + " --help", &top), 0) << top;
-  const std::vector<std::string> commands = Subcommands(top);
+  const std::vector<std::string> commands = test::HelpSubcommands(top);
   const std::set<std::string> names(commands.begin(), commands.end());
   for (const char* c : {"body", "motion", "synth", "run", "train", "eval", "render", "bench"})
     EXPECT_TRUE(names.count(c)) << "glamr --help does not list " << c << ":\n" << top;
@@ -80,7 +63,7 @@ TEST(CliLauncher, EveryHelpWorksThroughTheLauncher) {
     ASSERT_EQ(test::RunCommand(bin + " " + c + " --help", &help), 0) << c << ":\n" << help;
     EXPECT_NE(help.find("Usage:"), std::string::npos) << c << ":\n" << help;
     ++checked;
-    for (const std::string& s : Subcommands(help)) {
+    for (const std::string& s : test::HelpSubcommands(help)) {
       std::string sub;
       EXPECT_EQ(test::RunCommand(bin + " " + c + " " + s + " --help", &sub), 0) << c << " " << s << ":\n" << sub;
       EXPECT_NE(sub.find("Usage:"), std::string::npos) << c << " " << s << ":\n" << sub;
@@ -91,7 +74,7 @@ TEST(CliLauncher, EveryHelpWorksThroughTheLauncher) {
   // A group's listing is the full one (motion preview lives in another helper than stats).
   std::string motion;
   ASSERT_EQ(test::RunCommand(bin + " motion --help", &motion), 0) << motion;
-  const std::vector<std::string> m = Subcommands(motion);
+  const std::vector<std::string> m = test::HelpSubcommands(motion);
   for (const char* s : {"import", "stats", "preview", "stitch", "index", "procedural"})
     EXPECT_NE(std::find(m.begin(), m.end(), s), m.end()) << s << " missing from:\n" << motion;
 }
