@@ -14,7 +14,9 @@ namespace glamr {
 
 class TextScan {
  public:
-  TextScan(const std::string& text, std::string where) : s_(text), where_(std::move(where)) {}
+  // Two real-world quirks are read with a warning: a UTF-8 byte-order mark at the start (files
+  // saved by Windows editors) and classic Mac line endings (a lone CR ends a line).
+  TextScan(const std::string& text, std::string where) : s_(Normalized(text, where, &own_)), where_(std::move(where)) {}
   // Next whitespace-separated token on any line ("" at the end of the text).
   std::string_view Token() {
     SkipSpace(true);
@@ -61,6 +63,23 @@ class TextScan {
   }
 
  private:
+  static const std::string& Normalized(const std::string& text, const std::string& where, std::string* own) {
+    static constexpr std::string_view kBom = "\xEF\xBB\xBF";
+    const bool bom = std::string_view(text).substr(0, 3) == kBom;
+    bool lone_cr = false;
+    for (size_t k = 0; k < text.size() && !lone_cr; ++k)
+      lone_cr = text[k] == '\r' && (k + 1 == text.size() || text[k + 1] != '\n');
+    if (!bom && !lone_cr) return text;
+    *own = text.substr(bom ? kBom.size() : 0);
+    if (bom) Warn(where + ": starts with a UTF-8 byte-order mark (ignored)");
+    if (lone_cr) {
+      // CR LF stays one line break (CR is blank space); a CR alone becomes a line break.
+      for (size_t k = 0; k < own->size(); ++k)
+        if ((*own)[k] == '\r' && (k + 1 == own->size() || (*own)[k + 1] != '\n')) (*own)[k] = '\n';
+      Warn(where + ": lines end with a lone CR (classic Mac line endings); read as line breaks");
+    }
+    return *own;
+  }
   void SkipSpace(bool cross_lines) {
     while (i_ < s_.size()) {
       const char c = s_[i_];
@@ -82,6 +101,7 @@ class TextScan {
     }
     return std::string_view(s_).substr(b, i_ - b);
   }
+  std::string own_;  // the repaired text, when a quirk was repaired (declared before s_)
   const std::string& s_;
   std::string where_;
   size_t i_ = 0;

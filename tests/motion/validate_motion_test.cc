@@ -83,6 +83,31 @@ TEST(ValidateBvh, FrameCountQuirkKeepsTheFramesAndWarns) {
   EXPECT_NE(BvhError(t.substr(0, t.find("1 2 3 0"))).find("no frame data"), std::string::npos);
 }
 
+// Files saved by Windows editors start with a UTF-8 byte-order mark; classic Mac files end lines
+// with a lone CR. Both are read as the plain file, with a warning, and errors keep their lines.
+TEST(ValidateBvh, ByteOrderMarkAndLoneCrLineEndingsAreReadWithAWarning) {
+  const SourceMotion plain = ParseBvh(kTiny, "t.bvh");
+  std::string cr = kTiny;
+  for (char& c : cr)
+    if (c == '\n') c = '\r';
+  for (const std::string& text : {"\xEF\xBB\xBF" + std::string(kTiny), cr, "\xEF\xBB\xBF" + cr}) {
+    testing::internal::CaptureStderr();
+    const SourceMotion m = ParseBvh(text, "t.bvh");
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_NE(err.find("glamr: warning: t.bvh: "), std::string::npos) << err;
+    EXPECT_EQ(m.num_joints(), plain.num_joints());
+    ASSERT_EQ(m.num_frames(), plain.num_frames());
+    EXPECT_EQ(m.local_quat, plain.local_quat);
+    EXPECT_EQ(m.local_trans, plain.local_trans);
+  }
+  std::string bad = cr;
+  bad.replace(bad.find("1 2 3 0"), 7, "1 inf 3 0");
+  testing::internal::CaptureStderr();
+  const std::string e = BvhError(bad);
+  testing::internal::GetCapturedStderr();
+  EXPECT_NE(e.find("t.bvh:19: 'inf' (a channel value) is not finite"), std::string::npos) << e;
+}
+
 TEST(ValidateAmc, InfiniteAndHugeValuesNameTheLine) {
   std::string amc, asf;
   GLAMR_REQUIRE_SHARED("mocap/cmu/asf-amc/14/14_37.amc.gz", amc);
