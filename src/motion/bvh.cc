@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <unordered_set>
 
 #include "src/core/fs.h"
 #include "src/core/rotation.h"
@@ -12,6 +13,9 @@ namespace glamr {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+// Joints a skeleton may have (End Sites included): mocap skeletons have tens to a few hundred;
+// more is a generated or corrupt file that would only cost minutes of work before failing.
+constexpr int kMaxBvhJoints = 10000;
 
 // Channel kinds: 0-2 position x/y/z, 3-5 rotation about x/y/z.
 struct BvhChannels {
@@ -46,6 +50,7 @@ SourceMotion ParseBvh(const std::string& text, const std::string& where) {
   std::vector<BvhChannels> channels;
   Expect(s, "HIERARCHY");
   std::vector<int> stack;  // open joints
+  std::unordered_set<std::string> names;
   std::string_view tok = s.Token();
   if (tok != "ROOT") throw MakeError(s.At(), ": expected 'ROOT', found '", tok, "'");
   bool first = true;
@@ -56,17 +61,20 @@ SourceMotion ParseBvh(const std::string& text, const std::string& where) {
       if (tok == "ROOT" && !stack.empty()) throw MakeError(s.At(), ": ROOT inside another joint");
       if (tok == "ROOT" && !m.joints.empty()) throw MakeError(s.At(), ": a second ROOT (only one skeleton per file is supported)");
       if (tok != "ROOT" && stack.empty()) throw MakeError(s.At(), ": '", tok, "' outside the ROOT joint");
+      if (m.num_joints() >= kMaxBvhJoints)
+        throw MakeError(s.At(), ": more than ", kMaxBvhJoints, " joints (End Sites included); not a mocap skeleton");
       SourceJoint j;
       j.parent = stack.empty() ? -1 : stack.back();
       if (tok == "End") {
         Expect(s, "Site");
         j.end_site = true;
         j.name = m.joints[j.parent].name + "_end";
+        names.insert(j.name);
       } else {
         const std::string_view name = s.TokenOnLine();
         if (name.empty() || name == "{") throw MakeError(s.At(), ": ", tok, " without a name");
         j.name = std::string(name);
-        if (m.JointIndex(j.name) >= 0) throw MakeError(s.At(), ": joint name '", j.name, "' appears twice");
+        if (!names.insert(j.name).second) throw MakeError(s.At(), ": joint name '", j.name, "' appears twice");
       }
       Expect(s, "{");
       Expect(s, "OFFSET");

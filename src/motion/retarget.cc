@@ -152,7 +152,9 @@ const SkeletonMapping& DetectMapping(const SourceMotion& m) {
   }
   std::ostringstream os;
   os << m.file << ": unknown skeleton (no built-in mapping fits). Its " << m.num_joints() << " joints:";
-  for (const SourceJoint& j : m.joints) os << ' ' << j.name;
+  constexpr int kListed = 200;  // a message, not a dump: a generated skeleton may have thousands
+  for (int j = 0; j < m.num_joints() && j < kListed; ++j) os << ' ' << m.joints[j].name;
+  if (m.num_joints() > kListed) os << " ... (" << m.num_joints() - kListed << " more)";
   os << ".\nWrite a mapping YAML and pass it with --mapping FILE, e.g.\n"
         "  skeleton: my-skeleton\n  up_axis: y            # the source's up axis (y or z)\n"
         "  drop_first_frame: false\n  joints:               # SMPL joint: source joint (or {joint: A, toward: B, t: 0.5})\n";

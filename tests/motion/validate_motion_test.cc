@@ -3,6 +3,7 @@
 // files with NaN, mappings that put both hips on one joint, imports into an existing library.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 
 #include "src/core/error.h"
@@ -106,6 +107,28 @@ TEST(ValidateBvh, ByteOrderMarkAndLoneCrLineEndingsAreReadWithAWarning) {
   const std::string e = BvhError(bad);
   testing::internal::GetCapturedStderr();
   EXPECT_NE(e.find("t.bvh:19: 'inf' (a channel value) is not finite"), std::string::npos) << e;
+}
+
+// A generated skeleton of 100,000 joints took a minute to fail and printed every joint name; the
+// reader now stops at 10,000 joints, and the unknown-skeleton message lists at most 200.
+TEST(ValidateBvh, AbsurdJointCountsAreRefusedAndNotListed) {
+  auto chain = [](int n) {
+    std::string t = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n";
+    for (int i = 0; i < n; ++i) t += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Yrotation Xrotation\n";
+    for (int i = 0; i <= n; ++i) t += "}\n";
+    t += "MOTION\nFrames: 1\nFrame Time: 0.0333333\n";
+    for (int k = 0; k < 6 + 3 * n; ++k) t += "0 ";
+    return t + "\n";
+  };
+  const auto start = std::chrono::steady_clock::now();
+  const std::string e = BvhError(chain(20000));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
+  EXPECT_NE(e.find("t.bvh:40002: more than 10000 joints (End Sites included)"), std::string::npos) << e;
+  const SourceMotion m = ParseBvh(chain(300), "t.bvh");
+  const std::string u = test::ErrorOf([&] { DetectMapping(m); });
+  EXPECT_NE(u.find("unknown skeleton (no built-in mapping fits). Its 301 joints: Hips j0 j1"), std::string::npos) << u;
+  EXPECT_NE(u.find(" j198 ... (101 more)"), std::string::npos) << u;
+  EXPECT_EQ(u.find(" j199"), std::string::npos) << u;
 }
 
 TEST(ValidateAmc, InfiniteAndHugeValuesNameTheLine) {
