@@ -1,6 +1,8 @@
 #include "src/glamr/observations.h"
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "src/core/error.h"
 #include "src/core/npy.h"
@@ -63,10 +65,17 @@ void CheckObservations(const Observations& o) {
   sized("est_root_orient_cam", o.est_orient_cam, 3);
   sized("est_pose_body", o.est_pose_body, 69);
   sized("est_betas", o.est_betas, -1);
-  for (int t = 0; t < T; ++t)
+  for (int t = 0; t < T; ++t) {
     if (!o.K[t].allFinite() || !(o.K[t](0, 0) > 0) || !(o.K[t](1, 1) > 0) || o.K[t](2, 2) != 1.0 ||
         o.K[t].cwiseAbs().maxCoeff() > 1e7)
       throw MakeError(path, ": field 'K' frame ", t, " is not an intrinsic matrix (fx, fy > 0, K[2][2] = 1, finite, |values| <= 1e7)");
+    // [[fx, s, cx], [0, fy, cy], [0, 0, 1]]: the stages read fx, fy, s, cx and cy only, so a
+    // transposed K (cx, cy in the bottom row) would run with the principal point at 0.
+    for (const auto& [r, c] : {std::pair{1, 0}, std::pair{2, 0}, std::pair{2, 1}})
+      if (std::abs(o.K[t](r, c)) > 1e-9 * std::max(1.0, o.K[t](0, 0)))
+        throw MakeError(path, ": field 'K' frame ", t, ": K[", r, "][", c, "] = ", ShortNumber(o.K[t](r, c)),
+                        ", expected 0 (an intrinsic matrix is [[fx, s, cx], [0, fy, cy], [0, 0, 1]]; is it transposed?)");
+  }
   CheckFinite(path, "keypoints_2d", o.keypoints_px, o.visible, 1e6);      // pixels
   CheckFinite(path, "est_root_cam", o.est_root_cam, o.visible, 1e4);       // metres from the camera
   CheckFinite(path, "est_root_orient_cam", o.est_orient_cam, o.visible, 1e3);  // radians

@@ -69,6 +69,22 @@ TEST(ValidateObservations, VisibilityIsZeroOrOne) {
   }
 }
 
+// A transposed K (cx, cy in the bottom row) passed the old check (fx, fy > 0, K[2][2] = 1) and
+// ran with the principal point at 0.
+TEST(ValidateObservations, TransposedIntrinsicsAreNamed) {
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("validate-obs-kt");
+  test::WriteObsNpz(s, dir + "/obs.npz");
+  NpzMap K = ReadNpz(dir + "/obs.npz");
+  EXPECT_EQ(test::ErrorOf([&] { LoadObservations(dir + "/obs.npz"); }), "");
+  K["K"] = NdArray::From<double>({3, 3}, {1000, 0, 0, 0, 1000, 0, 320, 240, 1});
+  WriteNpz(dir + "/K.npz", K);
+  const std::string e = test::ErrorOf([&] { LoadObservations(dir + "/K.npz"); });
+  EXPECT_NE(e.find(dir + "/K.npz: field 'K' frame 0: K[2][0] = 320, expected 0 (an intrinsic matrix is [[fx, s, cx], [0, fy, cy], [0, 0, 1]]; is it transposed?)"),
+            std::string::npos)
+      << e;
+}
+
 TEST(ValidateObservations, TheEntryCheckCatchesObservationsBuiltInMemory) {
   const test::Scene s = test::MakeScene({});
   const std::string dir = test::TempDir("validate-obs-mem");
