@@ -77,6 +77,18 @@ void CheckObservations(const Observations& o) {
                         ", expected 0 (an intrinsic matrix is [[fx, s, cx], [0, fy, cy], [0, 0, 1]]; is it transposed?)");
   }
   CheckFinite(path, "keypoints_2d", o.keypoints_px, o.visible, 1e6);      // pixels
+  // Confidences are in [0, 1] (kp2d_min_conf is compared with them): a detector's percentages
+  // (0-100) would keep every occluded keypoint, negative ones would drop every keypoint.
+  for (int i = 0; i < P; ++i)
+    for (int t = 0; t < T; ++t) {
+      if (!o.visible[i][t]) continue;
+      for (int j = 0; j < 24; ++j) {
+        const double c = o.keypoints_px[i](t, 3 * j + 2);
+        if (!(c >= 0 && c <= 1))
+          throw MakeError(path, ": field 'keypoints_2d' person ", i, ", frame ", t, ", joint ", j, ": confidence ", ShortNumber(c),
+                          " is outside [0, 1]", c > 1 && c <= 100 ? " (percentages? divide by 100)" : "");
+      }
+    }
   CheckFinite(path, "est_root_cam", o.est_root_cam, o.visible, 1e4);       // metres from the camera
   CheckFinite(path, "est_root_orient_cam", o.est_orient_cam, o.visible, 1e3);  // radians
   CheckFinite(path, "est_pose_body", o.est_pose_body, o.visible, 1e3);

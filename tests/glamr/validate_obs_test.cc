@@ -85,6 +85,27 @@ TEST(ValidateObservations, TransposedIntrinsicsAreNamed) {
       << e;
 }
 
+// Confidences outside [0, 1] (a detector's percentages, -1 for a missing joint) were compared
+// with kp2d_min_conf as they were: every occluded keypoint kept, or every keypoint dropped.
+TEST(ValidateObservations, ConfidencesOutsideZeroOneAreNamed) {
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("validate-obs-conf");
+  test::WriteObsNpz(s, dir + "/obs.npz");
+  const NpzMap m = ReadNpz(dir + "/obs.npz");
+  const std::vector<double> k = m.at("keypoints_2d").As<double>();
+  for (double bad : {90.0, -1.0, 1.5}) {
+    std::vector<double> kb = k;
+    for (size_t a = 2; a < kb.size(); a += 3) kb[a] *= bad;
+    NpzMap c = m;
+    c["keypoints_2d"] = NdArray::From<double>({1, s.T, 24, 3}, kb);
+    WriteNpz(dir + "/conf.npz", c);
+    const std::string e = test::ErrorOf([&] { LoadObservations(dir + "/conf.npz"); });
+    EXPECT_NE(e.find(dir + "/conf.npz: field 'keypoints_2d' person 0, frame 0, joint 0: confidence "), std::string::npos) << e;
+    EXPECT_NE(e.find(" is outside [0, 1]"), std::string::npos) << e;
+    EXPECT_EQ(e.find("(percentages? divide by 100)") != std::string::npos, bad > 1) << e;
+  }
+}
+
 TEST(ValidateObservations, TheEntryCheckCatchesObservationsBuiltInMemory) {
   const test::Scene s = test::MakeScene({});
   const std::string dir = test::TempDir("validate-obs-mem");
