@@ -106,6 +106,7 @@ Observations LoadObservations(const std::string& path) {
   o.path = path;
   if (!r.Has("visible")) throw MakeError(path, ": field 'visible' is missing (see docs/estimates-format.md)");
   const NdArray vis = r.Get("visible");
+  if (vis.dtype == DType::kUnicode) throw MakeError(path, ": field 'visible' holds strings, expected bools (or 0/1)");
   if (vis.ndim() != 2) throw MakeError(path, ": field 'visible' has shape ", ShapeOf(vis.shape), ", expected (P, T)");
   if (vis.shape[0] > 10000 || vis.shape[1] > 10000000)
     throw MakeError(path, ": field 'visible' has shape ", ShapeOf(vis.shape), ": more than 10000 people or 1e7 frames");
@@ -129,6 +130,7 @@ Observations LoadObservations(const std::string& path) {
 
   if (!r.Has("K")) throw MakeError(path, ": field 'K' is missing (see docs/estimates-format.md)");
   const NdArray K = r.Get("K");
+  if (K.dtype == DType::kUnicode) throw MakeError(path, ": field 'K' holds strings, expected numbers");
   const std::vector<double> kv = K.As<double>();
   if (K.shape == std::vector<int64_t>{3, 3}) {
     Eigen::Matrix3d k;
@@ -148,6 +150,7 @@ Observations LoadObservations(const std::string& path) {
   o.est_pose_body = Require(r, "est_pose_body", {P, T, 69}).ToMatricesXd();
   if (!r.Has("est_betas")) throw MakeError(path, ": field 'est_betas' is missing (see docs/estimates-format.md)");
   const NdArray betas = r.Get("est_betas");
+  if (betas.dtype == DType::kUnicode) throw MakeError(path, ": field 'est_betas' holds strings, expected numbers");
   if (betas.ndim() != 3 || betas.shape[0] != P || betas.shape[1] != T || betas.shape[2] < 1)
     throw MakeError(path, ": field 'est_betas' has shape ", ShapeOf(betas.shape), ", expected (", P, ", ", T, ", B)");
   o.est_betas = betas.ToMatricesXd();

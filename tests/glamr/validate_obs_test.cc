@@ -106,6 +106,22 @@ TEST(ValidateObservations, ConfidencesOutsideZeroOneAreNamed) {
   }
 }
 
+// String arrays where numbers belong failed with "NdArray: a string array cannot be read as
+// numbers", naming neither the file nor the field.
+TEST(ValidateObservations, StringArraysNameTheField) {
+  const test::Scene s = test::MakeScene({});
+  const std::string dir = test::TempDir("validate-obs-str");
+  test::WriteObsNpz(s, dir + "/obs.npz");
+  const NpzMap m = ReadNpz(dir + "/obs.npz");
+  for (const std::string field : {"visible", "K", "est_betas"}) {
+    NpzMap str = m;
+    str[field] = NdArray::FromString("1");
+    WriteNpz(dir + "/str.npz", str);
+    const std::string e = test::ErrorOf([&] { LoadObservations(dir + "/str.npz"); });
+    EXPECT_NE(e.find(dir + "/str.npz: field '" + field + "' holds strings"), std::string::npos) << e;
+  }
+}
+
 TEST(ValidateObservations, TheEntryCheckCatchesObservationsBuiltInMemory) {
   const test::Scene s = test::MakeScene({});
   const std::string dir = test::TempDir("validate-obs-mem");
