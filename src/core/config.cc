@@ -1,13 +1,88 @@
 #include "src/core/config.h"
 
+#include <map>
 #include <sstream>
+#include <yaml-cpp/eventhandler.h>
 
 #include "src/core/fs.h"
 
 namespace glamr {
 
+namespace {
+
+// yaml-cpp keeps the first of two equal keys in a mapping and drops the second without a word
+// ("frames: 40" then "frames: 50" gave 40 frames). This reads the parser's events (aliases are
+// not expanded, so a "billion laughs" file stays cheap) and throws at the second key.
+class DuplicateKeyCheck : public YAML::EventHandler {
+ public:
+  explicit DuplicateKeyCheck(std::string where) : where_(std::move(where)) {}
+  void OnDocumentStart(const YAML::Mark&) override { stack_.clear(); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override { Node(nullptr, {}); }
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override { Node(nullptr, {}); }
+  void OnScalar(const YAML::Mark& mark, const std::string&, YAML::anchor_t, const std::string& value) override {
+    Node(&mark, value);
+  }
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    Node(nullptr, {});
+    stack_.emplace_back();
+  }
+  void OnSequenceEnd() override { stack_.pop_back(); }
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {
+    Node(nullptr, {});
+    stack_.emplace_back();
+    stack_.back().is_map = true;
+  }
+  void OnMapEnd() override { stack_.pop_back(); }
+
+ private:
+  struct Frame {
+    bool is_map = false;
+    bool at_key = true;       // a map: the next node is a key
+    int index = -1;           // a sequence: the index of the current element
+    std::string key;          // a map: the current key
+    std::map<std::string, int> lines;  // a map: its scalar keys and their lines
+  };
+  // A node begins (scalar: its mark and value; a key of a map when the parent expects one).
+  void Node(const YAML::Mark* mark, const std::string& value) {
+    if (stack_.empty()) return;
+    Frame& f = stack_.back();
+    if (!f.is_map) {
+      ++f.index;
+      return;
+    }
+    if (f.at_key) {
+      f.key = mark ? value : "?";
+      if (mark) {
+        const auto [it, fresh] = f.lines.emplace(value, mark->line + 1);
+        if (!fresh)
+          throw MakeError(where_, ":", mark->line + 1, ": field '", Path(), "' appears twice in one mapping (first on line ",
+                          it->second, ")");
+      }
+    }
+    f.at_key = !f.at_key;
+  }
+  std::string Path() const {
+    std::string p;
+    for (const Frame& f : stack_) {
+      if (f.is_map) p += (p.empty() ? "" : ".") + f.key;
+      else p += "[" + std::to_string(f.index) + "]";
+    }
+    return p;
+  }
+  std::string where_;
+  std::vector<Frame> stack_;
+};
+
+}  // namespace
+
 YAML::Node LoadYamlString(const std::string& text, const std::string& where) {
   try {
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DuplicateKeyCheck check(where);
+    while (parser.HandleNextDocument(check)) {
+    }
     return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw MakeError(where, ":", e.mark.line + 1, ":", e.mark.column + 1, ": YAML syntax error: ", e.msg);

@@ -34,6 +34,27 @@ TEST(Config, IllTypedFieldIsNamed) {
   EXPECT_NE(msg.find("'frames'"), std::string::npos) << msg;
 }
 
+// yaml-cpp keeps the first of two equal keys and drops the second silently ("frames: 40" then
+// "frames: 50" made 40 frames); a duplicate is an error naming the line, the field and the first.
+TEST(Config, DuplicateKeysAreNamedWithBothLines) {
+  std::string msg = ErrorOf([] { LoadYamlString("frames: 40\nfps: 30\nframes: 50\n", "s.yaml"); });
+  EXPECT_NE(msg.find("s.yaml:3: field 'frames' appears twice in one mapping (first on line 1)"), std::string::npos) << msg;
+  msg = ErrorOf([] { LoadYamlString("camera:\n  width: 4\n  height: 4\n  width: 8\n", "s.yaml"); });
+  EXPECT_NE(msg.find("s.yaml:4: field 'camera.width' appears twice"), std::string::npos) << msg;
+  msg = ErrorOf([] { LoadYamlString("people:\n  - a: 1\n  - a: 1\n    b: [1, {c: 2, c: 3}]\n", "s.yaml"); });
+  EXPECT_NE(msg.find("s.yaml:4: field 'people[1].b[1].c' appears twice"), std::string::npos) << msg;
+  // Equal keys in different mappings, aliases and a "billion laughs" file are fine (and cheap:
+  // the check reads parser events, it does not expand aliases).
+  std::string text = "x: &x {k: 1, m: 2}\ny: *x\nc: {k: 3}\na: &a [s, s, s, s, s, s, s, s, s]\n";
+  for (char c = 'b'; c <= 'i'; ++c) {
+    const std::string p(1, static_cast<char>(c - 1));
+    text += std::string(1, c) + "0: &" + std::string(1, c) + " [*" + p + ", *" + p + ", *" + p + ", *" + p + ", *" + p + ", *" + p +
+            ", *" + p + ", *" + p + ", *" + p + "]\n";
+  }
+  const YAML::Node n = LoadYamlString(text, "s.yaml");
+  EXPECT_EQ(n["c"]["k"].as<int>(), 3);
+}
+
 TEST(Fs, AtomicWriteLeavesNoTemporaryAndReplaces) {
   const std::string dir = test::TempDir("fs");
   AtomicWriteFile(dir + "/sub/a.txt", std::string("one"));
