@@ -1,5 +1,6 @@
 #include "synth/spec.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include "src/core/config.h"
@@ -76,6 +77,19 @@ void AtMost(const YAML::Node& n, const char* key, double v, double hi, const Ctx
                     ShortNumber(hi));
 }
 
+// lo <= v <= hi, for fractions, confidences, qualities and counts of joints.
+void Within(const YAML::Node& n, const char* key, double v, double lo, double hi, const Ctx& c, const std::string& path) {
+  if (!(v >= lo && v <= hi))
+    throw MakeError(YamlWhere(c.file, n[key] ? n[key] : n, Join(path, key)), ": must be in [", ShortNumber(lo), ", ", ShortNumber(hi),
+                    "], got ", ShortNumber(v));
+}
+
+// A file the spec names must exist when the spec is read (not only when a frame is rendered).
+void Exists(const YAML::Node& n, const char* key, const std::string& file, const Ctx& c, const std::string& path) {
+  if (!file.empty() && !std::filesystem::is_regular_file(file))
+    throw MakeError(YamlWhere(c.file, n[key] ? n[key] : n, Join(path, key)), ": '", file, "' is not a file");
+}
+
 std::string Resolve(const std::string& p, const Ctx& c) {
   if (p.empty() || std::filesystem::path(p).is_absolute()) return p;
   return (std::filesystem::path(c.base_dir) / p).lexically_normal().string();
@@ -91,6 +105,8 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
   Get(n, "gait", &p.gait, c, path);
   OneOf(n, "gait", p.gait, {"walk", "jog", "mixed"}, c, path);
   Get(n, "speed_scale", &p.speed_scale, c, path);
+  Positive(n, "speed_scale", p.speed_scale, c, path);
+  AtMost(n, "speed_scale", p.speed_scale, 10, c, path);
   Get(n, "max_turn_rate_deg_s", &p.max_turn_rate_deg_s, c, path);
   Positive(n, "max_turn_rate_deg_s", p.max_turn_rate_deg_s, c, path);
   Get(n, "area_radius_m", &p.area_radius_m, c, path);
@@ -100,17 +116,30 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
   OneOf(n, "split", p.split, {"train", "val", "test", "all"}, c, path);
   Get(n, "clip", &p.clip, c, path);
   Get(n, "clip_start_frame", &p.clip_start_frame, c, path);
+  if (p.clip_start_frame < -1)
+    throw MakeError(YamlWhere(c.file, n["clip_start_frame"], Join(path, "clip_start_frame")), ": must be -1 (drawn by seed) or a frame, got ",
+                    p.clip_start_frame);
   GetVec<2>(n, "start", &p.start_xy, c, path);
   Get(n, "heading_deg", &p.heading_deg, c, path);
   Get(n, "start_jitter_m", &p.start_jitter_m, c, path);
+  Positive(n, "start_jitter_m", p.start_jitter_m, c, path, true);
   if (p.area_radius_m > 0 && !(p.start_jitter_m < p.area_radius_m - 0.1))
     throw MakeError(YamlWhere(c.file, n, path), ": start_jitter_m (", p.start_jitter_m, ") must stay 0.1 m inside area_radius_m (",
                     p.area_radius_m, ")");
   Get(n, "heading_jitter_deg", &p.heading_jitter_deg, c, path);
   GetNumbers(n, "betas", &p.betas, c, path);
   if (p.betas.size() > 10) throw MakeError(YamlWhere(c.file, n["betas"], Join(path, "betas")), ": at most 10 betas");
+  // Betas are in standard deviations of the body's shape space (+-1 is a documented change, +-3
+  // a rare body); beyond +-10 the mesh degenerates (beta 0 = 500 made a 40 m person, exit 0).
+  for (size_t i = 0; i < p.betas.size(); ++i)
+    if (!(std::abs(p.betas[i]) <= 10))
+      throw MakeError(YamlWhere(c.file, n["betas"][i], Join(path, "betas")), ": element ", i, " = ", ShortNumber(p.betas[i]),
+                      " is outside [-10, 10] (shape coefficients are in standard deviations)");
   Get(n, "body", &p.body, c, path);
-  if (p.body != "default") p.body = Resolve(p.body, c);
+  if (p.body != "default") {
+    p.body = Resolve(p.body, c);
+    Exists(n, "body", p.body, c, path);
+  }
   if (p.library == "auto" || (p.library.empty() && p.motion == "auto")) p.library = mocap_library;
   if (!p.library.empty()) p.library = Resolve(p.library, c);
   if (p.motion == "auto") {
@@ -123,6 +152,7 @@ PersonSpec ParsePerson(const YAML::Node& n, const Ctx& c, const std::string& pat
   if (p.motion == "clip") {
     if (p.clip.empty()) throw MakeError(YamlWhere(c.file, n, path), ": motion 'clip' needs clip: FILE.npz");
     p.clip = Resolve(p.clip, c);
+    Exists(n, "clip", p.clip, c, path);
   }
   return p;
 }
@@ -157,10 +187,15 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
   OneOf(root, "ground", s.ground, {"checker", "grid", "none"}, c, "");
   Get(root, "scene", &s.scene, c, "");
   s.scene = Resolve(s.scene, c);
+  Exists(root, "scene", s.scene, c, "");
 
   const YAML::Node people = root["people"];
   if (!people || !people.IsSequence() || people.size() == 0)
     throw MakeError(YamlWhere(where, people ? people : root, "people"), ": needs a list of at least one person");
+  // Every person is a skinned mesh posed, rendered and ray-cast every frame: 1,000 people in 40
+  // frames ran past 90 s and 2 GB; a crowd of 100 is already far beyond the benchmarks.
+  if (people.size() > 100)
+    throw MakeError(YamlWhere(where, people, "people"), ": ", people.size(), " people is more than the largest supported, 100");
   for (size_t i = 0; i < people.size(); ++i)
     s.people.push_back(ParsePerson(people[i], c, "people[" + std::to_string(i) + "]", mocap_library));
 
@@ -182,6 +217,9 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
     Positive(n, "focal_px", k.focal_px, c, p);
     AtMost(n, "focal_px", k.focal_px, kMaxSpecValue, c, p);
     Get(n, "fov_deg", &k.fov_deg, c, p);
+    if (!(k.fov_deg >= 0 && k.fov_deg < 180))
+      throw MakeError(YamlWhere(where, n["fov_deg"], p + ".fov_deg"), ": must be in (0, 180) degrees (or 0: use focal_px), got ",
+                      ShortNumber(k.fov_deg));
     GetVec<3>(n, "position", &k.position, c, p);
     GetVec<3>(n, "look_at", &k.look_at, c, p);
     {
@@ -195,13 +233,17 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
                         "vertical (world z is up)");
     }
     Get(n, "radius_m", &k.radius_m, c, p);
+    Positive(n, "radius_m", k.radius_m, c, p, true);
     Get(n, "orbit_deg_s", &k.orbit_deg_s, c, p);
     Get(n, "shake_deg", &k.shake_deg, c, p);
+    Positive(n, "shake_deg", k.shake_deg, c, p, true);
     Get(n, "shake_m", &k.shake_m, c, p);
+    Positive(n, "shake_m", k.shake_m, c, p, true);
     Get(n, "shake_hz", &k.shake_hz, c, p);
     Positive(n, "shake_hz", k.shake_hz, c, p);
     Get(n, "track_person", &k.track_person, c, p);
     Get(n, "track_lag_s", &k.track_lag_s, c, p);
+    Positive(n, "track_lag_s", k.track_lag_s, c, p, true);
     if (k.track_person < 0 || k.track_person >= static_cast<int>(s.people.size()))
       throw MakeError(YamlWhere(where, n, p + ".track_person"), ": no person ", k.track_person);
   }
@@ -244,12 +286,20 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
       OneOf(n, "type", o.type, {"box", "pillar", "wall", "gltf"}, c, p);
       if (o.type == "wall") o.size = {3.0, 0.15, 2.2};
       GetVec<3>(n, "size", &o.size, c, p);
+      for (int k = 0; k < 3; ++k)
+        if (!(o.size[k] > 0))
+          throw MakeError(YamlWhere(where, n["size"] ? n["size"] : n, p + ".size"), ": element ", k, " must be > 0, got ",
+                          ShortNumber(o.size[k]));
       Get(n, "radius_m", &o.radius_m, c, p);
+      Positive(n, "radius_m", o.radius_m, c, p);
       Get(n, "height_m", &o.height_m, c, p);
+      Positive(n, "height_m", o.height_m, c, p);
       Get(n, "file", &o.file, c, p);
       o.file = Resolve(o.file, c);
       if (o.type == "gltf" && o.file.empty()) throw MakeError(YamlWhere(where, n, p), ": a gltf occluder needs file:");
+      if (o.type == "gltf") Exists(n, "file", o.file, c, p);
       Get(n, "scale", &o.scale, c, p);
+      Positive(n, "scale", o.scale, c, p);
       GetVec<2>(n, "position", &o.position, c, p);
       Get(n, "yaw_deg", &o.yaw_deg, c, p);
       if (const YAML::Node path = n["path"]) {
@@ -269,7 +319,12 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
         }
       }
       Get(n, "speed_mps", &o.speed_mps, c, p);
+      Positive(n, "speed_mps", o.speed_mps, c, p, true);
       GetVec<3>(n, "color", &o.color, c, p);
+      for (int k = 0; k < 3; ++k)
+        if (!(o.color[k] >= 0 && o.color[k] <= 1))
+          throw MakeError(YamlWhere(where, n["color"] ? n["color"] : n, p + ".color"), ": element ", k, " must be in [0, 1] (RGB), got ",
+                          ShortNumber(o.color[k]));
       s.occluders.push_back(o);
     }
   }
@@ -286,14 +341,20 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
   if (const YAML::Node n = root["visibility"]) {
     CheckYamlKeys(n, {"min_bbox_fraction", "min_joints_inside", "min_unoccluded_fraction"}, where, "visibility");
     Get(n, "min_bbox_fraction", &s.visibility.min_bbox_fraction, c, "visibility");
+    Within(n, "min_bbox_fraction", s.visibility.min_bbox_fraction, 0, 1, c, "visibility");
     Get(n, "min_joints_inside", &s.visibility.min_joints_inside, c, "visibility");
+    Within(n, "min_joints_inside", s.visibility.min_joints_inside, 0, 17, c, "visibility");  // of the 17 Human3.6M-like joints
     Get(n, "min_unoccluded_fraction", &s.visibility.min_unoccluded_fraction, c, "visibility");
+    Within(n, "min_unoccluded_fraction", s.visibility.min_unoccluded_fraction, 0, 1, c, "visibility");
   }
   if (const YAML::Node n = root["keypoints"]) {
     CheckYamlKeys(n, {"noise_px", "visible_conf", "occluded_conf"}, where, "keypoints");
     Get(n, "noise_px", &s.keypoints.noise_px, c, "keypoints");
+    Positive(n, "noise_px", s.keypoints.noise_px, c, "keypoints", true);
     Get(n, "visible_conf", &s.keypoints.visible_conf, c, "keypoints");
+    Within(n, "visible_conf", s.keypoints.visible_conf, 0, 1, c, "keypoints");  // glamr run refuses others
     Get(n, "occluded_conf", &s.keypoints.occluded_conf, c, "keypoints");
+    Within(n, "occluded_conf", s.keypoints.occluded_conf, 0, 1, c, "keypoints");
   }
   if (const YAML::Node n = root["estimates"]) {
     const std::string p = "estimates";
@@ -301,13 +362,19 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
                       "correlation_frames"},
                   where, p);
     EstimateSpec& e = s.estimates;
+    // Standard deviations: >= 0 (a negative one was printed as "depth -10.0%" and used).
     Get(n, "joint_rot_deg", &e.joint_rot_deg, c, p);
+    Positive(n, "joint_rot_deg", e.joint_rot_deg, c, p, true);
     Get(n, "root_rot_deg", &e.root_rot_deg, c, p);
+    Positive(n, "root_rot_deg", e.root_rot_deg, c, p, true);
     Get(n, "depth_rel", &e.depth_rel, c, p);
+    Positive(n, "depth_rel", e.depth_rel, c, p, true);
     Get(n, "depth_ref_m", &e.depth_ref_m, c, p);
     Positive(n, "depth_ref_m", e.depth_ref_m, c, p);
     Get(n, "lateral_px", &e.lateral_px, c, p);
+    Positive(n, "lateral_px", e.lateral_px, c, p, true);
     Get(n, "shape_sigma", &e.shape_sigma, c, p);
+    Positive(n, "shape_sigma", e.shape_sigma, c, p, true);
     Get(n, "correlation_frames", &e.correlation_frames, c, p);
     Positive(n, "correlation_frames", e.correlation_frames, c, p, true);
   }
@@ -316,6 +383,7 @@ SynthSpec ParseSpec(const std::string& text, const std::string& where, const std
     Get(n, "image_format", &s.output.image_format, c, "output");
     OneOf(n, "image_format", s.output.image_format, {"jpg", "png"}, c, "output");
     Get(n, "jpeg_quality", &s.output.jpeg_quality, c, "output");
+    Within(n, "jpeg_quality", s.output.jpeg_quality, 1, 100, c, "output");
     Get(n, "video", &s.output.video, c, "output");
     Get(n, "frames", &s.output.frames, c, "output");
     Get(n, "masks", &s.output.masks, c, "output");

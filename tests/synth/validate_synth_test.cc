@@ -43,6 +43,54 @@ TEST(ValidateSpec, AbsurdSizesAreRangeErrorsNotBadAlloc) {
   EXPECT_NE(test::ErrorOf([&] { LoadSynthSpec(dir); }).find("is a folder, expected a file"), std::string::npos);
 }
 
+// Fields that took any number: a visibility threshold no person can meet (visible 0%), keypoint
+// confidences outside [0, 1], negative noise, a JPEG quality of 500, betas of 500 (a 40 m person),
+// 1,000 people (past 90 s and 2 GB), negative sizes and colours beyond RGB, files that do not
+// exist; each with exit code 0 before. Each case names the line and the field.
+TEST(ValidateSpec, FieldsOutsideTheirMeaningfulRangeNameLineAndField) {
+  const std::string p = kPeople;
+  struct Case {
+    std::string yaml, want;
+  };
+  std::string crowd = "people:\n";
+  for (int i = 0; i < 101; ++i) crowd += "  - motion: procedural\n";
+  const std::vector<Case> cases = {
+      {p + "visibility:\n  min_bbox_fraction: 2\n", "s.yaml:4: field 'visibility.min_bbox_fraction': must be in [0, 1], got 2"},
+      {p + "visibility:\n  min_joints_inside: 30\n", "s.yaml:4: field 'visibility.min_joints_inside': must be in [0, 17], got 30"},
+      {p + "visibility:\n  min_unoccluded_fraction: -0.5\n", "field 'visibility.min_unoccluded_fraction': must be in [0, 1], got -0.5"},
+      {p + "keypoints:\n  visible_conf: 2\n", "s.yaml:4: field 'keypoints.visible_conf': must be in [0, 1], got 2"},
+      {p + "keypoints:\n  occluded_conf: -1\n", "field 'keypoints.occluded_conf': must be in [0, 1], got -1"},
+      {p + "keypoints:\n  noise_px: -2\n", "s.yaml:4: field 'keypoints.noise_px': must be >= 0, got -2"},
+      {p + "estimates:\n  depth_rel: -0.1\n", "s.yaml:4: field 'estimates.depth_rel': must be >= 0, got -0.1"},
+      {p + "estimates:\n  shape_sigma: -1\n", "field 'estimates.shape_sigma': must be >= 0, got -1"},
+      {p + "output:\n  jpeg_quality: 500\n", "s.yaml:4: field 'output.jpeg_quality': must be in [1, 100], got 500"},
+      {"people:\n  - motion: procedural\n    betas: [0, 500]\n",
+       "s.yaml:3: field 'people[0].betas': element 1 = 500 is outside [-10, 10] (shape coefficients are in standard deviations)"},
+      {"people:\n  - motion: procedural\n    speed_scale: 0\n", "s.yaml:3: field 'people[0].speed_scale': must be > 0, got 0"},
+      {"people:\n  - motion: procedural\n    speed_scale: 100\n", "field 'people[0].speed_scale': 100 is more than the largest supported, 10"},
+      {"people:\n  - motion: procedural\n    clip_start_frame: -5\n", "s.yaml:3: field 'people[0].clip_start_frame': must be -1"},
+      {"people:\n  - motion: clip\n    clip: /nonexistent/walk.npz\n", "s.yaml:3: field 'people[0].clip': '/nonexistent/walk.npz' is not a file"},
+      {"people:\n  - motion: procedural\n    body: /nonexistent/smpl.npz\n", "field 'people[0].body': '/nonexistent/smpl.npz' is not a file"},
+      {crowd, "s.yaml:2: field 'people': 101 people is more than the largest supported, 100"},
+      {p + "scene: /nonexistent/backdrop.gltf\n", "s.yaml:3: field 'scene': '/nonexistent/backdrop.gltf' is not a file"},
+      {p + "camera:\n  fov_deg: 200\n", "s.yaml:4: field 'camera.fov_deg': must be in (0, 180) degrees"},
+      {p + "camera:\n  type: orbit\n  radius_m: -3\n", "s.yaml:5: field 'camera.radius_m': must be >= 0, got -3"},
+      {p + "camera:\n  type: handheld\n  shake_m: -1\n", "field 'camera.shake_m': must be >= 0, got -1"},
+      {p + "occluders:\n  - type: box\n    size: [-1, 1, 1]\n", "s.yaml:5: field 'occluders[0].size': element 0 must be > 0, got -1"},
+      {p + "occluders:\n  - type: pillar\n    radius_m: 0\n", "field 'occluders[0].radius_m': must be > 0, got 0"},
+      {p + "occluders:\n  - type: box\n    color: [5, 0, 0]\n", "s.yaml:5: field 'occluders[0].color': element 0 must be in [0, 1] (RGB), got 5"},
+      {p + "occluders:\n  - type: box\n    speed_mps: -1\n", "field 'occluders[0].speed_mps': must be >= 0, got -1"},
+      {p + "occluders:\n  - type: gltf\n    file: /nonexistent/crate.gltf\n", "field 'occluders[0].file': '/nonexistent/crate.gltf' is not a file"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = SpecError(c.yaml);
+    EXPECT_NE(e.find(c.want), std::string::npos) << c.yaml << "\n" << e;
+  }
+  // The presets are inside every range.
+  for (const char* preset : {"dynamic-h36m.yaml", "occluded-walk.yaml", "crowd.yaml"})
+    EXPECT_EQ(test::ErrorOf([&] { LoadSynthSpec(std::string(GLAMR_SOURCE_DIR) + "/scenes/" + preset); }), "") << preset;
+}
+
 SynthSpec Tiny(int frames) {
   return ParseSynthSpec("frames: " + std::to_string(frames) + R"(
 seed: 3
