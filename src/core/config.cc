@@ -1,10 +1,12 @@
 #include "src/core/config.h"
 
+#include <cmath>
 #include <map>
 #include <sstream>
 #include <yaml-cpp/eventhandler.h>
 
 #include "src/core/fs.h"
+#include "src/core/validate.h"
 
 namespace glamr {
 
@@ -77,6 +79,12 @@ class DuplicateKeyCheck : public YAML::EventHandler {
 }  // namespace
 
 YAML::Node LoadYamlString(const std::string& text, const std::string& where) {
+  // yaml-cpp needs about 250 bytes of memory and 10 us per byte of a long list: a 4 MB spec took
+  // 47 s and 1 GB before its error. Specs and configurations are a few kilobytes.
+  constexpr size_t kMaxYamlBytes = size_t(1) << 20;
+  if (text.size() > kMaxYamlBytes)
+    throw MakeError(where, ": ", ShortNumber(std::round(static_cast<double>(text.size()) / 1e5) / 10),
+                    " MB of YAML; a spec or configuration file is at most 1 MiB");
   try {
     std::istringstream in(text);
     YAML::Parser parser(in);

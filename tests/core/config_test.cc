@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 
 #include "src/core/fs.h"
@@ -53,6 +54,18 @@ TEST(Config, DuplicateKeysAreNamedWithBothLines) {
   }
   const YAML::Node n = LoadYamlString(text, "s.yaml");
   EXPECT_EQ(n["c"]["k"].as<int>(), 3);
+}
+
+// A spec of 4 MB (a list of two million numbers) took 47 s and 1 GB of memory to reject.
+TEST(Config, HugeYamlIsRefusedBeforeParsing) {
+  std::string text = "start: [";
+  while (text.size() < (size_t(1) << 21)) text += "0,";
+  text += "0]\n";
+  const auto start = std::chrono::steady_clock::now();
+  const std::string msg = ErrorOf([&] { LoadYamlString(text, "s.yaml"); });
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
+  EXPECT_NE(msg.find("s.yaml: 2.1 MB of YAML; a spec or configuration file is at most 1 MiB"), std::string::npos) << msg;
+  EXPECT_EQ(ErrorOf([&] { LoadYamlString("start: [" + std::string(100000, '1') + "]\n", "s.yaml"); }), "");
 }
 
 TEST(Fs, AtomicWriteLeavesNoTemporaryAndReplaces) {
