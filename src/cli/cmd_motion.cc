@@ -277,12 +277,13 @@ void RegisterMotionCommands(CLI::App& app) {
   CLI::App* pr = motion->add_subcommand("procedural", "Write a procedural walking/jogging clip (.npz)");
   pr->add_option("--out", *pout, "Clip .npz to write")->required();
   pr->add_option("--seed", po->seed, "Seed")->capture_default_str();
-  pr->add_option("--duration", po->duration_s, "Seconds")->capture_default_str();
+  pr->add_option("--duration", po->duration_s, "Seconds")->capture_default_str()->check(Between(0.001, 3600));
   pr->add_option("--gait", po->gait, "walk, jog or mixed")->capture_default_str();
-  pr->add_option("--speed-scale", po->speed_scale, "Scales the preferred speed")->capture_default_str();
-  pr->add_option("--max-turn-rate", po->max_turn_rate_deg_s, "Peak turn rate, deg/s")->capture_default_str();
+  pr->add_option("--speed-scale", po->speed_scale, "Scales the preferred speed")->capture_default_str()->check(PositiveValue());
+  pr->add_option("--max-turn-rate", po->max_turn_rate_deg_s, "Peak turn rate, deg/s")->capture_default_str()->check(PositiveValue());
   pr->add_option("--area-radius", po->area_radius_m, "Stay inside a circle of this radius (m) around the start (0 = unbounded)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(NonNegativeValue());
   pr->callback([po, pout] {
     po->area_x_m = po->start_x_m, po->area_y_m = po->start_y_m;
     const MotionClip c = ProceduralMotion(*po);

@@ -9,6 +9,7 @@
 #include "src/body/default_body.h"
 #include "src/core/error.h"
 #include "src/core/rotation.h"
+#include "src/core/validate.h"
 #include "src/motion/foot_ground.h"
 
 namespace glamr {
@@ -421,6 +422,11 @@ struct BodyFrame {
 
 MotionClip ProceduralMotion(const ProceduralMotionOptions& o) {
   if (!(o.duration_s > 0) || !(o.fps > 0)) throw MakeError("procedural motion: duration_s (", o.duration_s, ") and fps (", o.fps, ") must be positive");
+  // The frame count is an int: --duration 1e9 overflowed it and wrote a 1-frame clip (exit 0).
+  // A million frames is the benchmark spec's limit too.
+  if (!(o.duration_s * o.fps <= 1e6))
+    throw MakeError("procedural motion: ", ShortNumber(o.duration_s), " s at ", ShortNumber(o.fps), " fps is ",
+                    ShortNumber(o.duration_s * o.fps), " frames, more than the largest supported, 1e+06");
   if (o.gait != "walk" && o.gait != "jog" && o.gait != "mixed")
     throw MakeError("procedural motion: unknown gait '", o.gait, "' (walk, jog or mixed)");
   if (!(o.speed_scale > 0)) throw MakeError("procedural motion: speed_scale must be positive, got ", o.speed_scale);

@@ -14,6 +14,7 @@
 #include "src/motion/bvh.h"
 #include "src/motion/clip_io.h"
 #include "src/motion/library.h"
+#include "src/motion/procedural.h"
 #include "src/motion/retarget.h"
 #include "tests/motion/tiny_bvh.h"
 #include "tests/test_util.h"
@@ -129,6 +130,17 @@ TEST(ValidateBvh, AbsurdJointCountsAreRefusedAndNotListed) {
   EXPECT_NE(u.find("unknown skeleton (no built-in mapping fits). Its 301 joints: Hips j0 j1"), std::string::npos) << u;
   EXPECT_NE(u.find(" j198 ... (101 more)"), std::string::npos) << u;
   EXPECT_EQ(u.find(" j199"), std::string::npos) << u;
+}
+
+// The frame count of a procedural clip is an int: a duration of 1e9 s overflowed it and wrote a
+// 1-frame clip with exit code 0.
+TEST(ValidateProcedural, DurationsBeyondAMillionFramesAreRefused) {
+  ProceduralMotionOptions o;
+  o.duration_s = 1e9;
+  const std::string e = test::ErrorOf([&] { ProceduralMotion(o); });
+  EXPECT_NE(e.find("procedural motion: 1e+09 s at 30 fps is 3e+10 frames, more than the largest supported, 1e+06"), std::string::npos) << e;
+  o.duration_s = 2;
+  EXPECT_EQ(ProceduralMotion(o).num_frames(), 60);
 }
 
 TEST(ValidateAmc, InfiniteAndHugeValuesNameTheLine) {
