@@ -99,7 +99,9 @@ int main(int argc, char** argv) {
     // "PATH: what went wrong" like every other error, not the library's "filesystem error: ...".
     std::string what = e.code().message();
     if (e.code() == std::errc::not_a_directory) what += " (a file stands where a folder is needed)";
-    std::fprintf(stderr, "glamr: error: %s: %s\n", e.path1().string().c_str(), what.c_str());
+    // `--out ""` reached the file system as an empty path: ": Invalid argument" said nothing.
+    const std::string path = e.path1().empty() ? "an empty path (an option or argument given as \"\")" : e.path1().string();
+    std::fprintf(stderr, "glamr: error: %s: %s\n", path.c_str(), what.c_str());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "glamr: error: %s\n", e.what());

@@ -87,6 +87,9 @@ void EnsureParent(const std::string& path) {
 }  // namespace
 
 void AtomicWriteWith(const std::string& path, const std::function<void(const std::string&)>& write) {
+  // `--out ""` wrote ".tmp-PID" into the working folder and failed with "cannot rename into
+  // place: Success".
+  if (path.empty()) throw Error("an empty path (an option or argument given as \"\"): nothing can be written there");
   EnsureParent(path);
   const std::string tmp = TempNameFor(path);
   try {

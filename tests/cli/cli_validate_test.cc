@@ -51,6 +51,7 @@ TEST(CliValidate, OptionRangesAreChecked) {
       {"synth " + spec + " --out " + dir + "/afile --sequences 1", dir + "/afile: Not a directory (a file stands where a folder is needed)"},
       {"eval " + dir + " --gt " + dir + " --window-s 0", "--window-s: must be positive, got 0"},
       {"eval " + dir + " --gt " + dir + " --window-s nan", "--window-s: 'nan' is not a finite number"},
+      {"motion procedural --out ''", "glamr: error: an empty path (an option or argument given as \"\"): nothing can be written there"},
       {"motion procedural --duration 1e9 --out " + dir + "/p.npz", "--duration: must be in [0.001, 3600], got 1e9"},
       {"motion procedural --speed-scale 0 --out " + dir + "/p.npz", "--speed-scale: must be positive, got 0"},
   };

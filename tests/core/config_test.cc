@@ -85,6 +85,16 @@ TEST(Fs, AtomicWriteLeavesNoTemporaryAndReplaces) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/sub/b.txt"));
 }
 
+TEST(Fs, AnEmptyPathIsNamedAndNothingIsWritten) {
+  const std::string dir = test::TempDir("fs-empty");
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir);
+  const std::string msg = ErrorOf([] { AtomicWriteFile("", std::string("x")); });
+  std::filesystem::current_path(cwd);
+  EXPECT_EQ(msg, "an empty path (an option or argument given as \"\"): nothing can be written there");
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
 TEST(Fs, GzippedAndPlainReadTheSame) {
   const std::string py = test::PythonWithNumpy();
   if (py.empty()) GTEST_SKIP() << "python3 not available to write a gzip file";
