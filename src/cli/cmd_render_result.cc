@@ -16,6 +16,7 @@
 #include "src/core/error.h"
 #include "src/core/npy.h"
 #include "src/core/progress.h"
+#include "src/core/validate.h"
 
 namespace glamr::cli {
 namespace {
@@ -58,13 +59,28 @@ Eigen::MatrixXd Slice(const std::vector<double>& v, int p, int T, int C) {
   return m;
 }
 
-std::vector<render::Mat34> Cameras(const NdArray& a) {
+// The (T, 4, 4) extrinsics of `path`: each a rigid transform (a rotation, a finite translation of
+// plausible size, bottom row 0 0 0 1). A zero or scaled rotation drew a blank or distorted
+// overlay with exit code 0.
+std::vector<render::Mat34> Cameras(const NdArray& a, const std::string& path) {
   const std::vector<double> v = a.As<double>();
   const int T = static_cast<int>(a.shape[0]);
   std::vector<render::Mat34> out(static_cast<size_t>(T));
-  for (int t = 0; t < T; ++t)
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) out[t](r, c) = v[static_cast<size_t>(t) * 16 + r * 4 + c];
+  for (int t = 0; t < T; ++t) {
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<size_t>(t) * 16 + r * 4 + c];
+    const std::string where = path + ": array 'cam_from_world' frame " + std::to_string(t);
+    RequireAllFinite(m, where, kMaxAbsMetres);
+    const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+    const double ortho = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    if (!(ortho <= 1e-3) || !(R.determinant() > 0))
+      throw MakeError(where, ": the upper-left 3 x 3 is not a rotation (|R^T R - I| = ", ShortNumber(ortho), ", det ",
+                      ShortNumber(R.determinant()), ")");
+    if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
+      throw MakeError(where, ": the bottom row is not 0 0 0 1");
+    out[t] = m.topRows<3>();
+  }
   return out;
 }
 
@@ -149,8 +165,8 @@ void RenderResult(const RenderResultArgs& a) {
       data.ground_truth.push_back(std::move(m));
     }
   }
-  data.est_cam_from_world = Cameras(res.Get("cam_from_world", {T, 4, 4}));
-  data.gt_cam_from_world = Cameras(gt.Get("cam_from_world", {T, 4, 4}));
+  data.est_cam_from_world = Cameras(res.Get("cam_from_world", {T, 4, 4}), res.path());
+  data.gt_cam_from_world = Cameras(gt.Get("cam_from_world", {T, 4, 4}), gt.path());
   {
     const std::vector<double> k = obs.Get("K", {T, 3, 3}).As<double>();
     data.K.resize(static_cast<size_t>(T));

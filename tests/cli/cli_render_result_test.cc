@@ -176,5 +176,26 @@ TEST_F(CliRenderResult, MissingOrMismatchedInputIsAClearError) {
   EXPECT_NE(out.find("--world-size '640'"), std::string::npos) << out;
 }
 
+// A result whose cameras are not rigid transforms (a zero rotation, a scaled one) was drawn
+// blank or distorted with exit code 0; the file, array and frame are named.
+TEST_F(CliRenderResult, CamerasThatAreNotRigidTransformsAreNamed) {
+  const std::string bad = *dir_ + "/res-cams";
+  WriteResultFromGroundTruth(seq(), bad);
+  NpzMap r = ReadNpz(bad + "/result.npz");
+  std::vector<double> cams = r.at("cam_from_world").As<double>();
+  for (const double scale : {0.0, 2.0}) {
+    std::vector<double> c = cams;
+    for (int k : {0, 1, 2, 4, 5, 6, 8, 9, 10}) c[3 * 16 + k] *= scale;  // frame 3's rotation
+    r["cam_from_world"] = NdArray::From<double>(r.at("cam_from_world").shape, c);
+    WriteNpz(bad + "/result.npz", r);
+    int rc = 0;
+    const std::string out = Glamr("render result " + bad + " --seq " + seq() + " --out " + *dir_ + "/bad-cams", &rc);
+    EXPECT_EQ(rc, 1) << out;
+    EXPECT_NE(out.find(bad + "/result.npz: array 'cam_from_world' frame 3: the upper-left 3 x 3 is not a rotation"), std::string::npos)
+        << out;
+    EXPECT_FALSE(fs::exists(*dir_ + "/bad-cams/overlay.mp4"));
+  }
+}
+
 }  // namespace
 }  // namespace glamr
