@@ -10,6 +10,9 @@
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
+#include <cerrno>
+#include <cstdlib>
+#include <signal.h>
 #include <unistd.h>
 
 #include "eval/metrics.h"
@@ -771,6 +774,16 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
     rep.index = i;
     const fs::path final_dir = fs::path(opt.out_dir) / SeqName(i);
     rep.dir = final_dir.string();
+    // An interrupted run (Ctrl-C, a killed job) leaves SEQ.partial-PID behind; a later run of the
+    // same sequence removes those of processes that are gone, so that no half-written sequence
+    // stays beside the complete one. (Shards never share a sequence.)
+    for (const auto& entry : fs::directory_iterator(opt.out_dir)) {
+      const std::string name = entry.path().filename().string();
+      const std::string prefix = SeqName(i) + ".partial-";
+      if (!entry.is_directory() || name.rfind(prefix, 0) != 0) continue;
+      const long pid = std::strtol(name.c_str() + prefix.size(), nullptr, 10);
+      if (pid > 0 && pid != ::getpid() && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) fs::remove_all(entry.path());
+    }
     if (fs::exists(final_dir / "COMPLETE")) {
       rep.skipped = true;
       reports.push_back(rep);

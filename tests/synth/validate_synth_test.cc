@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <unistd.h>
 
 #include "src/core/config.h"
 #include "synth/spec.h"
@@ -140,6 +141,28 @@ TEST(ValidateSynth, AnotherSpecOrSeedInTheFolderIsRefusedNamingForce) {
   EXPECT_FALSE(r[0].skipped);
   EXPECT_FALSE(fs::exists(dir + "/bench/seq_0002"));
   EXPECT_EQ(ReadJsonFile(dir + "/bench/seq_0001/meta.json")["frames"], 8);
+}
+
+// An interrupted glamr synth left seq_NNNN.partial-PID folders that no later run removed.
+TEST(ValidateSynth, HalfWrittenSequencesOfAnInterruptedRunAreRemoved) {
+  const std::string dir = test::TempDir("validate-synth-partial");
+  SynthOptions o;
+  o.out_dir = dir + "/bench";
+  o.sequences = 2;
+  o.quiet = true;
+  ASSERT_EQ(RunSynth(Tiny(4), o).size(), 2u);
+  // A dead process's half-written sequences (pid 4194304 is above Linux's largest), one of a
+  // complete sequence and one of a missing one; and one of a live process (this one's parent).
+  for (const std::string& name : {std::string("seq_0000.partial-4194304"), std::string("seq_0001.partial-4194304"), "seq_0000.partial-" + std::to_string(::getppid())})
+    fs::create_directories(dir + "/bench/" + name + "/frames");
+  fs::remove_all(dir + "/bench/seq_0001");
+  const auto r = RunSynth(Tiny(4), o);
+  EXPECT_TRUE(r[0].skipped);
+  EXPECT_FALSE(r[1].skipped);
+  EXPECT_FALSE(fs::exists(dir + "/bench/seq_0000.partial-4194304"));
+  EXPECT_FALSE(fs::exists(dir + "/bench/seq_0001.partial-4194304"));
+  EXPECT_TRUE(fs::exists(dir + "/bench/seq_0000.partial-" + std::to_string(::getppid())));
+  EXPECT_TRUE(fs::exists(dir + "/bench/seq_0001/COMPLETE"));
 }
 
 }  // namespace
