@@ -792,6 +792,16 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
     const auto t0 = std::chrono::steady_clock::now();
     const fs::path tmp = fs::path(opt.out_dir) / (SeqName(i) + ".partial-" + std::to_string(::getpid()));
     fs::remove_all(tmp);
+    // A sequence that fails (a bad glTF occluder, a clip with NaN) removes its half-written
+    // folder; declared before the video writer, so that ffmpeg has finished when it runs.
+    struct RemoveUnlessDone {
+      fs::path dir;
+      bool done = false;
+      ~RemoveUnlessDone() {
+        std::error_code ec;
+        if (!done) fs::remove_all(dir, ec);
+      }
+    } partial{tmp};
     fs::create_directories(tmp / "frames");
     if (spec.output.masks) fs::create_directories(tmp / "masks");
     const uint64_t seed = DeriveSeed(base_seed, "sequence", static_cast<uint64_t>(i));
@@ -860,6 +870,7 @@ std::vector<SequenceReport> RunSynth(const SynthSpec& spec, const SynthOptions& 
     AtomicWriteFile((tmp / "COMPLETE").string(), std::string("ok\n"));
     fs::remove_all(final_dir);  // a stale incomplete folder from an interrupted run
     fs::rename(tmp, final_dir);
+    partial.done = true;
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     reports.push_back(rep);
   }

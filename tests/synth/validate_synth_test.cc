@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "src/core/config.h"
+#include "src/core/fs.h"
 #include "synth/spec.h"
 #include "synth/synth.h"
 #include "tests/test_util.h"
@@ -163,6 +164,37 @@ TEST(ValidateSynth, HalfWrittenSequencesOfAnInterruptedRunAreRemoved) {
   EXPECT_FALSE(fs::exists(dir + "/bench/seq_0001.partial-4194304"));
   EXPECT_TRUE(fs::exists(dir + "/bench/seq_0000.partial-" + std::to_string(::getppid())));
   EXPECT_TRUE(fs::exists(dir + "/bench/seq_0001/COMPLETE"));
+}
+
+// A sequence that fails with an error (here a glTF occluder that is not JSON) left its
+// seq_NNNN.partial-PID folder behind.
+TEST(ValidateSynth, AFailedSequenceLeavesNoPartialFolder) {
+  const std::string dir = test::TempDir("validate-synth-fail");
+  AtomicWriteFile(dir + "/crate.gltf", std::string("not json\n"));
+  const SynthSpec spec = ParseSynthSpec(R"(frames: 3
+people:
+  - motion: procedural
+camera:
+  width: 160
+  height: 160
+  focal_px: 200
+crop:
+  enabled: false
+occluders:
+  - type: gltf
+    file: crate.gltf
+output:
+  frames: false
+  video: false
+)",
+                                        dir + "/s.yaml", dir);
+  SynthOptions o;
+  o.out_dir = dir + "/bench";
+  o.quiet = true;
+  const std::string e = test::ErrorOf([&] { RunSynth(spec, o); });
+  EXPECT_NE(e.find("crate.gltf"), std::string::npos) << e;
+  ASSERT_TRUE(fs::exists(dir + "/bench"));
+  EXPECT_TRUE(fs::is_empty(dir + "/bench")) << fs::directory_iterator(dir + "/bench")->path();
 }
 
 }  // namespace
