@@ -1,5 +1,6 @@
 #include "src/body/body_io.h"
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -10,6 +11,7 @@
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/core/npy.h"
+#include "src/core/validate.h"
 
 namespace glamr {
 namespace {
@@ -79,6 +81,13 @@ BodyModel LoadBodyModelNpz(const std::string& path) {
   m.weights = w.ToMatrixXd();
   const NdArray f = Need(r, "f");
   CheckShape(path, "f", f, {-1, 3});
+  if (f.dtype == DType::kFloat32 || f.dtype == DType::kFloat64) {
+    // Indices saved as floats are read only when whole: 12.5 was truncated to vertex 12.
+    const std::vector<double> fd = f.As<double>();
+    for (size_t i = 0; i < fd.size(); ++i)
+      if (fd[i] != std::floor(fd[i]))
+        throw MakeError(path, ": field 'f': face ", i / 3, " names vertex ", ShortNumber(fd[i]), ", not a whole number");
+  }
   const std::vector<int64_t> fi = f.As<int64_t>();
   for (size_t i = 0; i < fi.size(); ++i)
     if (fi[i] < 0 || fi[i] >= n)

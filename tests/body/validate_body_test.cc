@@ -46,5 +46,24 @@ TEST(ValidateBody, NaNTemplateAndBadFacesInAFileAreNamed) {
   EXPECT_NE(e.find("field 'f': face 2 names vertex 1099511627776"), std::string::npos) << e;
 }
 
+// Face indices saved as floats with fractions were truncated silently ("consistency ok").
+TEST(ValidateBody, FractionalFaceIndicesAreNamed) {
+  const std::string dir = test::TempDir("validate-body-ffloat");
+  SaveBodyModelNpz(DefaultBodyModel(), dir + "/body.npz");
+  NpzMap m = ReadNpz(dir + "/body.npz");
+  std::vector<double> f = m["f"].As<double>();
+  NpzMap whole = m;
+  whole["f"] = NdArray::From<double>(m["f"].shape, f);  // whole numbers as floats are fine
+  WriteNpz(dir + "/whole.npz", whole);
+  EXPECT_EQ(test::ErrorOf([&] { LoadBodyModelNpz(dir + "/whole.npz"); }), "");
+  f[7] += 0.5;
+  NpzMap frac = m;
+  frac["f"] = NdArray::From<double>(m["f"].shape, f);
+  WriteNpz(dir + "/frac.npz", frac);
+  const std::string e = test::ErrorOf([&] { LoadBodyModelNpz(dir + "/frac.npz"); });
+  EXPECT_NE(e.find(dir + "/frac.npz: field 'f': face 2 names vertex "), std::string::npos) << e;
+  EXPECT_NE(e.find(", not a whole number"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace glamr
