@@ -11,8 +11,10 @@
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
 #include "src/core/error.h"
+#include "src/core/fs.h"
 #include "src/motion/library.h"
 #include "src/nn/convae.h"
+#include "src/nn/infiller_train.h"
 #include "src/nn/nn_common.h"
 
 namespace glamr::cli {
@@ -24,6 +26,7 @@ struct EvalInfillerArgs {
   std::string convae = "models/convae.pt";
   bool sweep = false;
   int threads = 1;
+  int latent_diagnosis = 0;  // windows of the latent diagnosis (0: the stress test)
   eval::InfillerEvalOptions o;
 };
 
@@ -52,6 +55,24 @@ int Run(EvalInfillerArgs& a) {
     });
   }
   const std::vector<MotionClip> clips = LoadLibrarySplit(a.motions, a.split);
+  if (a.latent_diagnosis > 0) {
+    // How much the decoder uses z: on the training occlusions and on the windows the sliding
+    // inference runs (docs/infiller.md, "Why the samples collapse").
+    nn::InfillerTrainOptions to;
+    to.seed = a.o.seed;
+    std::string text = "# Latent diagnosis of " + a.model + " on the " + a.split + " split\n\n";
+    for (int inference : {0, 1}) {
+      to.inference_mask_prob = inference;
+      const nn::LatentDiagnosis d = nn::DiagnoseInfillerLatent(inf, clips, to, a.latent_diagnosis, a.o.num_samples);
+      text += std::string(inference ? "## Windows of the sliding inference (gaps 5-200 frames in 300)\n\n"
+                                    : "## Training occlusions (U[10, 40] frames after the context)\n\n") +
+              nn::LatentDiagnosisText(d) + "\n";
+    }
+    std::printf("%s", text.c_str());
+    AtomicWriteFile(a.out + "_latent.md", text);
+    std::printf("wrote %s_latent.md\n", a.out.c_str());
+    return 0;
+  }
   std::vector<std::pair<std::string, eval::InfillerEvalResult>> rows;
   if (!a.sweep) {
     const eval::InfillerEvalResult r = eval::EvaluateInfiller(inf, clips, a.o);
@@ -119,6 +140,10 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--convae", a->convae, "ConvAE weights scored beside the infiller (`glamr train convae`), or none")
       ->capture_default_str();
+  c->add_option("--latent-diagnosis", a->latent_diagnosis,
+                "Instead of the stress test: decode N seeded windows of the split with the posterior mean, posterior "
+                "samples, the prior mean and prior samples (--samples) and compare error, speed and diversity")
+      ->capture_default_str()->check(AtLeast(0));
   c->add_flag("--sweep", a->sweep, "Repeat for gap lengths 5, 15, 30, 60, 120, 200, 300 and plot");
   c->callback([a]() { Run(*a); });
 }

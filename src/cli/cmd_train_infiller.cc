@@ -54,6 +54,14 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
   c->add_option("--lr-final", o.lr_final, "Learning rate at the last step (cosine decay; = --lr for a constant rate)")
       ->capture_default_str();
   c->add_option("--kl-weight", o.kl_weight, "Weight of KL(q || p)")->capture_default_str();
+  c->add_option("--free-bits", o.free_bits,
+                "KL floor per latent dimension, nats (free bits): dimensions below it cost nothing (0: off)")
+      ->capture_default_str()->check(Between(0.0, 10.0));
+  c->add_option("--prior-samples", o.prior_samples,
+                "Also decode K prior samples per window and add the smallest occluded-frame error (best of many; 0: off)")
+      ->capture_default_str()->check(Between(0, 64));
+  c->add_option("--prior-sample-weight", o.prior_sample_weight, "Weight of that best-of-K prior-sample term")
+      ->capture_default_str()->check(NonNegativeValue());
   c->add_option("--min-occlusion", o.min_occlusion, "Shortest training occlusion, frames")->capture_default_str();
   c->add_option("--max-occlusion", o.max_occlusion, "Longest training occlusion, frames")->capture_default_str();
   c->add_option("--start-occlusion-prob", o.start_occlusion_prob,

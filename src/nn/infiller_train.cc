@@ -104,6 +104,10 @@ nlohmann::json OcclusionKey(const InfillerTrainOptions& o, double extrapolate_pr
     k["inference_mask"] = {o.inference_mask_prob, o.inference_gap_min, o.inference_gap_max};
   if (o.time_warp_prob > 0) k["time_warp"] = {o.time_warp_prob, o.time_warp_max};
   if (o.reverse_prob > 0) k["reverse_prob"] = o.reverse_prob;
+  // The loss terms below change the validation loss too.
+  if (o.free_bits > 0) k["free_bits"] = o.free_bits;
+  if (o.prior_samples > 0) k["prior_samples"] = {o.prior_samples, o.prior_sample_weight};
+  if (o.kl_weight != 1e-3) k["kl_weight"] = o.kl_weight;
   return k;
 }
 
@@ -249,11 +253,19 @@ void ApplyRollout(InfillerNetImpl& net, Batch* b, int infill) {
 struct Losses {
   torch::Tensor total, rec, kl, occluded_rec;
   torch::Tensor kl_dims;  // (latent) KL of each latent dimension, mean over windows
+  torch::Tensor prior_best;  // best-of-K prior-sample occluded error (defined when prior_samples > 0)
 };
 
+// Per window (W, B) error -> (B) mean over the window's occluded frames (0 without any).
+torch::Tensor OccludedMean(const torch::Tensor& err, const torch::Tensor& occ) {
+  return (err * occ).sum(0) / occ.sum(0).clamp_min(1.0);
+}
+
 // rec: squared 6D error summed over the pose, mean over frames and windows; kl summed over
-// the latent, mean over windows. occluded_rec: rec restricted to the occluded frames.
-Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, double kl_weight, bool sample_z) {
+// the latent, mean over windows (in the loss each dimension counts at least free_bits nats).
+// occluded_rec: rec restricted to the occluded frames. With prior_samples K > 0 every window is
+// also decoded from K prior samples and the smallest of their occluded errors is added.
+Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, const InfillerTrainOptions& o, bool sample_z) {
   auto [memory, mask] = net.EncodeContext(b.input, b.visible);
   const GaussianParams q = net.Posterior(b.pose6d, memory, mask);
   const GaussianParams p = net.Prior(memory, mask);
@@ -268,14 +280,24 @@ Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, double kl_weight, boo
     l.kl_dims = (0.5 * (p.logvar - q.logvar + (torch::exp(q.logvar) + d * d) * torch::exp(-p.logvar) - 1.0)).mean(0);
   }
   l.kl = l.kl_dims.sum();
-  l.total = l.rec + kl_weight * l.kl;
+  const torch::Tensor kl_loss = o.free_bits > 0 ? l.kl_dims.clamp_min(o.free_bits).sum() : l.kl;
+  l.total = l.rec + o.kl_weight * kl_loss;
   const torch::Tensor occ = b.visible.logical_not().transpose(0, 1).to(torch::kFloat32);
   l.occluded_rec = (err * occ).sum() / occ.sum().clamp_min(1.0);
+  if (o.prior_samples > 0) {
+    const int64_t K = o.prior_samples, B = b.pose6d.size(1);
+    const torch::Tensor mu = p.mu.repeat({K, 1}), logvar = p.logvar.repeat({K, 1});
+    const torch::Tensor zk = mu + torch::exp(0.5 * logvar) * torch::randn_like(mu);
+    const torch::Tensor yk = net.Decode(zk, memory.repeat({1, K, 1}), mask.repeat({K, 1}));  // (W, K B, 138)
+    const torch::Tensor errk = (yk - b.pose6d.repeat({1, K, 1})).pow(2).sum(-1);              // (W, K B)
+    l.prior_best = std::get<0>(OccludedMean(errk, occ.repeat({1, K})).view({K, B}).min(0)).mean();
+    l.total = l.total + o.prior_sample_weight * l.prior_best;
+  }
   return l;
 }
 
 struct ValResult {
-  double loss = 0, rec = 0, kl = 0, prior_occluded_rec = 0;
+  double loss = 0, rec = 0, kl = 0, prior_occluded_rec = 0, prior_best = 0;
   std::vector<double> kl_dims;  // KL of each latent dimension (posterior collapse shows as dims near 0)
 };
 
@@ -284,13 +306,14 @@ constexpr double kActiveDimKl = 0.05;
 
 // Posterior-mean reconstruction + KL (the selection criterion), and the occluded-frame error
 // when z is the prior mean (what inference with --prior-mean does).
-ValResult Validate(InfillerNetImpl& net, const std::vector<Batch>& batches, double kl_weight) {
+ValResult Validate(InfillerNetImpl& net, const std::vector<Batch>& batches, const InfillerTrainOptions& o) {
   torch::NoGradGuard no_grad;
   net.eval();
+  torch::manual_seed(0x56414cULL);  // the prior samples of the best-of-K term: the same every validation
   ValResult r;
   double n = 0;
   for (const Batch& b : batches) {
-    const Losses l = ComputeLosses(net, b, kl_weight, /*sample_z=*/false);
+    const Losses l = ComputeLosses(net, b, o, /*sample_z=*/false);
     auto [memory, mask] = net.EncodeContext(b.pose6d, b.visible);
     const GaussianParams p = net.Prior(memory, mask);
     const torch::Tensor y = net.Decode(p.mu, memory, mask);
@@ -300,6 +323,7 @@ ValResult Validate(InfillerNetImpl& net, const std::vector<Batch>& batches, doub
     r.loss += w * l.total.item<double>();
     r.rec += w * l.rec.item<double>();
     r.kl += w * l.kl.item<double>();
+    if (l.prior_best.defined()) r.prior_best += w * l.prior_best.item<double>();
     r.prior_occluded_rec += w * ((err * occ).sum() / occ.sum().clamp_min(1.0)).item<double>();
     const torch::Tensor kd = l.kl_dims.to(torch::kFloat64).contiguous();
     if (r.kl_dims.empty()) r.kl_dims.assign(static_cast<size_t>(kd.numel()), 0.0);
@@ -311,6 +335,7 @@ ValResult Validate(InfillerNetImpl& net, const std::vector<Batch>& batches, doub
   r.rec /= n;
   r.kl /= n;
   r.prior_occluded_rec /= n;
+  r.prior_best /= n;
   for (double& v : r.kl_dims) v /= n;
   return r;
 }
@@ -453,6 +478,11 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
         o.time_warp_prob >= 0 && o.time_warp_prob <= 1 && o.reverse_prob >= 0 && o.reverse_prob <= 1))
     throw MakeError("train infiller: inference_mask_prob ", o.inference_mask_prob, ", rollout_prob ", o.rollout_prob,
                     ", time_warp_prob ", o.time_warp_prob, " and reverse_prob ", o.reverse_prob, " must lie in [0, 1]");
+  if (!(o.free_bits >= 0 && o.free_bits <= 10 && o.prior_samples >= 0 && o.prior_samples <= 64 &&
+        o.prior_sample_weight >= 0 && o.kl_weight >= 0))
+    throw MakeError("train infiller: free_bits ", o.free_bits, " must lie in [0, 10], prior_samples ", o.prior_samples,
+                    " in [0, 64], prior_sample_weight ", o.prior_sample_weight, " and kl_weight ", o.kl_weight,
+                    " must not be negative");
   if (!(o.time_warp_max >= 1.0 && o.time_warp_max <= 4.0))
     throw MakeError("train infiller: time_warp_max ", o.time_warp_max, " must lie in [1, 4]");
   std::vector<InferenceWindowPattern> patterns;
@@ -525,6 +555,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                         {"lr", o.lr},
                         {"lr_final", o.lr_final},
                         {"kl_weight", o.kl_weight},
+                        {"free_bits", o.free_bits},
+                        {"prior_samples", {o.prior_samples, o.prior_sample_weight}},
                         {"grad_clip", o.grad_clip},
                         {"occlusion", {o.min_occlusion, o.max_occlusion}},
                         {"extrapolate_prob", o.extrapolate_prob},
@@ -552,7 +584,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     WritePlot(rows, rep.plot_png);
   };
   auto validate = [&](const LogRow& base) {
-    const ValResult v = Validate(net, val_batches, o.kl_weight);
+    const ValResult v = Validate(net, val_batches, o);
     if (kl_csv.empty()) {
       kl_csv = "step";
       for (size_t k = 0; k < v.kl_dims.size(); ++k) kl_csv += ",kl_" + std::to_string(k);
@@ -578,12 +610,14 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
       best_step = step;
       SaveWeightsFile(net, kInfillerFormat, config_json, metadata(step, v.loss), o.out);
     }
-    char b[256];
+    char b[320];
+    char best_k[64] = "";
+    if (o.prior_samples > 0) std::snprintf(best_k, sizeof(best_k), "  best of %d prior samples %.4f", o.prior_samples, v.prior_best);
     std::snprintf(b, sizeof(b),
                   "step %d  %.0f s  train %.4f  val %.4f (rec %.4f kl %.2f; %d of %zu latent dims above %.2f nats, largest %.2f)  "
-                  "prior-mean occluded %.4f%s",
+                  "prior-mean occluded %.4f%s%s",
                   step, elapsed, base.train_loss, v.loss, v.rec, v.kl, active, v.kl_dims.size(), kActiveDimKl, kl_max,
-                  v.prior_occluded_rec, best_step == step ? "  *best" : "");
+                  v.prior_occluded_rec, best_k, best_step == step ? "  *best" : "");
     say(b);
     save_checkpoint();
   };
@@ -599,7 +633,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     Batch b = MakeBatch(train_src, o, o.batch_size, Mix(o.seed, static_cast<uint64_t>(step)), patterns, true);
     ApplyRollout(net, &b, o.model.infill);
     adam.zero_grad();
-    const Losses l = ComputeLosses(net, b, o.kl_weight, /*sample_z=*/true);
+    const Losses l = ComputeLosses(net, b, o, /*sample_z=*/true);
     l.total.backward();
     torch::nn::utils::clip_grad_norm_(net.parameters(), o.grad_clip);
     adam.step();
@@ -634,6 +668,152 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   rep.best_val_loss = best_val;
   rep.best_step = best_step;
   return rep;
+}
+
+namespace {
+
+// (W, N, 138) 6D -> (W, N, 23, 3, 3) rotations.
+torch::Tensor Rotations(const torch::Tensor& y) {
+  return SixDToMatrix(y.reshape({y.size(0), y.size(1), kBodyJoints, 6}));
+}
+
+// Angle (radians) between rotations of the same shape (..., 3, 3).
+torch::Tensor RotationAngle(const torch::Tensor& a, const torch::Tensor& b) {
+  const torch::Tensor tr = (a * b).sum({-1, -2});  // trace(a^T b)
+  return torch::acos(((tr - 1.0) * 0.5).clamp(-1.0 + 1e-6, 1.0 - 1e-6));
+}
+
+}  // namespace
+
+LatentDiagnosis DiagnoseInfillerLatent(const Infiller& model, const std::vector<MotionClip>& clips,
+                                       const InfillerTrainOptions& options, int windows, int samples) {
+  if (windows < 1 || samples < 2) throw Error("latent diagnosis: needs at least 1 window and 2 samples");
+  InfillerTrainOptions o = options;
+  o.model = model.config();
+  const int W = o.model.window();
+  const WindowSource src(clips, W, false);
+  if (src.num_clips() == 0) throw MakeError("latent diagnosis: no clip has at least ", W, " frames");
+  std::vector<InferenceWindowPattern> patterns;
+  if (o.inference_mask_prob > 0)
+    patterns = InferenceWindowPatterns(o.model, o.inference_gap_min, o.inference_gap_max, 4000, Mix(o.seed, 0x50415454ULL));
+  InfillerNet holder = ToTorchNet(model);
+  InfillerNetImpl& net = *holder;
+  net.eval();
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(Mix(o.seed, 0x444941ULL));
+  const char* names[] = {"posterior mean", "posterior samples", "prior mean", "prior samples",
+                         "posterior mean of another window"};
+  constexpr int kRows = 5;
+  // Sums over windows: occluded error (6D, angle), best-of-samples error, speed of output and
+  // truth inside the gap, pairwise sample angle.
+  double rec[kRows] = {}, ang[kRows] = {}, best[kRows] = {}, speed[kRows] = {}, div[kRows] = {};
+  double truth_speed = 0, nwin = 0, nocc = 0, npair = 0, ndiv = 0;
+  LatentDiagnosis d;
+  d.samples = samples;
+  std::vector<double> kl_dims;
+  double prior_sigma = 0, post_sigma = 0, offset2 = 0, nlat = 0;
+  for (int done = 0, k = 0; done < windows; ++k) {
+    const int n = std::min(64, windows - done);
+    const Batch b = MakeBatch(src, o, n, Mix(o.seed ^ 0x56414cULL, static_cast<uint64_t>(k)), patterns, false);
+    done += n;
+    auto [memory, mask] = net.EncodeContext(b.pose6d, b.visible);
+    const GaussianParams q = net.Posterior(b.pose6d, memory, mask);
+    const GaussianParams p = net.Prior(memory, mask);
+    {
+      const torch::Tensor dm = q.mu - p.mu;
+      const torch::Tensor kd =
+          (0.5 * (p.logvar - q.logvar + (torch::exp(q.logvar) + dm * dm) * torch::exp(-p.logvar) - 1.0)).sum(0);
+      if (kl_dims.empty()) kl_dims.assign(static_cast<size_t>(kd.numel()), 0.0);
+      for (int64_t j = 0; j < kd.numel(); ++j) kl_dims[static_cast<size_t>(j)] += kd[j].item<double>();
+      prior_sigma += torch::exp(0.5 * p.logvar).sum().item<double>();
+      post_sigma += torch::exp(0.5 * q.logvar).sum().item<double>();
+      offset2 += (dm * torch::exp(-0.5 * p.logvar)).pow(2).sum().item<double>();
+      nlat += static_cast<double>(dm.numel());
+    }
+    const torch::Tensor occ = b.visible.logical_not().transpose(0, 1).to(torch::kFloat32);  // (W, n)
+    const torch::Tensor pair = occ.narrow(0, 1, W - 1) * occ.narrow(0, 0, W - 1);           // both frames occluded
+    const torch::Tensor R_true = Rotations(b.pose6d);
+    const torch::Tensor true_step = RotationAngle(R_true.narrow(0, 1, W - 1), R_true.narrow(0, 0, W - 1)).mean(-1);
+    truth_speed += (true_step * pair).sum().item<double>();
+    npair += pair.sum().item<double>();
+    nocc += occ.sum().item<double>();
+    nwin += n;
+    // Each row: a list of z (n, latent), scored alone and against each other.
+    auto score = [&](int row, const std::vector<torch::Tensor>& zs) {
+      torch::Tensor best_w;
+      std::vector<torch::Tensor> Rs;
+      for (const torch::Tensor& z : zs) {
+        const torch::Tensor y = net.Decode(z, memory, mask);
+        const torch::Tensor err = (y - b.pose6d).pow(2).sum(-1);  // (W, n)
+        const torch::Tensor R = Rotations(y);
+        const torch::Tensor angle = RotationAngle(R, R_true).mean(-1);  // (W, n)
+        const double m = 1.0 / static_cast<double>(zs.size());
+        rec[row] += m * (err * occ).sum().item<double>();
+        ang[row] += m * (angle * occ).sum().item<double>();
+        const torch::Tensor step = RotationAngle(R.narrow(0, 1, W - 1), R.narrow(0, 0, W - 1)).mean(-1);
+        speed[row] += m * (step * pair).sum().item<double>();
+        const torch::Tensor per_w = OccludedMean(err, occ);
+        best_w = best_w.defined() ? torch::minimum(best_w, per_w) : per_w;
+        Rs.push_back(R);
+      }
+      best[row] += (best_w * occ.sum(0)).sum().item<double>();  // weighted by occluded frames, as rec
+      for (size_t i = 0; i < Rs.size(); ++i)
+        for (size_t j = i + 1; j < Rs.size(); ++j) {
+          const double m = 2.0 / static_cast<double>(Rs.size() * (Rs.size() - 1));
+          div[row] += m * (RotationAngle(Rs[i], Rs[j]).mean(-1) * occ).sum().item<double>();
+        }
+    };
+    std::vector<torch::Tensor> post, prior;
+    for (int i = 0; i < samples; ++i) {
+      post.push_back(q.mu + torch::exp(0.5 * q.logvar) * torch::randn_like(q.mu));
+      prior.push_back(p.mu + torch::exp(0.5 * p.logvar) * torch::randn_like(p.mu));
+    }
+    score(0, {q.mu});
+    score(1, post);
+    score(2, {p.mu});
+    score(3, prior);
+    score(4, {q.mu.roll(1, 0)});
+    ndiv += occ.sum().item<double>();
+  }
+  d.windows = static_cast<int>(nwin);
+  for (double& v : kl_dims) {
+    v /= nwin;
+    d.kl += v;
+    d.active_dims += v > kActiveDimKl ? 1 : 0;
+  }
+  d.prior_sigma = prior_sigma / nlat;
+  d.posterior_sigma = post_sigma / nlat;
+  d.posterior_offset = std::sqrt(offset2 / nlat);
+  constexpr double kDeg = 180.0 / M_PI;
+  for (int r = 0; r < kRows; ++r) {
+    LatentDiagnosisRow row;
+    row.z = names[r];
+    row.occluded_rec = rec[r] / std::max(1.0, nocc);
+    row.occluded_angle_deg = kDeg * ang[r] / std::max(1.0, nocc);
+    row.best_occluded_rec = best[r] / std::max(1.0, nocc);
+    row.speed_ratio = truth_speed > 0 ? speed[r] / truth_speed : NAN;
+    row.diversity_deg = kDeg * div[r] / std::max(1.0, ndiv);
+    d.rows.push_back(row);
+  }
+  return d;
+}
+
+std::string LatentDiagnosisText(const LatentDiagnosis& d) {
+  std::ostringstream os;
+  char b[256];
+  std::snprintf(b, sizeof(b),
+                "%d windows, %d samples; KL(q || p) %.2f nats, %d dims above %.2f; sigma prior %.3f, posterior %.3f; "
+                "(mu_q - mu_p) / sigma_p RMS %.3f\n",
+                d.windows, d.samples, d.kl, d.active_dims, kActiveDimKl, d.prior_sigma, d.posterior_sigma, d.posterior_offset);
+  os << b;
+  os << "| z | occluded 6D error | occluded joint angle (deg) | best of samples, 6D | joint speed / truth (in gap) | "
+        "sample diversity (deg) |\n|---|---:|---:|---:|---:|---:|\n";
+  for (const LatentDiagnosisRow& r : d.rows) {
+    std::snprintf(b, sizeof(b), "| %s | %.4f | %.2f | %.4f | %.3f | %.2f |\n", r.z.c_str(), r.occluded_rec,
+                  r.occluded_angle_deg, r.best_occluded_rec, r.speed_ratio, r.diversity_deg);
+    os << b;
+  }
+  return os.str();
 }
 
 // InfillerBatchSource (infiller_batches.h): the pipeline above, for other networks.

@@ -24,6 +24,17 @@ struct InfillerTrainOptions {
   double lr_final = 1e-4;  // cosine decay from lr after the warm-up to this at max_steps (= lr: constant)
   int warmup_steps = 200;  // linear learning-rate warm-up (post-norm Transformers need it)
   double kl_weight = 1e-3;
+  // Free bits (Kingma et al. 2016): each latent dimension's KL (mean over the batch) counts
+  // as at least this many nats in the loss, so dimensions below the floor cost nothing to use
+  // and nothing is gained by collapsing them onto the prior. 0: the plain KL.
+  double free_bits = 0.0;
+  // Best of many prior samples (Bhattacharyya et al. 2018): every window is also decoded from
+  // `prior_samples` samples of the learned prior p(z | C), and the smallest occluded-frame
+  // error among them is added with weight prior_sample_weight. The ELBO trains the decoder on
+  // posterior z only; this trains the prior and the decoder so that the samples inference
+  // draws cover the possible motions instead of landing where the decoder averages. 0: off.
+  int prior_samples = 0;
+  double prior_sample_weight = 1.0;
   double grad_clip = 5.0;
   int min_occlusion = 10, max_occlusion = 40;  // occlusion length, frames
   // Probability that the occlusion may also cover the context frames, so the first window of
@@ -103,6 +114,33 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                                   const InfillerTrainOptions& options,
                                   const std::function<void(const std::string&)>& log = {});
 
+
+// How much the decoder uses z, measured on `windows` seeded windows of `clips` (the windows
+// and occlusions the options describe; inference_mask_prob > 0 for the sliding inference's
+// patterns): the occluded-frame error, joint speed and sample diversity when decoding with the
+// posterior mean (q(z | X, C) sees the truth), posterior samples, the prior mean, prior
+// samples and the posterior mean of another window. When the posterior mean's error is close
+// to the prior mean's, z carries little; when it is far lower and the prior samples are not,
+// the prior is the problem.
+struct LatentDiagnosisRow {
+  std::string z;                 // which latent
+  double occluded_rec = 0;       // squared 6D error, summed over the pose, mean over occluded frames
+  double occluded_angle_deg = 0; // mean joint rotation error of occluded frames, degrees
+  double best_occluded_rec = 0;  // per window the best of the samples, weighted by its occluded frames (= occluded_rec for one z)
+  double speed_ratio = 0;        // mean joint angular speed inside the gap / the truth's
+  double diversity_deg = 0;      // mean pairwise joint angle between samples on occluded frames (0 for one z)
+};
+struct LatentDiagnosis {
+  int windows = 0, samples = 0;
+  double kl = 0;                 // KL(q || p), nats, mean over windows
+  int active_dims = 0;           // dimensions with KL above 0.05 nats
+  double prior_sigma = 0, posterior_sigma = 0;  // mean standard deviations over windows and dimensions
+  double posterior_offset = 0;   // RMS over windows and dims of (mu_q - mu_p) / sigma_p
+  std::vector<LatentDiagnosisRow> rows;
+};
+LatentDiagnosis DiagnoseInfillerLatent(const Infiller& model, const std::vector<MotionClip>& clips,
+                                       const InfillerTrainOptions& options, int windows, int samples);
+std::string LatentDiagnosisText(const LatentDiagnosis& d);
 
 // The learning rate of step `step` (0-based): linear warm-up, then cosine decay to lr_final.
 double InfillerLearningRate(const InfillerTrainOptions& o, int step);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include "src/motion/mirror.h"
 #include "src/nn/infiller_train.h"
 #include "src/nn/nn_common.h"
+#include "src/nn/weights_reader.h"
 #include "tests/test_util.h"
 
 namespace glamr::nn {
@@ -561,6 +563,134 @@ TEST(InfillerBoundaries, GapsAreRotatedOntoTheVisibleFramesOnBothSides) {
   EXPECT_LT((out.rightCols<3>() - net.rightCols<3>()).norm(), 1e-12);
   EXPECT_LT((out.row(0) - net.row(0)).norm(), 1e-12);
   EXPECT_THROW(CorrectGapBoundaries(net, kept, std::vector<bool>(5, true)), Error);
+}
+
+}  // namespace
+}  // namespace glamr::nn
+
+namespace glamr::nn {
+namespace {
+
+// The first validation row's (val_loss, val_rec, val_kl) of a training log.
+std::array<double, 3> FirstValidation(const std::string& csv_path) {
+  std::ifstream csv(csv_path);
+  std::string line;
+  std::getline(csv, line);
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string tok; std::getline(ss, tok, ',');) f.push_back(tok);
+    if (f.size() > 8 && !f[6].empty()) return {std::stod(f[6]), std::stod(f[7]), std::stod(f[8])};
+  }
+  ADD_FAILURE() << csv_path << ": no validation row";
+  return {NAN, NAN, NAN};
+}
+
+// Free bits: with a zero learning rate the validation loss of the same network is
+// rec + kl_weight * sum_d max(KL_d, floor); with a floor above every dimension's KL that is
+// rec + kl_weight * latent * floor. The best-of-K prior-sample term adds a positive amount,
+// nothing at weight 0, and falls when trained.
+TEST(InfillerTrain, FreeBitsAndBestOfPriorSamples) {
+  const std::string dir = test::TempDir("infiller_train_latent");
+  std::vector<MotionClip> train, val;
+  for (int i = 0; i < 4; ++i) train.push_back(SyntheticClip(120, i));
+  val.push_back(SyntheticClip(120, 10));
+  InfillerTrainOptions o;
+  o.model = TinyConfig();
+  o.model.dropout = 0.0;
+  o.batch_size = 8;
+  o.max_steps = 1;
+  o.val_every = 1;
+  o.val_windows = 16;
+  o.warmup_steps = 1;
+  o.lr = o.lr_final = 0.0;
+  o.kl_weight = 1.0;
+  o.seed = 4;
+  auto run = [&](const std::string& name, const InfillerTrainOptions& oo) {
+    InfillerTrainOptions x = oo;
+    x.out = dir + "/" + name + ".pt";
+    const InfillerTrainReport r = TrainInfiller(train, val, x);
+    return std::make_pair(r, FirstValidation(r.log_csv));
+  };
+  const auto [plain, plain_v] = run("plain", o);
+  EXPECT_NEAR(plain_v[0], plain_v[1] + plain_v[2], 1e-4 * plain_v[0]);
+  InfillerTrainOptions fb = o;
+  fb.free_bits = 5.0;
+  const auto [floored, floored_v] = run("fb", fb);
+  ASSERT_LT(floored_v[2], fb.free_bits) << "every dimension's KL must lie below the floor for this check";
+  EXPECT_NEAR(floored_v[1], plain_v[1], 1e-6);  // the same network and windows
+  EXPECT_NEAR(floored_v[0], floored_v[1] + o.model.latent * fb.free_bits, 1e-4 * floored_v[0]);
+
+  InfillerTrainOptions pk = o;
+  pk.prior_samples = 3;
+  const auto [prior, prior_v] = run("pk", pk);
+  EXPECT_GT(prior_v[0], plain_v[0] + 1e-3);
+  pk.prior_sample_weight = 0.0;
+  const auto [prior0, prior0_v] = run("pk0", pk);
+  EXPECT_NEAR(prior0_v[0], plain_v[0], 1e-6 * plain_v[0]);
+  EXPECT_THROW(
+      {
+        InfillerTrainOptions bad = o;
+        bad.free_bits = -1;
+        run("bad", bad);
+      },
+      Error);
+
+  // Which loss terms reach the prior: train 3 steps from the same weights and see whether the
+  // prior's output layer moved. Without KL (weight 0) nothing but the prior-sample term trains
+  // it; with a free-bits floor above every dimension's KL the KL gives it no gradient either.
+  auto prior_moved = [&](const std::string& name, double kl_weight, double free_bits, int prior_samples) {
+    InfillerTrainOptions t = o;
+    t.kl_weight = kl_weight;
+    t.free_bits = free_bits;
+    t.prior_samples = prior_samples;
+    t.lr = t.lr_final = 1e-3;
+    t.max_steps = 3;
+    t.val_every = 3;
+    t.init_from = dir + "/plain.pt";
+    t.out = dir + "/" + name + ".pt";
+    TrainInfiller(train, val, t);
+    const std::vector<int64_t> shape = {o.model.latent, o.model.d_model};
+    const WeightsFileContents src = ReadWeightsFileNoTorch(t.init_from), dst = ReadWeightsFileNoTorch(t.out);
+    const NamedTensor& before = FindTensor(src.tensors, "prior_mu.weight", shape, t.init_from);
+    const NamedTensor& after = FindTensor(dst.tensors, "prior_mu.weight", shape, t.out);
+    double change = 0;
+    for (size_t k = 0; k < before.data.size(); ++k) change = std::max(change, std::abs(double(after.data[k]) - before.data[k]));
+    return change;
+  };
+  EXPECT_EQ(prior_moved("no_kl", 0.0, 0.0, 0), 0.0);
+  EXPECT_GT(prior_moved("no_kl_best_k", 0.0, 0.0, 3), 1e-5);
+  EXPECT_GT(prior_moved("kl", 1.0, 0.0, 0), 1e-5);
+  EXPECT_EQ(prior_moved("kl_under_floor", 1.0, 5.0, 0), 0.0);
+}
+
+// The latent diagnosis: one row per kind of z; a single z has no diversity and its best of
+// samples is its error; samples differ; the truth's own speed ratio is finite.
+TEST(InfillerTrain, LatentDiagnosisRows) {
+  std::vector<MotionClip> clips;
+  for (int i = 0; i < 3; ++i) clips.push_back(SyntheticClip(120, i));
+  const Infiller net(TinyConfig(), 9);
+  InfillerTrainOptions o;
+  o.seed = 2;
+  const LatentDiagnosis d = DiagnoseInfillerLatent(net, clips, o, 20, 3);
+  EXPECT_EQ(d.windows, 20);
+  ASSERT_EQ(d.rows.size(), 5u);
+  EXPECT_EQ(d.rows[0].z, "posterior mean");
+  EXPECT_EQ(d.rows[3].z, "prior samples");
+  for (int r : {0, 2, 4}) {
+    EXPECT_DOUBLE_EQ(d.rows[r].diversity_deg, 0.0) << d.rows[r].z;
+    EXPECT_NEAR(d.rows[r].best_occluded_rec, d.rows[r].occluded_rec, 1e-6 * d.rows[r].occluded_rec) << d.rows[r].z;
+  }
+  for (int r : {1, 3}) {
+    EXPECT_GT(d.rows[r].diversity_deg, 0.0) << d.rows[r].z;
+    EXPECT_LE(d.rows[r].best_occluded_rec, d.rows[r].occluded_rec * 1.0001) << d.rows[r].z;
+  }
+  for (const LatentDiagnosisRow& r : d.rows) EXPECT_TRUE(std::isfinite(r.speed_ratio) && r.speed_ratio > 0) << r.z;
+  EXPECT_GT(d.prior_sigma, 0.0);
+  EXPECT_NE(LatentDiagnosisText(d).find("| prior samples |"), std::string::npos);
+  o.inference_mask_prob = 1.0;
+  EXPECT_EQ(DiagnoseInfillerLatent(net, clips, o, 10, 2).windows, 10);
+  EXPECT_THROW(DiagnoseInfillerLatent(net, clips, o, 10, 1), Error);
 }
 
 }  // namespace
