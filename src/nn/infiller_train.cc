@@ -635,15 +635,27 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     adam.zero_grad();
     const Losses l = ComputeLosses(net, b, o, /*sample_z=*/true);
     l.total.backward();
-    torch::nn::utils::clip_grad_norm_(net.parameters(), o.grad_clip);
-    adam.step();
+    const double grad_norm = torch::nn::utils::clip_grad_norm_(net.parameters(), o.grad_clip);
+    const double loss_value = l.total.item<double>();
+    // A non-finite loss or gradient (seen with inference patterns and rollout: one batch in
+    // the first dozen steps of seed 3 turned every weight into NaN) skips the update instead
+    // of poisoning the weights and Adam's moments.
+    const bool finite = std::isfinite(loss_value) && std::isfinite(grad_norm);
+    if (finite) {
+      adam.step();
+    } else {
+      adam.zero_grad();
+      say("step " + std::to_string(step + 1) + ": non-finite loss or gradient, update skipped");
+    }
     ++step;
     elapsed += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    acc_loss += l.total.item<double>();
-    acc_rec += l.rec.item<double>();
-    acc_kl += l.kl.item<double>();
-    ++acc_n;
-    rep.last_train_loss = l.total.item<double>();
+    if (finite) {
+      acc_loss += loss_value;
+      acc_rec += l.rec.item<double>();
+      acc_kl += l.kl.item<double>();
+      ++acc_n;
+      rep.last_train_loss = loss_value;
+    }
     validated_last = false;
     if (step % o.log_every == 0 || step % o.val_every == 0) {
       LogRow r{step, elapsed, lr, acc_loss / acc_n, acc_rec / acc_n, acc_kl / acc_n};
