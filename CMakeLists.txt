@@ -15,7 +15,10 @@ include(cmake/GlamrDeps.cmake)
 # build folder of its own: scripts/sanitize.sh uses build-asan/); any UB report is fatal.
 option(GLAMR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(GLAMR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1)
+  # -O1 after the build type's -O3 (the last -O wins): it halves the compile time of the
+  # Eigen/Ceres-heavy files (global_opt.cc: 66 s against 140 s) so that CI can afford the
+  # sanitized build, and it keeps the reports' stack traces close to the source.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1 -O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -36,7 +36,7 @@ class OsmesaContext : public GlContext {
   static std::unique_ptr<GlContext> Create(std::string* why) {
     void* lib = OpenLibrary({"libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so"}, why);
     if (!lib) return nullptr;
-    auto ctx = std::unique_ptr<OsmesaContext>(new OsmesaContext(lib));
+    auto ctx = std::unique_ptr<OsmesaContext>(new OsmesaContext());
     ctx->create_ = Sym<CreateFn>(lib, "OSMesaCreateContextAttribs");
     ctx->make_current_ = Sym<MakeCurrentFn>(lib, "OSMesaMakeCurrent");
     ctx->destroy_ = Sym<DestroyFn>(lib, "OSMesaDestroyContext");
@@ -75,8 +75,7 @@ class OsmesaContext : public GlContext {
   using DestroyFn = void (*)(OSMesaContext);
   using GetProcFn = OSMESAproc (*)(const char*);
   static constexpr int kBufferSide = 4;
-  explicit OsmesaContext(void* lib) : lib_(lib) {}
-  void* lib_;
+  OsmesaContext() = default;  // the library handle is not kept: it is never closed (see above)
   CreateFn create_ = nullptr;
   MakeCurrentFn make_current_ = nullptr;
   DestroyFn destroy_ = nullptr;

@@ -13,7 +13,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build="${GLAMR_ASAN_BUILD:-$root/build-asan}"
 jobs="${GLAMR_JOBS:-$(nproc)}"
 if [ ! -f "$build/CMakeCache.txt" ]; then
-  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DGLAMR_SANITIZE=ON
+  cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release -DGLAMR_SANITIZE=ON -DGLAMR_BUILD_BENCH=OFF
 fi
 cmake --build "$build" -j "$jobs"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1:detect_odr_violation=0:suppressions=$root/scripts/asan.supp}"

@@ -31,7 +31,13 @@ foreach(i RANGE 0 ${last} 2)
   endif()
 endforeach()
 
-file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
+# -DGLAMR_BUILD_BENCH=OFF skips the benchmark programs (scripts/sanitize.sh does: no test runs
+# them, and a sanitized build's timings mean nothing).
+option(GLAMR_BUILD_BENCH "Build the benchmark programs in build/bench" ON)
+set(bench_srcs)
+if(GLAMR_BUILD_BENCH)
+  file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
+endif()
 foreach(src ${bench_srcs})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})

@@ -56,9 +56,22 @@ endforeach()
 set(GLAMR_CLI_LIBEXEC "libexec/glamr")  # helpers' folder, relative to build/glamr
 set(GLAMR_CLI_ROUTES "")                # "command=helper;..." for the launcher
 
-# glamr_cli_executable(TARGET OUTPUT_DIR PARTS...): main.cc plus the named parts.
-function(glamr_cli_executable target dir)
-  add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+# main.cc compiled once for every helper (they build it with the same flags; only the launcher
+# has its own defines): CLI11 makes it one of the slowest files to compile.
+add_library(glamr_cli_helper_main OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+target_link_libraries(glamr_cli_helper_main PRIVATE CLI11::CLI11)
+target_include_directories(glamr_cli_helper_main PRIVATE ${PROJECT_SOURCE_DIR})
+glamr_warnings(glamr_cli_helper_main)
+
+# glamr_cli_executable(TARGET OUTPUT_DIR MAIN PARTS...): MAIN (main.cc, or the helpers' shared
+# object library glamr_cli_helper_main) plus the named parts.
+function(glamr_cli_executable target dir main)
+  if(main STREQUAL "main.cc")
+    add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+  else()
+    add_executable(${target})
+    target_link_libraries(${target} PRIVATE ${main})
+  endif()
   foreach(part ${cli_base} ${ARGN})
     target_link_libraries(${target} PRIVATE glamr_cli_${part})
   endforeach()
@@ -73,7 +86,8 @@ endfunction()
 # the top-level commands COMMANDS with the given parts (file stems of this folder).
 function(glamr_cli_helper name)
   cmake_parse_arguments(H "" "" "COMMANDS;PARTS" ${ARGN})
-  glamr_cli_executable(glamr-${name} ${PROJECT_BINARY_DIR}/${GLAMR_CLI_LIBEXEC} ${H_PARTS})
+  glamr_cli_executable(glamr-${name} ${PROJECT_BINARY_DIR}/${GLAMR_CLI_LIBEXEC} glamr_cli_helper_main
+                       ${H_PARTS})
   add_dependencies(glamr glamr-${name})
   set(routes ${GLAMR_CLI_ROUTES})
   foreach(cmd ${H_COMMANDS})
@@ -84,7 +98,7 @@ endfunction()
 
 # The launcher: the cheap commands only (core, body, motion; no LibTorch, OpenCV, Ceres,
 # Embree or GL).
-glamr_cli_executable(glamr ${PROJECT_BINARY_DIR} ${GLAMR_CLI_LAUNCHER_PARTS})
+glamr_cli_executable(glamr ${PROJECT_BINARY_DIR} main.cc ${GLAMR_CLI_LAUNCHER_PARTS})
 
 # Heavy commands, each helper with what its commands use. `glamr-full` has everything and
 # serves whatever is not routed elsewhere.
