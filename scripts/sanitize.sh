@@ -3,6 +3,8 @@
 # in build-asan/ and runs every unit test there (what CI runs after the plain tests):
 #   bash scripts/sanitize.sh [CTEST_ARGS...]      e.g. -R core_test, -L motion
 # Environment: GLAMR_ASAN_BUILD (folder, default build-asan), GLAMR_JOBS (build and test jobs).
+# The build is -O1 (CMakeLists.txt) and leaves out the benchmark programs (GLAMR_BUILD_BENCH=OFF).
+# Measured build and test times: docs/sanitizers.md.
 #
 # Leak detection is off: LibTorch, OSMesa and OpenCV keep allocations alive at exit (thread
 # pools, driver state) that LeakSanitizer reports as leaks of the test binaries; our own code's
