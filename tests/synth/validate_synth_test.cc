@@ -93,7 +93,8 @@ TEST(ValidateSpec, FieldsOutsideTheirMeaningfulRangeNameLineAndField) {
     EXPECT_EQ(test::ErrorOf([&] { LoadSynthSpec(std::string(GLAMR_SOURCE_DIR) + "/scenes/" + preset); }), "") << preset;
 }
 
-SynthSpec Tiny(int frames) {
+// A small spec; EXTRA (YAML top-level fields) goes before `output:`, read as if from DIR.
+SynthSpec Tiny(int frames, const std::string& extra = "", const std::string& dir = ".") {
   return ParseSynthSpec("frames: " + std::to_string(frames) + R"(
 seed: 3
 people:
@@ -104,11 +105,11 @@ camera:
   focal_px: 200
 crop:
   enabled: false
-output:
+)" + extra + R"(output:
   frames: false
   video: false
 )",
-                        "tiny.yaml", ".");
+                        dir == "." ? "tiny.yaml" : dir + "/tiny.yaml", dir);
 }
 
 TEST(ValidateSynth, AnotherSpecOrSeedInTheFolderIsRefusedNamingForce) {
@@ -171,23 +172,7 @@ TEST(ValidateSynth, HalfWrittenSequencesOfAnInterruptedRunAreRemoved) {
 TEST(ValidateSynth, AFailedSequenceLeavesNoPartialFolder) {
   const std::string dir = test::TempDir("validate-synth-fail");
   AtomicWriteFile(dir + "/crate.gltf", std::string("not json\n"));
-  const SynthSpec spec = ParseSynthSpec(R"(frames: 3
-people:
-  - motion: procedural
-camera:
-  width: 160
-  height: 160
-  focal_px: 200
-crop:
-  enabled: false
-occluders:
-  - type: gltf
-    file: crate.gltf
-output:
-  frames: false
-  video: false
-)",
-                                        dir + "/s.yaml", dir);
+  const SynthSpec spec = Tiny(3, "occluders:\n  - type: gltf\n    file: crate.gltf\n", dir);
   SynthOptions o;
   o.out_dir = dir + "/bench";
   o.quiet = true;
