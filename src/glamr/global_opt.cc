@@ -824,6 +824,28 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
     for (int k = 0; k < 3; ++k) C(k, 3) = tc[k];
     out.cam_from_world[t] = C;
   }
+  // E_reg's step residual on visible steps, unweighted (m/s), at the optimum.
+  {
+    double sum = 0;
+    int n = 0;
+    EgoWeights unit{fs, 0, 0, 0};
+    for (int i = 0; i < P && !options.world_trajectory_reg; ++i) {
+      const GlobalOptPerson& p = input.people[i];
+      for (int t = 1; t < T; ++t) {
+        if (!(p.visible[t - 1] && p.visible[t])) continue;
+        EgoTarget target;
+        for (int k = 0; k < kEgoDim; ++k) target.psi[k] = p.ego_pred(t, k);
+        double r[11];
+        if (p.travel_heading.size() != 0)
+          EgoStepPathCost{target, unit, p.travel_heading(t - 1)}(&delta[i], &p_root[i][3 * (t - 1)], &q_root[i][4 * t], &p_root[i][3 * t], r);
+        else
+          EgoStepCost{target, unit}(&q_root[i][4 * (t - 1)], &p_root[i][3 * (t - 1)], &q_root[i][4 * t], &p_root[i][3 * t], r);
+        sum += r[0] * r[0] + r[1] * r[1];
+        ++n;
+      }
+    }
+    out.visible_step_rms = n > 0 ? std::sqrt(sum / n) : 0.0;
+  }
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
   out.iterations = static_cast<int>(summary.iterations.size());

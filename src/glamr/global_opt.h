@@ -122,6 +122,11 @@ struct GlobalOptResult {
   double initial_cost = 0, final_cost = 0;
   int iterations = 0;
   double solve_seconds = 0;
+  // RMS (m/s) of E_reg's step residual (dx, dy) at the optimum, unweighted, over the steps
+  // between two visible frames of every person (the steps where Stage III read observed body
+  // poses); 0 when there is no such step or no E_reg. The pipeline's static-camera test
+  // (PipelineConfig::static_camera_max_step_rms) reads it.
+  double visible_step_rms = 0;
   std::string report;  // Ceres' brief report
 };
 

@@ -57,7 +57,8 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   PipelineConfig c;
   if (!root || root.IsNull()) return c;
   CheckYamlKeys(root,
-                {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "oracle_trajectory",
+                {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "static_camera_candidate", "static_camera_max_step_rms", "static_camera_min_step_ratio",
+                 "oracle_trajectory",
                  "heading_from_estimates", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
@@ -76,6 +77,15 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
   c.heading_from_estimates = YamlGet<bool>(root, "heading_from_estimates", c.heading_from_estimates, path, "");
   c.static_camera_start = YamlGet<bool>(root, "static_camera_start", c.static_camera_start, path, "");
+  c.static_camera_candidate = YamlGet<bool>(root, "static_camera_candidate", c.static_camera_candidate, path, "");
+  c.static_camera_max_step_rms = YamlGet<double>(root, "static_camera_max_step_rms", c.static_camera_max_step_rms, path, "");
+  if (!(c.static_camera_max_step_rms >= 0 && c.static_camera_max_step_rms <= 10))
+    throw MakeError(YamlWhere(path, root["static_camera_max_step_rms"], "static_camera_max_step_rms"), ": ",
+                    ShortNumber(c.static_camera_max_step_rms), " is not in [0, 10] (m/s)");
+  c.static_camera_min_step_ratio = YamlGet<double>(root, "static_camera_min_step_ratio", c.static_camera_min_step_ratio, path, "");
+  if (!(c.static_camera_min_step_ratio >= 0 && c.static_camera_min_step_ratio <= 100))
+    throw MakeError(YamlWhere(path, root["static_camera_min_step_ratio"], "static_camera_min_step_ratio"), ": ",
+                    ShortNumber(c.static_camera_min_step_ratio), " is not in [0, 100]");
   if (c.trajpred_candidates < 1 || c.trajpred_candidates > kMaxTrajCandidates)
     throw MakeError(YamlWhere(path, root["trajpred_candidates"], "trajpred_candidates"), ": ", c.trajpred_candidates,
                     " is not in [1, ", kMaxTrajCandidates, "] (each candidate is a Stage IV run)");
@@ -389,7 +399,10 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   }
   const int KS = static_cast<int>(cand.size());  // Stage III candidates; one more: the static-camera start
   const bool static_start = config.static_camera_start && config.use_trajpred && config.oracle_trajectory.empty();
-  const int KC = KS + (static_start ? 1 : 0);
+  // One more run with every camera held at the level static camera (static_camera_candidate).
+  const bool held_static = config.static_camera_candidate && config.use_trajpred && config.oracle_trajectory.empty();
+  const int KF = KS + (static_start ? 1 : 0);  // free-camera runs
+  const int KC = KF + (held_static ? 1 : 0);
   res.timings_s.emplace_back("trajpred", Seconds(t0));
 
   GlobalOptOptions stage4 = config.stage4;
@@ -415,7 +428,8 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     auto tc = Clock::now();
     std::vector<Eigen::MatrixXd> init_root(P), init_orient(P), ego(P);
     const int kc = std::min(k, KS - 1);  // the static-camera start keeps candidate 0's E_reg target
-    const bool from_static = k >= KS;
+    const bool from_static = k >= KS;  // the static-camera start, free (k < KF) or held (k == KF)
+    const bool held = k >= KF;
     for (int i = 0; i < P; ++i) init_root[i] = cand[kc][i].trans, init_orient[i] = cand[kc][i].root_orient, ego[i] = cand[kc][i].ego;
     const PersonResult& a = res.people[anchor];
     if (heading_from_estimates) {
@@ -484,10 +498,19 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
       gp.keypoints_px = obs.keypoints_px[i];
       in.people.push_back(std::move(gp));
     }
-    GlobalOptResult opt = OptimizeGlobal(body, in, stage4);
+    GlobalOptOptions stage4_k = stage4;
+    if (held) stage4_k.optimize_cameras = false;
+    GlobalOptResult opt = OptimizeGlobal(body, in, stage4_k);
     t_opt += Seconds(tc);
     res.stage4_candidate_costs.push_back(opt.final_cost);
-    if (chosen < 0 || opt.final_cost < best_opt.final_cost) {
+    res.stage4_candidate_step_rms.push_back(opt.visible_step_rms);
+    // Free-camera runs: the lowest energy. The held static camera replaces that winner when
+    // its world trajectory walks as Stage III says on the visible steps (the energies of a
+    // held and a free camera are not comparable: the free one is never higher).
+    const bool take = held ? opt.visible_step_rms <= config.static_camera_max_step_rms &&
+                                 opt.visible_step_rms >= config.static_camera_min_step_ratio * best_opt.visible_step_rms
+                           : chosen < 0 || opt.final_cost < best_opt.final_cost;
+    if (take) {
       chosen = k;
       best_opt = std::move(opt);
       best_init_cams = init_cams;
@@ -656,6 +679,8 @@ void WriteResultNpz(const std::string& path, const PipelineResult& r) {
   m["stage4_iterations"] = NdArray::From<int32_t>({}, {r.stage4_iterations});
   m["stage4_candidate"] = NdArray::From<int32_t>({}, {r.stage4_candidate});
   m["stage4_candidate_costs"] = NdArray::From<double>({static_cast<int64_t>(r.stage4_candidate_costs.size())}, r.stage4_candidate_costs);
+  m["stage4_candidate_step_rms"] =
+      NdArray::From<double>({static_cast<int64_t>(r.stage4_candidate_step_rms.size())}, r.stage4_candidate_step_rms);
   std::string names;
   std::vector<double> secs;
   for (const auto& [name, s] : r.timings_s) {

@@ -49,6 +49,19 @@ struct PipelineConfig {
   // Also start Stage IV from the level static camera with every person where its estimates put
   // them (the w/o-trajpred trajectory), keeping Stage III's E_reg target; the lowest energy wins.
   bool static_camera_start = false;
+  // A static-camera candidate (ours; docs/pipeline.md, "What limits the presets"): one more
+  // Stage IV run with every camera held at the level static camera (people start where its
+  // estimates put them; E_reg keeps candidate 0's target). It replaces the free-camera winner
+  // when the RMS of its E_reg step residual (dx, dy) over the steps between two visible frames
+  // (GlobalOptResult::visible_step_rms, m/s) is at most static_camera_max_step_rms: where the
+  // person is seen, Stage III reads observed body poses, so a static camera whose world
+  // trajectory walks as Stage III says there explains the evidence without turning the camera.
+  // It must also be at least static_camera_min_step_ratio times the free winner's: a free
+  // camera that fits Stage III's steps hardly better than the static one moved for the evidence
+  // (an orbit), not to absorb Stage III's error.
+  bool static_camera_candidate = false;
+  double static_camera_max_step_rms = 0.6;   // m/s, in [0, 10]
+  double static_camera_min_step_ratio = 2.0;  // in [0, 100]
   // Diagnostic ablation "oracle Stage III": a glamr synth gt.npz (trans and root_orient,
   // P x T x 3) whose true trajectories replace the predictor's in the initialisation and in
   // E_reg, bounding what a perfect predictor would give. Empty: the predictor.
@@ -101,6 +114,7 @@ struct PipelineResult {
   int stage4_iterations = 0;
   int stage4_candidate = 0;                    // the Stage III candidate kept
   std::vector<double> stage4_candidate_costs;  // final Stage IV cost of each candidate
+  std::vector<double> stage4_candidate_step_rms;  // each candidate's GlobalOptResult::visible_step_rms (m/s)
   std::vector<std::pair<std::string, double>> timings_s;  // (stage, seconds) in order
 };
 

@@ -275,6 +275,39 @@ TEST(GlobalOpt, VisibleStepScaleLetsTheEvidenceSetTheSpeed) {
   EXPECT_LT(e_scaled, 0.5 * e_full);
 }
 
+// visible_step_rms: E_reg's step residual (dx, dy) on the visible steps at the optimum, in m/s
+// (the pipeline's static-camera test reads it). With the true cameras held and the evidence
+// holding the trajectory, an exact prediction leaves no residual and one at half the pace
+// leaves half the true speed, but not on the steps next to an occlusion.
+TEST(GlobalOpt, VisibleStepRmsIsTheStepResidualInMetresPerSecond) {
+  test::SceneOptions so;
+  so.cam_follows = false;
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  in.init_cam_from_world = s.cam_from_world;
+  for (int t = 40; t < 50; ++t) in.people[0].visible[t] = false;
+  GlobalOptOptions o;
+  o.optimize_cameras = false;
+  o.weights.reg_dxy = 1e-6;  // the evidence, not E_reg, sets the steps
+  const GlobalOptResult exact = OptimizeGlobal(DefaultBodyModel(), in, o);
+  EXPECT_LT(exact.visible_step_rms, 0.02);
+  double sum = 0;
+  int n = 0;
+  for (int t = 1; t < s.T; ++t) {
+    if (!(in.people[0].visible[t - 1] && in.people[0].visible[t])) continue;
+    sum += (s.truth[0].trans.row(t).head<2>() - s.truth[0].trans.row(t - 1).head<2>()).squaredNorm() * s.fps * s.fps;
+    ++n;
+  }
+  const double speed_rms = std::sqrt(sum / n);
+  ASSERT_GT(speed_rms, 0.2);
+  for (int t = 1; t < s.T; ++t) in.people[0].ego_pred.block<1, 2>(t, kEgoDxy) *= 0.5;
+  for (int t = 40; t < 50; ++t) in.people[0].ego_pred.block<1, 2>(t, kEgoDxy) *= 10;  // off, but occluded
+  const GlobalOptResult half = OptimizeGlobal(DefaultBodyModel(), in, o);
+  std::printf("visible-step residual: %.4f m/s with the exact prediction, %.3f at half the pace (true speed %.3f m/s)\n",
+              exact.visible_step_rms, half.visible_step_rms, speed_rms);
+  EXPECT_NEAR(half.visible_step_rms, 0.5 * speed_rms, 0.05 * speed_rms);
+}
+
 TEST(GlobalOpt, PenetrationTermPushesOverlappingPeopleApart) {
   test::SceneOptions so;
   so.people = 2;

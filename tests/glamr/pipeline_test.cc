@@ -210,6 +210,35 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
     EXPECT_TRUE(rsc.init_cam_from_world.front().isApprox(rsc.init_cam_from_world.back()));
   }
 
+  // The static-camera candidate: one more run with every camera held at the level static
+  // camera; it wins when its visible-step residual is at most the threshold. At 10 m/s it wins
+  // here, and the cameras are one static camera; at 0 the free-camera run is kept unchanged.
+  PipelineConfig held = config;
+  held.static_camera_candidate = true;
+  held.static_camera_max_step_rms = 10;
+  held.static_camera_min_step_ratio = 0;
+  const PipelineResult rh = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, held);
+  ASSERT_EQ(rh.stage4_candidate_costs.size(), 2u);
+  ASSERT_EQ(rh.stage4_candidate_step_rms.size(), 2u);
+  EXPECT_EQ(rh.stage4_candidate_costs[0], r.stage4_final_cost);
+  EXPECT_EQ(rh.stage4_candidate, 1);
+  EXPECT_GT(rh.stage4_candidate_step_rms[1], 0.0);
+  EXPECT_LT(rh.stage4_candidate_step_rms[1], 10.0);
+  for (int t = 0; t < s.T; ++t) {
+    EXPECT_TRUE(rh.cam_from_world[t].isApprox(rh.cam_from_world[0], 1e-9)) << t;
+    EXPECT_TRUE(rh.cam_from_world[t].isApprox(rh.init_cam_from_world[t], 1e-9)) << t;
+  }
+  EXPECT_FALSE(rh.cam_from_world[0].isApprox(r.cam_from_world[0], 1e-3));
+  held.static_camera_max_step_rms = 10;
+  held.static_camera_min_step_ratio = 100;  // the free run fits Stage III's steps well enough: kept
+  EXPECT_EQ(RunPipeline(DefaultBodyModel(), obs, infiller, predictor, held).stage4_candidate, 0);
+  held.static_camera_max_step_rms = 0;
+  held.static_camera_min_step_ratio = 0;
+  const PipelineResult rf = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, held);
+  EXPECT_EQ(rf.stage4_candidate, 0);
+  EXPECT_EQ(rf.stage4_final_cost, r.stage4_final_cost);
+  EXPECT_TRUE(rf.cam_from_world[10].isApprox(r.cam_from_world[10], 1e-12));
+
   // infill_sample (the default): Stage II's sample 0 is a seeded prior sample; visible frames
   // keep the estimate, the gap differs from the prior mean's, and the seed reproduces it.
   ASSERT_TRUE(config.infill_sample);
@@ -437,6 +466,9 @@ TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   EXPECT_EQ(c.stage4.linear_solver, "sparse_normal_cholesky");
   EXPECT_EQ(w.reg_dxy_visible_scale, 1.0);  // E_reg on every step, as the paper
   EXPECT_EQ(c.infill_sample, PipelineConfig{}.infill_sample);
+  EXPECT_EQ(c.static_camera_candidate, PipelineConfig{}.static_camera_candidate);
+  EXPECT_EQ(c.static_camera_max_step_rms, PipelineConfig{}.static_camera_max_step_rms);
+  EXPECT_EQ(c.static_camera_min_step_ratio, PipelineConfig{}.static_camera_min_step_ratio);
 }
 
 TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
@@ -466,7 +498,11 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
            {"samples: 100000\n", "field 'samples': 100000 is not in [1, 1000]"},
            {"trajpred_candidates: 1000000\n", "field 'trajpred_candidates': 1000000 is not in [1, 100]"},
            {"cleanup:\n  max_orientation_jump_rad: -1\n", "field 'cleanup.max_orientation_jump_rad': -1 is not in (0, pi]"},
-           {"stage4:\n  weights:\n    kp2d_min_conf: 2\n", "field 'stage4.weights.kp2d_min_conf': 2 is above 1"}}) {
+           {"stage4:\n  weights:\n    kp2d_min_conf: 2\n", "field 'stage4.weights.kp2d_min_conf': 2 is above 1"},
+           {"static_camera_max_step_rms: -0.5\n", "field 'static_camera_max_step_rms': -0.5 is not in [0, 10] (m/s)"},
+           {"static_camera_max_step_rms: 11\n", "field 'static_camera_max_step_rms': 11 is not in [0, 10] (m/s)"},
+           {"static_camera_min_step_ratio: -1\n", "field 'static_camera_min_step_ratio': -1 is not in [0, 100]"},
+           {"static_camera_candidate: 3\n", "static_camera_candidate"}}) {
     {
       std::ofstream f(dir + "/e.yaml");
       f << text;
@@ -476,11 +512,13 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   }
   {
     std::ofstream f(dir + "/d.yaml");
-    f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\n";
+    f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\nstatic_camera_candidate: true\nstatic_camera_max_step_rms: 0.3\n";
   }
   const PipelineConfig d = LoadPipelineConfig(dir + "/d.yaml");
   EXPECT_EQ(d.trajpred_speed_scales, (std::vector<double>{0.8, 1.25}));
   EXPECT_TRUE(d.static_camera_start);
+  EXPECT_TRUE(d.static_camera_candidate);
+  EXPECT_EQ(d.static_camera_max_step_rms, 0.3);
 }
 
 TEST(RunCommand, MissingWeightsAreNamed) {
