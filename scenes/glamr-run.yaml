@@ -13,7 +13,7 @@ use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (stat
 trajpred_candidates: 1  # >1: also Stage III samples, each through Stage IV; the lowest energy wins
 trajpred_speed_scales: [1.0]  # each candidate also with its steps scaled by these factors, each through Stage IV (docs/pipeline.md)
 static_camera_start: false  # also start Stage IV from the level static camera (a diagnostic: the init or the energy?)
-static_camera_candidate: false  # also run Stage IV with every camera held at the level static camera (ours; docs/pipeline.md)
+static_camera_candidate: true  # also run Stage IV with every camera held at the level static camera (ours; docs/pipeline.md)
 static_camera_max_step_rms: 0.6  # m/s, [0, 10]: that run wins when its E_reg step residual on visible steps is at most this
 static_camera_min_step_ratio: 2.0  # [0, 100]: ... and at least this many times the free-camera winner's
 heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)

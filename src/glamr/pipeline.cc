@@ -400,7 +400,9 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   const int KS = static_cast<int>(cand.size());  // Stage III candidates; one more: the static-camera start
   const bool static_start = config.static_camera_start && config.use_trajpred && config.oracle_trajectory.empty();
   // One more run with every camera held at the level static camera (static_camera_candidate).
-  const bool held_static = config.static_camera_candidate && config.use_trajpred && config.oracle_trajectory.empty();
+  // Not for the ablation without the ego trajectory: its E_reg has no steps to test.
+  const bool held_static = config.static_camera_candidate && config.use_trajpred && config.oracle_trajectory.empty() &&
+                           !config.stage4.world_trajectory_reg;
   const int KF = KS + (static_start ? 1 : 0);  // free-camera runs
   const int KC = KF + (held_static ? 1 : 0);
   res.timings_s.emplace_back("trajpred", Seconds(t0));
@@ -507,7 +509,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     // Free-camera runs: the lowest energy. The held static camera replaces that winner when
     // its world trajectory walks as Stage III says on the visible steps (the energies of a
     // held and a free camera are not comparable: the free one is never higher).
-    const bool take = held ? opt.visible_step_rms <= config.static_camera_max_step_rms &&
+    const bool take = held ? opt.visible_step_rms > 0 && opt.visible_step_rms <= config.static_camera_max_step_rms &&
                                  opt.visible_step_rms >= config.static_camera_min_step_ratio * best_opt.visible_step_rms
                            : chosen < 0 || opt.final_cost < best_opt.final_cost;
     if (take) {

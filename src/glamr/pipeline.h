@@ -59,7 +59,7 @@ struct PipelineConfig {
   // It must also be at least static_camera_min_step_ratio times the free winner's: a free
   // camera that fits Stage III's steps hardly better than the static one moved for the evidence
   // (an orbit), not to absorb Stage III's error.
-  bool static_camera_candidate = false;
+  bool static_camera_candidate = true;
   double static_camera_max_step_rms = 0.6;   // m/s, in [0, 10]
   double static_camera_min_step_ratio = 2.0;  // in [0, 100]
   // Diagnostic ablation "oracle Stage III": a glamr synth gt.npz (trans and root_orient,

@@ -44,6 +44,7 @@ TEST(NoEgo, RunsAndDiffersFromGlamr) {
   const NoEgoCase c = MakeCase("no-ego");
   PipelineConfig glamr;
   glamr.stage4.max_iterations = 20;
+  glamr.static_camera_candidate = false;  // the free-camera run, from the same start as the ablation's
   PipelineConfig no_ego = glamr;
   no_ego.stage4.world_trajectory_reg = true;
   const PipelineResult g = RunPipeline(DefaultBodyModel(), c.obs, c.infiller, c.predictor, glamr);

@@ -168,6 +168,7 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   PipelineConfig config;
   config.num_samples = 2;
   config.stage4.max_iterations = 10;
+  config.static_camera_candidate = false;  // the free-camera runs alone (the held static camera: below)
   const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, config);
   ASSERT_EQ(r.people.size(), 2u);
   EXPECT_EQ(r.cam_from_world.size(), static_cast<size_t>(s.T));
