@@ -38,6 +38,7 @@ stage4:
     root_smooth: 1.0e+2    # world root-orientation smoothness across occluded frames; ours (docs/pipeline.md)
     root_smooth_visible: 0.0   # the same between visible frames
     cam_rot_smooth: 1.0e+3     # E_cam rotation smoothness; ours (the paper's 1e1), chosen on the val split (docs/pipeline.md)
+    cam_rot_smooth_unseen_scale: 1.0   # cam_rot_smooth times this on steps where nobody is seen on both frames; ours (docs/pipeline.md)
     cam_rot_accel: 0.0         # E_cam angular acceleration (ours; a steady pan is free), per (rad/s^2)^2
     cam_centre_smooth: 1.0e+3  # E_cam centre smoothness, the paper's
     cam_up: 1.0e+6             # E_cam up-vector term

@@ -720,8 +720,16 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   // E_cam.
   if (options.optimize_cameras) {
     if ((W.cam_rot_smooth > 0 || W.cam_centre_smooth > 0) && T > 1) {
-      CamSmoothCost c{std::sqrt(W.cam_rot_smooth / (T - 1.0)) * fs, std::sqrt(W.cam_centre_smooth / (T - 1.0)) * fs};
+      const CamSmoothCost c_seen{std::sqrt(W.cam_rot_smooth / (T - 1.0)) * fs, std::sqrt(W.cam_centre_smooth / (T - 1.0)) * fs};
+      const CamSmoothCost c_unseen{c_seen.w_rot * std::sqrt(W.cam_rot_smooth_unseen_scale), c_seen.w_centre};
       for (int t = 1; t < T; ++t) {
+        // A step is seen when some person is visible on both of its frames.
+        bool seen = false;
+        for (int i = 0; i < P && !seen; ++i) {
+          const std::vector<bool>& v = input.people[i].visible;
+          seen = static_cast<int>(v.size()) == T && v[t - 1] && v[t];
+        }
+        const CamSmoothCost& c = seen ? c_seen : c_unseen;
         if (rel)
           problem.AddResidualBlock(
               new ceres::AutoDiffCostFunction<RelCamSmoothCost, 6, 4, 3, 4, 3, 4, 3, 4, 3>(new RelCamSmoothCost{c}), nullptr,

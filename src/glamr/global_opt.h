@@ -53,6 +53,11 @@ struct GlobalOptWeights {
   double root_smooth = 1e2;      // world root-orientation smoothness across occluded frames (ours; the implementation has 1e3 everywhere)
   double root_smooth_visible = 0.0;  // the same between two visible frames (0: E_traj alone holds them)
   double cam_rot_smooth = 1e1;   // camera rotation smoothness
+  // cam_rot_smooth is multiplied by this on steps where no person is seen on both frames
+  // (ours; 1: the paper's prior everywhere). No evidence holds the camera there, and a camera
+  // that turns across a gap moves every person seen after it (docs/pipeline.md, "What limits
+  // the presets").
+  double cam_rot_smooth_unseen_scale = 1.0;
   // Camera angular acceleration (ours, 0 in the paper): w Log(R_t+1 R_t^T) - Log(R_t R_t-1^T),
   // times fps^2, per (rad/s^2)^2. Unlike cam_rot_smooth it does not penalise a steady pan.
   double cam_rot_accel = 0.0;

@@ -134,6 +134,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
           {"root_smooth", &W.root_smooth},
           {"root_smooth_visible", &W.root_smooth_visible},
           {"cam_rot_smooth", &W.cam_rot_smooth},
+          {"cam_rot_smooth_unseen_scale", &W.cam_rot_smooth_unseen_scale},
           {"cam_rot_accel", &W.cam_rot_accel},
           {"cam_centre_smooth", &W.cam_centre_smooth},
           {"cam_up", &W.cam_up},

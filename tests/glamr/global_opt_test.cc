@@ -308,6 +308,37 @@ TEST(GlobalOpt, VisibleStepRmsIsTheStepResidualInMetresPerSecond) {
   EXPECT_NEAR(half.visible_step_rms, 0.5 * speed_rms, 0.05 * speed_rms);
 }
 
+// cam_rot_smooth_unseen_scale: a static camera, a person unseen for 30 frames, and a
+// prediction that walks 3 times too far in that gap. With the pipeline's rotation prior alone the camera
+// turns across the gap, where nothing sees it, to carry the person where E_reg wants him, and
+// every frame after the gap is off; held there by a stiffer rotation prior it turns by a
+// third as much (measured 16.1 against 4.9 deg; root error after the gap 1.70 against 1.06 m,
+// the rest from the camera centre, which slides instead).
+TEST(GlobalOpt, UnseenRotationScaleHoldsTheCameraAcrossAGap) {
+  test::SceneOptions so;
+  so.cam_follows = false;
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  for (int t = 30; t < 60; ++t) in.people[0].visible[t] = false;
+  for (int t = 30; t <= 60; ++t) in.people[0].ego_pred.block<1, 2>(t, kEgoDxy) *= 3;
+  GlobalOptOptions o;
+  o.weights.cam_rot_smooth = 1e3;  // the pipeline's camera priors
+  o.weights.cam_centre_smooth = 1e3;
+  const GlobalOptResult free_cam = OptimizeGlobal(DefaultBodyModel(), in, o);
+  o.weights.cam_rot_smooth_unseen_scale = 1e3;
+  const GlobalOptResult held = OptimizeGlobal(DefaultBodyModel(), in, o);
+  const double e_free = MaxCamRotErrorDeg(free_cam.cam_from_world, s.cam_from_world);
+  const double e_held = MaxCamRotErrorDeg(held.cam_from_world, s.cam_from_world);
+  const double r_free = MaxRootError(free_cam.root_world[0].bottomRows(30), s.truth[0].trans.bottomRows(30));
+  const double r_held = MaxRootError(held.root_world[0].bottomRows(30), s.truth[0].trans.bottomRows(30));
+  std::printf("prediction 3x too far in a 30-frame gap: camera rotation error %.2f deg (root error after the gap %.3f m) "
+              "with the pipeline's prior, %.2f deg (%.3f m) with it 1e3 times stiffer on unseen steps\n",
+              e_free, r_free, e_held, r_held);
+  EXPECT_GT(e_free, 1.0);
+  EXPECT_LT(e_held, 0.5 * e_free);
+  EXPECT_LT(r_held, 0.75 * r_free);  // the centre prior still lets the camera slide
+}
+
 TEST(GlobalOpt, PenetrationTermPushesOverlappingPeopleApart) {
   test::SceneOptions so;
   so.people = 2;
