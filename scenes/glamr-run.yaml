@@ -13,6 +13,9 @@ use_trajpred: true  # false: the ablation "GLAMR w/o trajectory predictor" (stat
 trajpred_candidates: 1  # >1: also Stage III samples, each through Stage IV; the lowest energy wins
 trajpred_speed_scales: [1.0]  # each candidate also with its steps scaled by these factors, each through Stage IV (docs/pipeline.md)
 static_camera_start: false  # also start Stage IV from the level static camera (a diagnostic: the init or the energy?)
+static_camera_candidate: true  # also run Stage IV with every camera held at the level static camera (ours; docs/pipeline.md)
+static_camera_max_step_rms: 0.6  # m/s, [0, 10]: that run wins when its E_reg step residual on visible steps is at most this
+static_camera_min_step_ratio: 2.0  # [0, 100]: ... and at least this many times the free-camera winner's
 heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)
 cleanup:
   max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations
@@ -35,6 +38,7 @@ stage4:
     root_smooth: 1.0e+2    # world root-orientation smoothness across occluded frames; ours (docs/pipeline.md)
     root_smooth_visible: 0.0   # the same between visible frames
     cam_rot_smooth: 1.0e+3     # E_cam rotation smoothness; ours (the paper's 1e1), chosen on the val split (docs/pipeline.md)
+    cam_rot_smooth_unseen_scale: 1.0   # cam_rot_smooth times this on steps where nobody is seen on both frames; ours (docs/pipeline.md)
     cam_rot_accel: 0.0         # E_cam angular acceleration (ours; a steady pan is free), per (rad/s^2)^2
     cam_centre_smooth: 1.0e+3  # E_cam centre smoothness, the paper's
     cam_up: 1.0e+6             # E_cam up-vector term

@@ -720,8 +720,16 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   // E_cam.
   if (options.optimize_cameras) {
     if ((W.cam_rot_smooth > 0 || W.cam_centre_smooth > 0) && T > 1) {
-      CamSmoothCost c{std::sqrt(W.cam_rot_smooth / (T - 1.0)) * fs, std::sqrt(W.cam_centre_smooth / (T - 1.0)) * fs};
+      const CamSmoothCost c_seen{std::sqrt(W.cam_rot_smooth / (T - 1.0)) * fs, std::sqrt(W.cam_centre_smooth / (T - 1.0)) * fs};
+      const CamSmoothCost c_unseen{c_seen.w_rot * std::sqrt(W.cam_rot_smooth_unseen_scale), c_seen.w_centre};
       for (int t = 1; t < T; ++t) {
+        // A step is seen when some person is visible on both of its frames.
+        bool seen = false;
+        for (int i = 0; i < P && !seen; ++i) {
+          const std::vector<bool>& v = input.people[i].visible;
+          seen = static_cast<int>(v.size()) == T && v[t - 1] && v[t];
+        }
+        const CamSmoothCost& c = seen ? c_seen : c_unseen;
         if (rel)
           problem.AddResidualBlock(
               new ceres::AutoDiffCostFunction<RelCamSmoothCost, 6, 4, 3, 4, 3, 4, 3, 4, 3>(new RelCamSmoothCost{c}), nullptr,
@@ -823,6 +831,28 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
     C.topLeftCorner<3, 3>() = rot::QuatToMatrix<double>(rot::QuatNormalize<double>(q));
     for (int k = 0; k < 3; ++k) C(k, 3) = tc[k];
     out.cam_from_world[t] = C;
+  }
+  // E_reg's step residual on visible steps, unweighted (m/s), at the optimum.
+  {
+    double sum = 0;
+    int n = 0;
+    EgoWeights unit{fs, 0, 0, 0};
+    for (int i = 0; i < P && !options.world_trajectory_reg; ++i) {
+      const GlobalOptPerson& p = input.people[i];
+      for (int t = 1; t < T; ++t) {
+        if (!(p.visible[t - 1] && p.visible[t])) continue;
+        EgoTarget target;
+        for (int k = 0; k < kEgoDim; ++k) target.psi[k] = p.ego_pred(t, k);
+        double r[11];
+        if (p.travel_heading.size() != 0)
+          EgoStepPathCost{target, unit, p.travel_heading(t - 1)}(&delta[i], &p_root[i][3 * (t - 1)], &q_root[i][4 * t], &p_root[i][3 * t], r);
+        else
+          EgoStepCost{target, unit}(&q_root[i][4 * (t - 1)], &p_root[i][3 * (t - 1)], &q_root[i][4 * t], &p_root[i][3 * t], r);
+        sum += r[0] * r[0] + r[1] * r[1];
+        ++n;
+      }
+    }
+    out.visible_step_rms = n > 0 ? std::sqrt(sum / n) : 0.0;
   }
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;

@@ -53,6 +53,11 @@ struct GlobalOptWeights {
   double root_smooth = 1e2;      // world root-orientation smoothness across occluded frames (ours; the implementation has 1e3 everywhere)
   double root_smooth_visible = 0.0;  // the same between two visible frames (0: E_traj alone holds them)
   double cam_rot_smooth = 1e1;   // camera rotation smoothness
+  // cam_rot_smooth is multiplied by this on steps where no person is seen on both frames
+  // (ours; 1: the paper's prior everywhere). No evidence holds the camera there, and a camera
+  // that turns across a gap moves every person seen after it (docs/pipeline.md, "What limits
+  // the presets").
+  double cam_rot_smooth_unseen_scale = 1.0;
   // Camera angular acceleration (ours, 0 in the paper): w Log(R_t+1 R_t^T) - Log(R_t R_t-1^T),
   // times fps^2, per (rad/s^2)^2. Unlike cam_rot_smooth it does not penalise a steady pan.
   double cam_rot_accel = 0.0;
@@ -122,6 +127,11 @@ struct GlobalOptResult {
   double initial_cost = 0, final_cost = 0;
   int iterations = 0;
   double solve_seconds = 0;
+  // RMS (m/s) of E_reg's step residual (dx, dy) at the optimum, unweighted, over the steps
+  // between two visible frames of every person (the steps where Stage III read observed body
+  // poses); 0 when there is no such step or no E_reg. The pipeline's static-camera test
+  // (PipelineConfig::static_camera_max_step_rms) reads it.
+  double visible_step_rms = 0;
   std::string report;  // Ceres' brief report
 };
 

@@ -275,6 +275,70 @@ TEST(GlobalOpt, VisibleStepScaleLetsTheEvidenceSetTheSpeed) {
   EXPECT_LT(e_scaled, 0.5 * e_full);
 }
 
+// visible_step_rms: E_reg's step residual (dx, dy) on the visible steps at the optimum, in m/s
+// (the pipeline's static-camera test reads it). With the true cameras held and the evidence
+// holding the trajectory, an exact prediction leaves no residual and one at half the pace
+// leaves half the true speed, but not on the steps next to an occlusion.
+TEST(GlobalOpt, VisibleStepRmsIsTheStepResidualInMetresPerSecond) {
+  test::SceneOptions so;
+  so.cam_follows = false;
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  in.init_cam_from_world = s.cam_from_world;
+  for (int t = 40; t < 50; ++t) in.people[0].visible[t] = false;
+  GlobalOptOptions o;
+  o.optimize_cameras = false;
+  o.weights.reg_dxy = 1e-6;  // the evidence, not E_reg, sets the steps
+  const GlobalOptResult exact = OptimizeGlobal(DefaultBodyModel(), in, o);
+  EXPECT_LT(exact.visible_step_rms, 0.02);
+  double sum = 0;
+  int n = 0;
+  for (int t = 1; t < s.T; ++t) {
+    if (!(in.people[0].visible[t - 1] && in.people[0].visible[t])) continue;
+    sum += (s.truth[0].trans.row(t).head<2>() - s.truth[0].trans.row(t - 1).head<2>()).squaredNorm() * s.fps * s.fps;
+    ++n;
+  }
+  const double speed_rms = std::sqrt(sum / n);
+  ASSERT_GT(speed_rms, 0.2);
+  for (int t = 1; t < s.T; ++t) in.people[0].ego_pred.block<1, 2>(t, kEgoDxy) *= 0.5;
+  for (int t = 40; t < 50; ++t) in.people[0].ego_pred.block<1, 2>(t, kEgoDxy) *= 10;  // off, but occluded
+  const GlobalOptResult half = OptimizeGlobal(DefaultBodyModel(), in, o);
+  std::printf("visible-step residual: %.4f m/s with the exact prediction, %.3f at half the pace (true speed %.3f m/s)\n",
+              exact.visible_step_rms, half.visible_step_rms, speed_rms);
+  EXPECT_NEAR(half.visible_step_rms, 0.5 * speed_rms, 0.05 * speed_rms);
+}
+
+// cam_rot_smooth_unseen_scale: a static camera, a person unseen for 30 frames, and a
+// prediction that walks 3 times too far in that gap. With the pipeline's rotation prior alone the camera
+// turns across the gap, where nothing sees it, to carry the person where E_reg wants him, and
+// every frame after the gap is off; held there by a stiffer rotation prior it turns by a
+// third as much (measured 16.1 against 4.9 deg; root error after the gap 1.70 against 1.06 m,
+// the rest from the camera centre, which slides instead).
+TEST(GlobalOpt, UnseenRotationScaleHoldsTheCameraAcrossAGap) {
+  test::SceneOptions so;
+  so.cam_follows = false;
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  for (int t = 30; t < 60; ++t) in.people[0].visible[t] = false;
+  for (int t = 30; t <= 60; ++t) in.people[0].ego_pred.block<1, 2>(t, kEgoDxy) *= 3;
+  GlobalOptOptions o;
+  o.weights.cam_rot_smooth = 1e3;  // the pipeline's camera priors
+  o.weights.cam_centre_smooth = 1e3;
+  const GlobalOptResult free_cam = OptimizeGlobal(DefaultBodyModel(), in, o);
+  o.weights.cam_rot_smooth_unseen_scale = 1e3;
+  const GlobalOptResult held = OptimizeGlobal(DefaultBodyModel(), in, o);
+  const double e_free = MaxCamRotErrorDeg(free_cam.cam_from_world, s.cam_from_world);
+  const double e_held = MaxCamRotErrorDeg(held.cam_from_world, s.cam_from_world);
+  const double r_free = MaxRootError(free_cam.root_world[0].bottomRows(30), s.truth[0].trans.bottomRows(30));
+  const double r_held = MaxRootError(held.root_world[0].bottomRows(30), s.truth[0].trans.bottomRows(30));
+  std::printf("prediction 3x too far in a 30-frame gap: camera rotation error %.2f deg (root error after the gap %.3f m) "
+              "with the pipeline's prior, %.2f deg (%.3f m) with it 1e3 times stiffer on unseen steps\n",
+              e_free, r_free, e_held, r_held);
+  EXPECT_GT(e_free, 1.0);
+  EXPECT_LT(e_held, 0.5 * e_free);
+  EXPECT_LT(r_held, 0.75 * r_free);  // the centre prior still lets the camera slide
+}
+
 TEST(GlobalOpt, PenetrationTermPushesOverlappingPeopleApart) {
   test::SceneOptions so;
   so.people = 2;
