@@ -89,8 +89,10 @@ YAML::Node LoadYamlString(const std::string& text, const std::string& where) {
     std::istringstream in(text);
     YAML::Parser parser(in);
     DuplicateKeyCheck check(where);
-    while (parser.HandleNextDocument(check)) {
-    }
+    // The first document only, as YAML::Load reads: on some malformed input (",T") yaml-cpp
+    // 0.7's parser reports a new document on every call without consuming anything, so a loop
+    // over all documents never ends (found by the spec fuzz target).
+    parser.HandleNextDocument(check);
     return YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw MakeError(where, ":", e.mark.line + 1, ":", e.mark.column + 1, ": YAML syntax error: ", e.msg);

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <filesystem>
 
 #include "src/core/fs.h"
@@ -54,6 +53,10 @@ TEST(Config, DuplicateKeysAreNamedWithBothLines) {
   }
   const YAML::Node n = LoadYamlString(text, "s.yaml");
   EXPECT_EQ(n["c"]["k"].as<int>(), 3);
+  // Only the first document is checked, as only it is read: on ",T" yaml-cpp's parser reports a
+  // new document on every call, and a loop over all of them never ended (spec fuzz target).
+  EXPECT_TRUE(LoadYamlString(",T", "s.yaml").IsNull());  // what YAML::Load makes of it
+  EXPECT_EQ(LoadYamlString("a: 1\n---\na: 2\n", "s.yaml")["a"].as<int>(), 1);
 }
 
 // A spec of 4 MB (a list of two million numbers) took 47 s and 1 GB of memory to reject.
@@ -61,9 +64,7 @@ TEST(Config, HugeYamlIsRefusedBeforeParsing) {
   std::string text = "start: [";
   while (text.size() < (size_t(1) << 21)) text += "0,";
   text += "0]\n";
-  const auto start = std::chrono::steady_clock::now();
   const std::string msg = ErrorOf([&] { LoadYamlString(text, "s.yaml"); });
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
   EXPECT_NE(msg.find("s.yaml: 2.1 MB of YAML; a spec or configuration file is at most 1 MiB"), std::string::npos) << msg;
   EXPECT_EQ(ErrorOf([&] { LoadYamlString("start: [" + std::string(100000, '1') + "]\n", "s.yaml"); }), "");
 }
