@@ -430,7 +430,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     // Cameras from the anchor person, then everyone else placed where the cameras see them.
     auto tc = Clock::now();
     std::vector<Eigen::MatrixXd> init_root(P), init_orient(P), ego(P);
-    const int kc = std::min(k, KS - 1);  // the static-camera start keeps candidate 0's E_reg target
+    const int kc = k < KS ? k : 0;  // the static-camera runs keep candidate 0's E_reg target
     const bool from_static = k >= KS;  // the static-camera start, free (k < KF) or held (k == KF)
     const bool held = k >= KF;
     for (int i = 0; i < P; ++i) init_root[i] = cand[kc][i].trans, init_orient[i] = cand[kc][i].root_orient, ego[i] = cand[kc][i].ego;
