@@ -275,10 +275,7 @@ Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, const InfillerTrainOp
   const torch::Tensor err = (y - b.pose6d).pow(2).sum(-1);  // (W, B)
   Losses l;
   l.rec = err.mean();
-  {
-    const torch::Tensor d = q.mu - p.mu;
-    l.kl_dims = (0.5 * (p.logvar - q.logvar + (torch::exp(q.logvar) + d * d) * torch::exp(-p.logvar) - 1.0)).mean(0);
-  }
+  l.kl_dims = GaussianKlPerDim(q.mu, q.logvar, p.mu, p.logvar).mean(0);
   l.kl = l.kl_dims.sum();
   const torch::Tensor kl_loss = o.free_bits > 0 ? l.kl_dims.clamp_min(o.free_bits).sum() : l.kl;
   l.total = l.rec + o.kl_weight * kl_loss;
@@ -733,8 +730,7 @@ LatentDiagnosis DiagnoseInfillerLatent(const Infiller& model, const std::vector<
     const GaussianParams p = net.Prior(memory, mask);
     {
       const torch::Tensor dm = q.mu - p.mu;
-      const torch::Tensor kd =
-          (0.5 * (p.logvar - q.logvar + (torch::exp(q.logvar) + dm * dm) * torch::exp(-p.logvar) - 1.0)).sum(0);
+      const torch::Tensor kd = GaussianKlPerDim(q.mu, q.logvar, p.mu, p.logvar).sum(0);
       if (kl_dims.empty()) kl_dims.assign(static_cast<size_t>(kd.numel()), 0.0);
       for (int64_t j = 0; j < kd.numel(); ++j) kl_dims[static_cast<size_t>(j)] += kd[j].item<double>();
       prior_sigma += torch::exp(0.5 * p.logvar).sum().item<double>();

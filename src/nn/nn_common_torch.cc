@@ -33,10 +33,15 @@ torch::Tensor MatrixTo6D(const torch::Tensor& R) {
   return torch::cat({R.select(-1, 0), R.select(-1, 1)}, -1);
 }
 
+torch::Tensor GaussianKlPerDim(const torch::Tensor& mu_q, const torch::Tensor& logvar_q, const torch::Tensor& mu_p,
+                               const torch::Tensor& logvar_p) {
+  const torch::Tensor d = mu_q - mu_p;
+  return 0.5 * (logvar_p - logvar_q + (torch::exp(logvar_q) + d * d) * torch::exp(-logvar_p) - 1.0);
+}
+
 torch::Tensor GaussianKl(const torch::Tensor& mu_q, const torch::Tensor& logvar_q, const torch::Tensor& mu_p,
                          const torch::Tensor& logvar_p) {
-  const torch::Tensor d = mu_q - mu_p;
-  return (0.5 * (logvar_p - logvar_q + (torch::exp(logvar_q) + d * d) * torch::exp(-logvar_p) - 1.0)).sum(-1);
+  return GaussianKlPerDim(mu_q, logvar_q, mu_p, logvar_p).sum(-1);
 }
 
 torch::Tensor ToTensor(const Eigen::MatrixXd& m) {

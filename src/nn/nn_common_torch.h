@@ -23,7 +23,10 @@ torch::Tensor FrameIndexCode(const torch::Tensor& frame_index, int64_t dim);
 torch::Tensor SixDToMatrix(const torch::Tensor& d6);
 torch::Tensor MatrixTo6D(const torch::Tensor& R);
 
-// KL(q || p) of diagonal Gaussians given by mean and log-variance, summed over the last dim.
+// KL(q || p) of diagonal Gaussians given by mean and log-variance, per dimension (same shape
+// as the inputs); GaussianKl sums it over the last dim.
+torch::Tensor GaussianKlPerDim(const torch::Tensor& mu_q, const torch::Tensor& logvar_q, const torch::Tensor& mu_p,
+                               const torch::Tensor& logvar_p);
 torch::Tensor GaussianKl(const torch::Tensor& mu_q, const torch::Tensor& logvar_q, const torch::Tensor& mu_p,
                          const torch::Tensor& logvar_p);
 
