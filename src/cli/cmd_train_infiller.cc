@@ -62,6 +62,17 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
       ->capture_default_str()->check(Between(0, 64));
   c->add_option("--prior-sample-weight", o.prior_sample_weight, "Weight of that best-of-K prior-sample term")
       ->capture_default_str()->check(NonNegativeValue());
+  c->add_option("--speed-weight", o.speed_weight,
+                "Weight of the prior samples' pace term: squared log ratio of their joint speed in occluded frames "
+                "to the truth's (needs --prior-samples; 0: off)")
+      ->capture_default_str()->check(NonNegativeValue());
+  c->add_option("--diversity-weight", o.diversity_weight,
+                "Weight of the prior samples' diversity term, mean over pairs of exp(-distance / --diversity-scale) "
+                "(DLow; needs --prior-samples >= 2; 0: off)")
+      ->capture_default_str()->check(NonNegativeValue());
+  c->add_option("--diversity-scale", o.diversity_scale,
+                "Distance scale of the diversity term: squared 6D distance summed over the pose")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   c->add_option("--min-occlusion", o.min_occlusion, "Shortest training occlusion, frames")->capture_default_str();
   c->add_option("--max-occlusion", o.max_occlusion, "Longest training occlusion, frames")->capture_default_str();
   c->add_option("--start-occlusion-prob", o.start_occlusion_prob,

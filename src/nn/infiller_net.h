@@ -70,4 +70,15 @@ class TorchInfillerBackend : public InfillerBackend {
   InfillerNetImpl& net_;
 };
 
+// Training terms on decoded samples (src/nn/infiller_train.cc; InfillerTrainOptions says why).
+// y, truth: (W, N, 138) 6D body pose; occ: (W, N) float, 1 on occluded frames.
+// Speed: mean over the windows with at least one step between two occluded frames of
+// (log((S + 1e-3) / (S* + 1e-3)))^2, S the mean over those steps of the joints' 6D speeds summed
+// over the joints, S* the truth's; 0 when no window has such a step.
+torch::Tensor InfillerSpeedLoss(const torch::Tensor& y, const torch::Tensor& truth, const torch::Tensor& occ);
+// Diversity of K samples y (W, K, B, 138) of B windows, occ (W, B): mean over sample pairs and
+// the windows with occluded frames of exp(-D / scale), D the pair's squared 6D distance summed
+// over the pose and averaged over the occluded frames. 1 when all samples agree.
+torch::Tensor InfillerDiversityLoss(const torch::Tensor& y, const torch::Tensor& occ, double scale);
+
 }  // namespace glamr::nn

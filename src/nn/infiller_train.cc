@@ -107,6 +107,8 @@ nlohmann::json OcclusionKey(const InfillerTrainOptions& o, double extrapolate_pr
   // The loss terms below change the validation loss too.
   if (o.free_bits > 0) k["free_bits"] = o.free_bits;
   if (o.prior_samples > 0) k["prior_samples"] = {o.prior_samples, o.prior_sample_weight};
+  if (o.speed_weight > 0) k["speed_weight"] = o.speed_weight;
+  if (o.diversity_weight > 0) k["diversity"] = {o.diversity_weight, o.diversity_scale};
   if (o.kl_weight != 1e-3) k["kl_weight"] = o.kl_weight;
   return k;
 }
@@ -250,10 +252,46 @@ void ApplyRollout(InfillerNetImpl& net, Batch* b, int infill) {
   b->input = input;
 }
 
+}  // namespace
+
+torch::Tensor InfillerSpeedLoss(const torch::Tensor& y, const torch::Tensor& truth, const torch::Tensor& occ) {
+  constexpr double kEps = 1e-3;
+  const int64_t W = y.size(0), N = y.size(1);
+  auto speed = [&](const torch::Tensor& x) {  // (W - 1, N): joint speeds summed over the joints
+    const torch::Tensor d = (x.slice(0, 1, W) - x.slice(0, 0, W - 1)).view({W - 1, N, -1, 6});
+    return (d.pow(2).sum(-1) + 1e-16).sqrt().sum(-1);
+  };
+  const torch::Tensor steps = occ.slice(0, 1, W) * occ.slice(0, 0, W - 1);  // both frames occluded
+  const torch::Tensor n = steps.sum(0);                                        // (N)
+  const torch::Tensor has = (n > 0).to(torch::kFloat32);
+  const torch::Tensor s = (speed(y) * steps).sum(0) / n.clamp_min(1.0);
+  const torch::Tensor s_true = (speed(truth) * steps).sum(0) / n.clamp_min(1.0);
+  const torch::Tensor r = torch::log((s + kEps) / (s_true + kEps));
+  return (r.pow(2) * has).sum() / has.sum().clamp_min(1.0);
+}
+
+torch::Tensor InfillerDiversityLoss(const torch::Tensor& y, const torch::Tensor& occ, double scale) {
+  const int64_t K = y.size(1);
+  const torch::Tensor n = occ.sum(0);  // (B)
+  const torch::Tensor has = (n > 0).to(torch::kFloat32);
+  torch::Tensor total = torch::zeros({}, y.options());
+  int pairs = 0;
+  for (int64_t a = 0; a < K; ++a)
+    for (int64_t c = a + 1; c < K; ++c) {
+      const torch::Tensor d = ((y.select(1, a) - y.select(1, c)).pow(2).sum(-1) * occ).sum(0) / n.clamp_min(1.0);
+      total = total + (torch::exp(-d / scale) * has).sum() / has.sum().clamp_min(1.0);
+      ++pairs;
+    }
+  return pairs ? total / pairs : total;
+}
+
+namespace {
+
 struct Losses {
   torch::Tensor total, rec, kl, occluded_rec;
   torch::Tensor kl_dims;  // (latent) KL of each latent dimension, mean over windows
   torch::Tensor prior_best;  // best-of-K prior-sample occluded error (defined when prior_samples > 0)
+  torch::Tensor speed, diversity;  // the prior samples' speed and diversity terms (when weighted)
 };
 
 // Per window (W, B) error -> (B) mean over the window's occluded frames (0 without any).
@@ -289,6 +327,14 @@ Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, const InfillerTrainOp
     const torch::Tensor errk = (yk - b.pose6d.repeat({1, K, 1})).pow(2).sum(-1);              // (W, K B)
     l.prior_best = std::get<0>(OccludedMean(errk, occ.repeat({1, K})).view({K, B}).min(0)).mean();
     l.total = l.total + o.prior_sample_weight * l.prior_best;
+    if (o.speed_weight > 0) {
+      l.speed = InfillerSpeedLoss(yk, b.pose6d.repeat({1, K, 1}), occ.repeat({1, K}));
+      l.total = l.total + o.speed_weight * l.speed;
+    }
+    if (o.diversity_weight > 0) {
+      l.diversity = InfillerDiversityLoss(yk.view({yk.size(0), K, B, yk.size(2)}), occ, o.diversity_scale);
+      l.total = l.total + o.diversity_weight * l.diversity;
+    }
   }
   return l;
 }
@@ -476,10 +522,16 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     throw MakeError("train infiller: inference_mask_prob ", o.inference_mask_prob, ", rollout_prob ", o.rollout_prob,
                     ", time_warp_prob ", o.time_warp_prob, " and reverse_prob ", o.reverse_prob, " must lie in [0, 1]");
   if (!(o.free_bits >= 0 && o.free_bits <= 10 && o.prior_samples >= 0 && o.prior_samples <= 64 &&
-        o.prior_sample_weight >= 0 && o.kl_weight >= 0))
+        o.prior_sample_weight >= 0 && o.kl_weight >= 0 && o.speed_weight >= 0 && o.diversity_weight >= 0 &&
+        o.diversity_scale > 0))
     throw MakeError("train infiller: free_bits ", o.free_bits, " must lie in [0, 10], prior_samples ", o.prior_samples,
-                    " in [0, 64], prior_sample_weight ", o.prior_sample_weight, " and kl_weight ", o.kl_weight,
-                    " must not be negative");
+                    " in [0, 64], prior_sample_weight ", o.prior_sample_weight, ", kl_weight ", o.kl_weight,
+                    ", speed_weight ", o.speed_weight, " and diversity_weight ", o.diversity_weight,
+                    " must not be negative, diversity_scale ", o.diversity_scale, " must be positive");
+  if (o.speed_weight > 0 && o.prior_samples < 1)
+    throw MakeError("train infiller: speed_weight ", o.speed_weight, " needs prior_samples >= 1 (the samples it scores)");
+  if (o.diversity_weight > 0 && o.prior_samples < 2)
+    throw MakeError("train infiller: diversity_weight ", o.diversity_weight, " needs prior_samples >= 2");
   if (!(o.time_warp_max >= 1.0 && o.time_warp_max <= 4.0))
     throw MakeError("train infiller: time_warp_max ", o.time_warp_max, " must lie in [1, 4]");
   std::vector<InferenceWindowPattern> patterns;
@@ -554,6 +606,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                         {"kl_weight", o.kl_weight},
                         {"free_bits", o.free_bits},
                         {"prior_samples", {o.prior_samples, o.prior_sample_weight}},
+                        {"speed_weight", o.speed_weight},
+                        {"diversity", {o.diversity_weight, o.diversity_scale}},
                         {"grad_clip", o.grad_clip},
                         {"occlusion", {o.min_occlusion, o.max_occlusion}},
                         {"extrapolate_prob", o.extrapolate_prob},

@@ -35,6 +35,19 @@ struct InfillerTrainOptions {
   // draws cover the possible motions instead of landing where the decoder averages. 0: off.
   int prior_samples = 0;
   double prior_sample_weight = 1.0;
+  // Terms on those K prior samples (both need prior_samples > 0; 0: off):
+  // - speed_weight: every sample must move at the truth's pace in the occluded frames, whatever
+  //   path it takes: per window and sample, (log((S + e) / (S* + e)))^2 with S the mean joint
+  //   speed (norm of each joint's 6D change between consecutive occluded frames, summed over
+  //   the joints) of the sample and S* the truth's, e = 1e-3. A squared error alone rewards
+  //   the slow average of the possible motions; this term does not care which motion is taken.
+  // - diversity_weight (needs K >= 2): the samples must differ (Yuan & Kitani, DLow, ECCV
+  //   2020): mean over pairs of exp(-D / diversity_scale), D the pair's squared 6D distance
+  //   summed over the pose, mean over the occluded frames. Best of K alone pulls all samples
+  //   towards the conditional mean (models/infiller.md); this term keeps them apart.
+  double speed_weight = 0.0;
+  double diversity_weight = 0.0;
+  double diversity_scale = 1.0;
   double grad_clip = 5.0;
   int min_occlusion = 10, max_occlusion = 40;  // occlusion length, frames
   // Probability that the occlusion may also cover the context frames, so the first window of

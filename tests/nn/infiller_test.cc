@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "src/core/error.h"
 #include "src/core/rotation.h"
@@ -635,6 +636,20 @@ TEST(InfillerTrain, FreeBitsAndBestOfPriorSamples) {
         run("bad", bad);
       },
       Error);
+  // The pace and diversity terms score prior samples: they need them, and they change the loss.
+  for (const auto& [speed, diversity, samples] : {std::tuple{1.0, 0.0, 0}, std::tuple{0.0, 1.0, 1}}) {
+    InfillerTrainOptions bad = o;
+    bad.speed_weight = speed;
+    bad.diversity_weight = diversity;
+    bad.prior_samples = samples;
+    EXPECT_THROW(run("bad_terms", bad), Error) << speed << " " << diversity << " " << samples;
+  }
+  InfillerTrainOptions terms = o;
+  terms.prior_samples = 3;
+  terms.speed_weight = 1.0;
+  terms.diversity_weight = 1.0;
+  const auto [with_terms, with_terms_v] = run("terms", terms);
+  EXPECT_GT(with_terms_v[0], prior_v[0] + 1e-3);
 
   // Which loss terms reach the prior: train 3 steps from the same weights and see whether the
   // prior's output layer moved. Without KL (weight 0) nothing but the prior-sample term trains
