@@ -24,6 +24,9 @@ stage4:
   num_threads: 1
   linear_solver: sparse_normal_cholesky   # or sparse_schur, iterative_schur, dense_qr
   optimize_cameras: true
+  optimize_focal: false   # true: one focal-length scale is optimised too (ours; for approximate intrinsics, docs/pipeline.md)
+  focal_scale_min: 0.5    # its bounds (equal: a known scale)
+  focal_scale_max: 4.0
   weights:
     kp2d: 1.0              # E_2D, Geman-McClure robust, pixels
     kp2d_sigma_px: 100.0
@@ -44,4 +47,5 @@ stage4:
     cam_up: 1.0e+6             # E_cam up-vector term
     pen: 0.0               # E_pen sphere-proxy penetration, off by default as in the implementation
     pen_radius_m: 0.12
+    focal_prior: 10.0      # w (log s)^2 on the focal scale s (with optimize_focal)
     scale_by_fps: true

@@ -2,6 +2,7 @@
 // with the result's cameras, beside a world view of ground truth and estimate, as MP4 + PNGs.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -173,6 +174,12 @@ void RenderResult(const RenderResultArgs& a) {
     for (int t = 0; t < T; ++t)
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) data.K[t](r, c) = k[static_cast<size_t>(t) * 9 + r * 3 + c];
+    // Stage IV's focal-length scale (stage4.optimize_focal): the result's cameras see through it.
+    if (res.Has("stage4_focal_scale")) {
+      const double f = res.Get("stage4_focal_scale", {}).As<double>()[0];
+      if (!(f > 0 && std::isfinite(f))) throw MakeError(res.path(), ": stage4_focal_scale ", f, " must be positive");
+      for (Eigen::Matrix3d& K : data.K) K.topRows<2>().leftCols<2>() *= f;
+    }
     const std::vector<int64_t> size = obs.Get("image_size", {2}).As<int64_t>();
     data.image_width = static_cast<int>(size[0]);
     data.image_height = static_cast<int>(size[1]);

@@ -4,6 +4,7 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -59,9 +60,10 @@ template <class T> void RelativeAngleAxis(const T* a, const T* b, T* aa) {
 // Cost functors: one residual meaning each.
 
 // E_2D: r = Pi(K, R_c (R_r o + p) + t_c) - x, pixels; o is the joint's pelvis-relative offset.
+// ls: log of the focal-length scale (GlobalOptOptions::optimize_focal), multiplying fx, fy and skew.
 struct KeypointCost {
   double o[3], fx, fy, cx, cy, skew, u, v;
-  template <class T> bool operator()(const T* qc, const T* tc, const T* qr, const T* pr, T* r) const {
+  template <class T> bool operator()(const T* qc, const T* tc, const T* qr, const T* pr, const T* ls, T* r) const {
     const T off[3] = {T(o[0]), T(o[1]), T(o[2])};
     T xw[3], xc[3];
     ceres::UnitQuaternionRotatePoint(qr, off, xw);
@@ -71,9 +73,9 @@ struct KeypointCost {
     // Points behind the camera are clamped to a small depth so the residual stays finite.
     T z = xc[2];
     if (z < T(0.05)) z = T(0.05);
-    const T xn = xc[0] / z, yn = xc[1] / z;
-    r[0] = T(fx) * xn + T(skew) * yn + T(cx) - T(u);
-    r[1] = T(fy) * yn + T(cy) - T(v);
+    const T xn = xc[0] / z, yn = xc[1] / z, f = exp(ls[0]);
+    r[0] = f * (T(fx) * xn + T(skew) * yn) + T(cx) - T(u);
+    r[1] = f * T(fy) * yn + T(cy) - T(v);
     return true;
   }
 };
@@ -93,13 +95,25 @@ struct TrajOrientCost {
   }
 };
 
-// E_traj translation: r = w (R_c p + t_c - p_est).
+// E_traj translation: r = w (R_c p + t_c - p_est(s)). The estimator's depth was read through
+// the given focal length, so under a focal scale s = exp(ls) its depth is s times longer
+// (x and y stay: x = u z / f).
 struct TrajTransCost {
   double p_est[3], w;
-  template <class T> bool operator()(const T* qc, const T* tc, const T* pr, T* r) const {
+  template <class T> bool operator()(const T* qc, const T* tc, const T* pr, const T* ls, T* r) const {
     T pc[3];
     ceres::UnitQuaternionRotatePoint(qc, pr, pc);
-    for (int k = 0; k < 3; ++k) r[k] = T(w) * (pc[k] + tc[k] - T(p_est[k]));
+    const T est[3] = {T(p_est[0]), T(p_est[1]), exp(ls[0]) * T(p_est[2])};
+    for (int k = 0; k < 3; ++k) r[k] = T(w) * (pc[k] + tc[k] - est[k]);
+    return true;
+  }
+};
+
+// Prior on the log focal scale: r = w ls.
+struct FocalPriorCost {
+  double w;
+  template <class T> bool operator()(const T* ls, T* r) const {
+    r[0] = T(w) * ls[0];
     return true;
   }
 };
@@ -261,9 +275,9 @@ template <class T> void CamFromAnchor(const T* q_rel, const T* t_rel, const T* q
 // The anchor's own camera-frame terms see only cam_from_anchor: its pose in the world cancels.
 struct AnchorKeypointCost {
   KeypointCost c;
-  template <class T> bool operator()(const T* q_rel, const T* t_rel, T* r) const {
+  template <class T> bool operator()(const T* q_rel, const T* t_rel, const T* ls, T* r) const {
     const T qi[4] = {T(1), T(0), T(0), T(0)}, pz[3] = {T(0), T(0), T(0)};
-    return c(q_rel, t_rel, qi, pz, r);
+    return c(q_rel, t_rel, qi, pz, ls, r);
   }
 };
 struct AnchorTrajOrientCost {
@@ -275,19 +289,20 @@ struct AnchorTrajOrientCost {
 };
 struct AnchorTrajTransCost {
   TrajTransCost c;
-  template <class T> bool operator()(const T* q_rel, const T* t_rel, T* r) const {
+  template <class T> bool operator()(const T* q_rel, const T* t_rel, const T* ls, T* r) const {
     const T pz[3] = {T(0), T(0), T(0)};
-    return c(q_rel, t_rel, pz, r);
+    return c(q_rel, t_rel, pz, ls, r);
   }
 };
 // Another person's camera-frame terms through the anchor-relative camera.
 struct RelKeypointCost {
   KeypointCost c;
   template <class T>
-  bool operator()(const T* q_rel, const T* t_rel, const T* q_a, const T* p_a, const T* qr, const T* pr, T* r) const {
+  bool operator()(const T* q_rel, const T* t_rel, const T* q_a, const T* p_a, const T* qr, const T* pr, const T* ls,
+                  T* r) const {
     T qc[4], tc[3];
     CamFromAnchor(q_rel, t_rel, q_a, p_a, qc, tc);
-    return c(qc, tc, qr, pr, r);
+    return c(qc, tc, qr, pr, ls, r);
   }
 };
 struct RelTrajOrientCost {
@@ -301,10 +316,11 @@ struct RelTrajOrientCost {
 };
 struct RelTrajTransCost {
   TrajTransCost c;
-  template <class T> bool operator()(const T* q_rel, const T* t_rel, const T* q_a, const T* p_a, const T* pr, T* r) const {
+  template <class T>
+  bool operator()(const T* q_rel, const T* t_rel, const T* q_a, const T* p_a, const T* pr, const T* ls, T* r) const {
     T qc[4], tc[3];
     CamFromAnchor(q_rel, t_rel, q_a, p_a, qc, tc);
-    return c(qc, tc, pr, r);
+    return c(qc, tc, pr, ls, r);
   }
 };
 
@@ -580,6 +596,27 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
     problem.AddParameterBlock(&q_cam[4 * t], 4, &quat_manifold);
     problem.AddParameterBlock(&t_cam[3 * t], 3);
   }
+  // The log of the focal-length scale (GlobalOptOptions::optimize_focal; held at 0 otherwise).
+  double log_focal = 0.0;
+  problem.AddParameterBlock(&log_focal, 1);
+  if (options.optimize_focal) {
+    if (!(options.focal_scale_min >= 0.01 && options.focal_scale_min <= options.focal_scale_max && options.focal_scale_max <= 100))
+      throw MakeError("Stage IV: focal_scale_min ", options.focal_scale_min, " and focal_scale_max ", options.focal_scale_max,
+                      " must satisfy 0.01 <= min <= max <= 100");
+    const double lo = std::log(options.focal_scale_min), hi = std::log(options.focal_scale_max);
+    log_focal = std::clamp(0.0, lo, hi);
+    if (hi > lo) {
+      problem.SetParameterLowerBound(&log_focal, 0, lo);
+      problem.SetParameterUpperBound(&log_focal, 0, hi);
+    } else {
+      problem.SetParameterBlockConstant(&log_focal);  // a known focal scale
+    }
+    if (W.focal_prior > 0)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FocalPriorCost, 1, 1>(new FocalPriorCost{std::sqrt(W.focal_prior)}),
+                               nullptr, &log_focal);
+  } else {
+    problem.SetParameterBlockConstant(&log_focal);
+  }
 
   const double NT = static_cast<double>(P) * T;
   const JointShapeBasis basis = MakeJointShapeBasis(body);
@@ -614,14 +651,15 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
           c.fx = K(0, 0), c.fy = K(1, 1), c.cx = K(0, 2), c.cy = K(1, 2), c.skew = K(0, 1);
           c.u = p.keypoints_px(t, 3 * j), c.v = p.keypoints_px(t, 3 * j + 1);
           if (!rel)
-            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KeypointCost, 2, 4, 3, 4, 3>(new KeypointCost(c)),
-                                     &kp_loss, qc, tc, qr, pr);
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<KeypointCost, 2, 4, 3, 4, 3, 1>(new KeypointCost(c)),
+                                     &kp_loss, qc, tc, qr, pr, &log_focal);
           else if (i == 0)
-            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnchorKeypointCost, 2, 4, 3>(new AnchorKeypointCost{c}),
-                                     &kp_loss, qc, tc);
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnchorKeypointCost, 2, 4, 3, 1>(new AnchorKeypointCost{c}),
+                                     &kp_loss, qc, tc, &log_focal);
           else
-            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelKeypointCost, 2, 4, 3, 4, 3, 4, 3>(new RelKeypointCost{c}),
-                                     &kp_loss, qc, tc, qa, pa, qr, pr);
+            problem.AddResidualBlock(
+                new ceres::AutoDiffCostFunction<RelKeypointCost, 2, 4, 3, 4, 3, 4, 3, 1>(new RelKeypointCost{c}), &kp_loss, qc, tc,
+                qa, pa, qr, pr, &log_focal);
         }
       }
       if (W.traj_orient > 0) {
@@ -643,14 +681,14 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
         for (int k = 0; k < 3; ++k) c.p_est[k] = p.est_root_cam(t, k);
         c.w = std::sqrt(W.traj_trans / NT);
         if (!rel)
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TrajTransCost, 3, 4, 3, 3>(new TrajTransCost(c)), nullptr, qc,
-                                   tc, pr);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TrajTransCost, 3, 4, 3, 3, 1>(new TrajTransCost(c)), nullptr,
+                                   qc, tc, pr, &log_focal);
         else if (i == 0)
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnchorTrajTransCost, 3, 4, 3>(new AnchorTrajTransCost{c}),
-                                   nullptr, qc, tc);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AnchorTrajTransCost, 3, 4, 3, 1>(new AnchorTrajTransCost{c}),
+                                   nullptr, qc, tc, &log_focal);
         else
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelTrajTransCost, 3, 4, 3, 4, 3, 3>(new RelTrajTransCost{c}),
-                                   nullptr, qc, tc, qa, pa, pr);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RelTrajTransCost, 3, 4, 3, 4, 3, 3, 1>(new RelTrajTransCost{c}),
+                                   nullptr, qc, tc, qa, pa, pr, &log_focal);
       }
     }
   }
@@ -854,6 +892,7 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
     }
     out.visible_step_rms = n > 0 ? std::sqrt(sum / n) : 0.0;
   }
+  out.focal_scale = std::exp(log_focal);
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
   out.iterations = static_cast<int>(summary.iterations.size());

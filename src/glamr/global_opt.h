@@ -70,6 +70,8 @@ struct GlobalOptWeights {
   // ours, the paper gives no values): world pelvis position per m^2, root orientation per rad^2.
   double reg_world_pos = 1e2;
   double reg_world_orient = 5e3;
+  // Prior on the log of the focal-length scale, w (log s)^2 (GlobalOptOptions::optimize_focal; ours).
+  double focal_prior = 10.0;
 };
 
 struct GlobalOptOptions {
@@ -91,6 +93,14 @@ struct GlobalOptOptions {
   // trajectory placed in the world, instead of the egocentric psi to ego_pred; weights
   // reg_world_pos and reg_world_orient replace reg_dxy, reg_z, reg_eta, reg_dphi.
   bool world_trajectory_reg = false;
+  // Optimise one focal-length scale s for all frames (ours, not in the paper): fx, fy and skew
+  // of every K are multiplied by s, and the estimator's camera-frame depths (read through the
+  // given K) by s. With approximate intrinsics (the paper's f = 600 for Dynamic Human3.6M crops
+  // of a 1150 px camera) the evidence holds people at about half their depth, and a walk along
+  // the optical axis at half its pace; E_reg's metric steps can then set the scale. Bounded to
+  // [focal_scale_min, focal_scale_max], held by weights.focal_prior.
+  bool optimize_focal = false;
+  double focal_scale_min = 0.5, focal_scale_max = 4.0;
 };
 
 // One person's data for Stage IV, all with the same T rows (frames).
@@ -132,6 +142,7 @@ struct GlobalOptResult {
   // poses); 0 when there is no such step or no E_reg. The pipeline's static-camera test
   // (PipelineConfig::static_camera_max_step_rms) reads it.
   double visible_step_rms = 0;
+  double focal_scale = 1.0;  // the optimised focal-length scale (1 unless optimize_focal)
   std::string report;  // Ceres' brief report
 };
 

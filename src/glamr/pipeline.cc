@@ -107,12 +107,22 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
                       ShortNumber(c.flip_threshold_rad), " is not in (0, pi]");
   }
   if (const YAML::Node s = root["stage4"]) {
-    CheckYamlKeys(s, {"max_iterations", "num_threads", "linear_solver", "optimize_cameras", "weights"}, path, "stage4");
+    CheckYamlKeys(s,
+                  {"max_iterations", "num_threads", "linear_solver", "optimize_cameras", "optimize_focal", "focal_scale_min",
+                   "focal_scale_max", "weights"},
+                  path, "stage4");
     GlobalOptOptions& o = c.stage4;
     o.max_iterations = YamlGet<int>(s, "max_iterations", o.max_iterations, path, "stage4");
     o.num_threads = YamlGet<int>(s, "num_threads", o.num_threads, path, "stage4");
     o.linear_solver = YamlGet<std::string>(s, "linear_solver", o.linear_solver, path, "stage4");
     o.optimize_cameras = YamlGet<bool>(s, "optimize_cameras", o.optimize_cameras, path, "stage4");
+    o.optimize_focal = YamlGet<bool>(s, "optimize_focal", o.optimize_focal, path, "stage4");
+    o.focal_scale_min = YamlGet<double>(s, "focal_scale_min", o.focal_scale_min, path, "stage4");
+    o.focal_scale_max = YamlGet<double>(s, "focal_scale_max", o.focal_scale_max, path, "stage4");
+    if (!(o.focal_scale_min >= 0.01 && o.focal_scale_min <= o.focal_scale_max && o.focal_scale_max <= 100))
+      throw MakeError(YamlWhere(path, s["focal_scale_min"] ? s["focal_scale_min"] : s["focal_scale_max"], "stage4.focal_scale_min"),
+                      ": focal_scale_min ", o.focal_scale_min, " and focal_scale_max ", o.focal_scale_max,
+                      " must satisfy 0.01 <= min <= max <= 100");
     if (o.max_iterations < 1) throw MakeError(YamlWhere(path, s["max_iterations"], "stage4.max_iterations"), ": must be >= 1");
     const std::vector<std::string> solvers = {"sparse_normal_cholesky", "sparse_schur", "iterative_schur", "dense_qr"};
     if (std::find(solvers.begin(), solvers.end(), o.linear_solver) == solvers.end())
@@ -139,7 +149,8 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
           {"cam_centre_smooth", &W.cam_centre_smooth},
           {"cam_up", &W.cam_up},
           {"pen", &W.pen},
-          {"pen_radius_m", &W.pen_radius_m}};
+          {"pen_radius_m", &W.pen_radius_m},
+          {"focal_prior", &W.focal_prior}};
       std::vector<std::string> keys = {"scale_by_fps"};
       for (const auto& f : fields) keys.push_back(f.first);
       CheckYamlKeys(w, keys, path, "stage4.weights");
@@ -528,6 +539,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   res.stage4_initial_cost = best_opt.initial_cost;
   res.stage4_final_cost = best_opt.final_cost;
   res.stage4_iterations = best_opt.iterations;
+  res.stage4_focal_scale = best_opt.focal_scale;
   for (int i = 0; i < P; ++i) {
     res.people[i].init_root_world = best_init_root[i];
     res.people[i].init_root_orient = best_init_orient[i];
@@ -680,6 +692,7 @@ void WriteResultNpz(const std::string& path, const PipelineResult& r) {
   m["stage4_initial_cost"] = Scalar(r.stage4_initial_cost);
   m["stage4_final_cost"] = Scalar(r.stage4_final_cost);
   m["stage4_iterations"] = NdArray::From<int32_t>({}, {r.stage4_iterations});
+  m["stage4_focal_scale"] = Scalar(r.stage4_focal_scale);
   m["stage4_candidate"] = NdArray::From<int32_t>({}, {r.stage4_candidate});
   m["stage4_candidate_costs"] = NdArray::From<double>({static_cast<int64_t>(r.stage4_candidate_costs.size())}, r.stage4_candidate_costs);
   m["stage4_candidate_step_rms"] =

@@ -114,6 +114,7 @@ struct PipelineResult {
   int stage4_iterations = 0;
   int stage4_candidate = 0;                    // the Stage III candidate kept
   std::vector<double> stage4_candidate_costs;  // final Stage IV cost of each candidate
+  double stage4_focal_scale = 1.0;  // Stage IV's focal-length scale (GlobalOptOptions::optimize_focal)
   std::vector<double> stage4_candidate_step_rms;  // each candidate's GlobalOptResult::visible_step_rms (m/s)
   std::vector<std::pair<std::string, double>> timings_s;  // (stage, seconds) in order
 };

@@ -275,6 +275,49 @@ TEST(GlobalOpt, VisibleStepScaleLetsTheEvidenceSetTheSpeed) {
   EXPECT_LT(e_scaled, 0.5 * e_full);
 }
 
+// optimize_focal: a walk towards a static camera, seen through intrinsics of half the true
+// focal length (the estimator read its depths through them too, so they are halved). The
+// evidence then shows the walk at half its pace in depth; with the focal scale free, E_reg's
+// metric steps set it back to 2 and the trajectory to the truth.
+TEST(GlobalOpt, FocalScaleRestoresTheDepthOfApproximateIntrinsics) {
+  test::SceneOptions so;
+  so.cam_in_front = true;
+  so.cam_follows = false;
+  so.cam_distance_m = 9.0;
+  const test::Scene s = MakeScene(so);
+  GlobalOptInput in = MakeOptInput(s);
+  in.K[0](0, 0) *= 0.5, in.K[0](1, 1) *= 0.5;
+  for (GlobalOptPerson& p : in.people) p.est_root_cam.col(2) *= 0.5;
+  for (int t = 0; t < s.T; ++t) {
+    const GlobalOptPerson& p = in.people[0];
+    in.init_cam_from_world[t] = CameraFromPersonPose(p.init_root_world.row(t).transpose(), p.init_orient_world.row(t).transpose(),
+                                                     p.est_root_cam.row(t).transpose(), p.est_orient_cam.row(t).transpose());
+  }
+  GlobalOptOptions o;
+  o.weights.cam_centre_smooth = 1e3;
+  o.weights.cam_rot_smooth = 1e3;
+  const GlobalOptResult held = OptimizeGlobal(DefaultBodyModel(), in, o);
+  o.optimize_focal = true;
+  const GlobalOptResult free = OptimizeGlobal(DefaultBodyModel(), in, o);
+  const double e_held = MaxRootError(held.root_world[0], s.truth[0].trans);
+  const double e_free = MaxRootError(free.root_world[0], s.truth[0].trans);
+  std::printf("half focal: root error %.3f m with the focal held, %.3f m with it free (scale %.3f)\n", e_held, e_free,
+              free.focal_scale);
+  EXPECT_EQ(held.focal_scale, 1.0);
+  EXPECT_NEAR(free.focal_scale, 2.0, 0.15) << free.report;  // the default prior (10) holds it a little towards 1
+  EXPECT_LT(e_free, 0.25 * e_held);
+  EXPECT_LT(e_free, 0.1);
+  o.weights.focal_prior = 1.0;
+  const GlobalOptResult weak = OptimizeGlobal(DefaultBodyModel(), in, o);
+  EXPECT_NEAR(weak.focal_scale, 2.0, 0.03) << weak.report;
+  EXPECT_LT(MaxRootError(weak.root_world[0], s.truth[0].trans), e_free);
+  // A known scale (min = max) is used as given.
+  o.focal_scale_min = o.focal_scale_max = 2.0;
+  EXPECT_DOUBLE_EQ(OptimizeGlobal(DefaultBodyModel(), in, o).focal_scale, 2.0);
+  o.focal_scale_min = 3.0;
+  EXPECT_THROW(OptimizeGlobal(DefaultBodyModel(), in, o), Error);
+}
+
 // visible_step_rms: E_reg's step residual (dx, dy) on the visible steps at the optimum, in m/s
 // (the pipeline's static-camera test reads it). With the true cameras held and the evidence
 // holding the trajectory, an exact prediction leaves no residual and one at half the pace

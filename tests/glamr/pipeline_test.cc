@@ -503,7 +503,10 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
            {"static_camera_max_step_rms: -0.5\n", "field 'static_camera_max_step_rms': -0.5 is not in [0, 10] (m/s)"},
            {"static_camera_max_step_rms: 11\n", "field 'static_camera_max_step_rms': 11 is not in [0, 10] (m/s)"},
            {"static_camera_min_step_ratio: -1\n", "field 'static_camera_min_step_ratio': -1 is not in [0, 100]"},
-           {"static_camera_candidate: 3\n", "static_camera_candidate"}}) {
+           {"static_camera_candidate: 3\n", "static_camera_candidate"},
+           {"stage4:\n  focal_scale_min: 5\n", "field 'stage4.focal_scale_min': focal_scale_min 5 and focal_scale_max 4"},
+           {"stage4:\n  focal_scale_max: 200\n", "field 'stage4.focal_scale_min': focal_scale_min 0.5 and focal_scale_max 200"},
+           {"stage4:\n  weights:\n    focal_prior: -1\n", "stage4.weights.focal_prior"}}) {
     {
       std::ofstream f(dir + "/e.yaml");
       f << text;
@@ -513,9 +516,14 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   }
   {
     std::ofstream f(dir + "/d.yaml");
-    f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\nstatic_camera_candidate: true\nstatic_camera_max_step_rms: 0.3\n";
+    f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\nstatic_camera_candidate: true\nstatic_camera_max_step_rms: 0.3\n"
+      << "stage4:\n  optimize_focal: true\n  focal_scale_min: 1.5\n  focal_scale_max: 2.5\n  weights:\n    focal_prior: 3\n";
   }
   const PipelineConfig d = LoadPipelineConfig(dir + "/d.yaml");
+  EXPECT_TRUE(d.stage4.optimize_focal);
+  EXPECT_EQ(d.stage4.focal_scale_min, 1.5);
+  EXPECT_EQ(d.stage4.focal_scale_max, 2.5);
+  EXPECT_EQ(d.stage4.weights.focal_prior, 3.0);
   EXPECT_EQ(d.trajpred_speed_scales, (std::vector<double>{0.8, 1.25}));
   EXPECT_TRUE(d.static_camera_start);
   EXPECT_TRUE(d.static_camera_candidate);

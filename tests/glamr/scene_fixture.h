@@ -31,6 +31,7 @@ struct SceneOptions {
   double cam_speed_m_s = 0.0;    // dolly speed of the camera centre along world y
   double person_spacing_m = 1.5;  // people side by side along world y
   bool cam_follows = true;        // false: the camera keeps looking where the people were at frame 0
+  bool cam_in_front = false;      // the camera stands cam_distance_m ahead of the walk, facing it (people walk in depth)
 };
 
 struct Scene {
@@ -83,7 +84,9 @@ inline Scene MakeScene(const SceneOptions& o) {
   for (int t = 0; t < o.frames; ++t) {
     Eigen::Vector3d mid = Eigen::Vector3d::Zero();
     for (const MotionClip& c : s.truth) mid += c.trans.row(t).transpose() / o.people;
-    Eigen::Vector3d centre = mid0 - o.cam_distance_m * side + fwd * 1.0 + fwd * (o.cam_speed_m_s * t / 30.0);
+    Eigen::Vector3d centre = o.cam_in_front ? Eigen::Vector3d(mid0 + o.cam_distance_m * fwd + 0.5 * side)
+                                            : Eigen::Vector3d(mid0 - o.cam_distance_m * side + fwd * 1.0);
+    centre += fwd * (o.cam_speed_m_s * t / 30.0);
     centre.z() = o.cam_height_m;
     Eigen::Vector3d target = o.cam_follows ? mid : mid0;
     target.z() = o.look_height_m;
