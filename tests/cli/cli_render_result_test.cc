@@ -197,5 +197,34 @@ TEST_F(CliRenderResult, CamerasThatAreNotRigidTransformsAreNamed) {
   }
 }
 
+// stage4_focal_scale (stage4.optimize_focal): the result's cameras see through K scaled by it,
+// so a scale of 1 draws what no scale does, another draws other pixels, and a bad one is named.
+TEST_F(CliRenderResult, FocalScaleOfTheResultIsDrawnThrough) {
+  auto render = [&](const std::string& name, double scale, int* rc) {
+    const std::string res = *dir_ + "/res-focal-" + name;
+    WriteResultFromGroundTruth(seq(), res);
+    if (scale != 0) {
+      NpzMap r = ReadNpz(res + "/result.npz");
+      r["stage4_focal_scale"] = NdArray::From<double>({}, {scale});
+      WriteNpz(res + "/result.npz", r);
+    }
+    const std::string out_dir = *dir_ + "/overlay-focal-" + name;
+    const std::string out = Glamr("render result " + res + " --seq " + seq() + " --out " + out_dir + " --world-size 160x120", rc);
+    return std::make_pair(out, out_dir + "/overlay_0004.png");
+  };
+  int rc = 0;
+  const auto [out_none, png_none] = render("none", 0, &rc);
+  ASSERT_EQ(rc, 0) << out_none;
+  const auto [out_one, png_one] = render("one", 1.0, &rc);
+  ASSERT_EQ(rc, 0) << out_one;
+  const auto [out_big, png_big] = render("big", 1.5, &rc);
+  ASSERT_EQ(rc, 0) << out_big;
+  EXPECT_EQ(ReadFileBytes(png_one), ReadFileBytes(png_none));
+  EXPECT_NE(ReadFileBytes(png_big), ReadFileBytes(png_none));
+  const auto [out_bad, png_bad] = render("bad", -2.0, &rc);
+  EXPECT_EQ(rc, 1) << out_bad;
+  EXPECT_NE(out_bad.find("res-focal-bad/result.npz: stage4_focal_scale -2 must be positive"), std::string::npos) << out_bad;
+}
+
 }  // namespace
 }  // namespace glamr
