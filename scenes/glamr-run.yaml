@@ -43,7 +43,7 @@ stage4:
     cam_rot_smooth: 1.0e+3     # E_cam rotation smoothness; ours (the paper's 1e1), chosen on the val split (docs/pipeline.md)
     cam_rot_smooth_unseen_scale: 1.0   # cam_rot_smooth times this on steps where nobody is seen on both frames; ours (docs/pipeline.md)
     cam_rot_accel: 0.0         # E_cam angular acceleration (ours; a steady pan is free), per (rad/s^2)^2
-    cam_centre_smooth: 1.0e+3  # E_cam centre smoothness, the paper's
+    cam_centre_smooth: 1.0e+4  # E_cam centre smoothness: the authors' Dynamic Human3.6M value (their dynamic-camera config: 1e3), chosen on the val split (docs/pipeline.md)
     cam_up: 1.0e+6             # E_cam up-vector term
     pen: 0.0               # E_pen sphere-proxy penetration, off by default as in the implementation
     pen_radius_m: 0.12

@@ -74,15 +74,16 @@ struct PipelineConfig {
   bool heading_from_estimates = true;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   // Stage IV options. The pipeline's camera smoothness is stronger than GlobalOptWeights'
-  // defaults (rotation 1e3 instead of the paper's 1e1, centre the paper's 1e3 instead of 1e1):
-  // chosen on the val-split benchmark with the heading initialisation above, where a weak
-  // camera prior lets the camera turn with Stage III's speed error (docs/pipeline.md).
+  // defaults (rotation 1e3 instead of the paper's 1e1, centre 1e4, the authors' Dynamic
+  // Human3.6M value, instead of 1e1): chosen on the val-split benchmark with the heading
+  // initialisation above, where a weak camera prior lets the camera turn with Stage III's
+  // speed error (docs/pipeline.md).
   GlobalOptOptions stage4 = PipelineStage4Defaults();
 
   static GlobalOptOptions PipelineStage4Defaults() {
     GlobalOptOptions o;
     o.weights.cam_rot_smooth = 1e3;
-    o.weights.cam_centre_smooth = 1e3;
+    o.weights.cam_centre_smooth = 1e4;  // the authors' Dynamic Human3.6M config (docs/pipeline.md)
     return o;
   }
 };

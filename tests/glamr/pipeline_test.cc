@@ -451,7 +451,7 @@ TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   EXPECT_EQ(w.reg_dphi, 3e3);
   EXPECT_EQ(w.root_smooth, 1e2);
   EXPECT_EQ(w.cam_rot_smooth, 1e3);     // ours, chosen on the val split
-  EXPECT_EQ(w.cam_centre_smooth, 1e3);  // the paper's
+  EXPECT_EQ(w.cam_centre_smooth, 1e4);  // the authors' Dynamic Human3.6M config (glamr_h36m.yml)
   const GlobalOptWeights& built_in = PipelineConfig{}.stage4.weights;
   EXPECT_EQ(built_in.cam_rot_smooth, w.cam_rot_smooth);
   EXPECT_EQ(built_in.cam_centre_smooth, w.cam_centre_smooth);
