@@ -513,6 +513,11 @@ Eigen::Matrix4d CameraFromPersonPose(const Eigen::Vector3d& root_world, const Ei
   return cam_from_world;
 }
 
+std::string FocalScaleBoundsError(double min, double max) {
+  if (min >= 0.01 && min <= max && max <= 100) return "";
+  return MakeError("focal_scale_min ", min, " and focal_scale_max ", max, " must satisfy 0.01 <= min <= max <= 100").what();
+}
+
 GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& input, const GlobalOptOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();
   const int P = static_cast<int>(input.people.size());
@@ -600,9 +605,8 @@ GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& inpu
   double log_focal = 0.0;
   problem.AddParameterBlock(&log_focal, 1);
   if (options.optimize_focal) {
-    if (!(options.focal_scale_min >= 0.01 && options.focal_scale_min <= options.focal_scale_max && options.focal_scale_max <= 100))
-      throw MakeError("Stage IV: focal_scale_min ", options.focal_scale_min, " and focal_scale_max ", options.focal_scale_max,
-                      " must satisfy 0.01 <= min <= max <= 100");
+    const std::string bad = FocalScaleBoundsError(options.focal_scale_min, options.focal_scale_max);
+    if (!bad.empty()) throw MakeError("Stage IV: ", bad);
     const double lo = std::log(options.focal_scale_min), hi = std::log(options.focal_scale_max);
     log_focal = std::clamp(0.0, lo, hi);
     if (hi > lo) {

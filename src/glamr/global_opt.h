@@ -146,6 +146,10 @@ struct GlobalOptResult {
   std::string report;  // Ceres' brief report
 };
 
+// "" when [min, max] are valid bounds of GlobalOptOptions' focal-length scale (0.01 <= min <=
+// max <= 100), else what is wrong (OptimizeGlobal and the pipeline config check with it).
+std::string FocalScaleBoundsError(double min, double max);
+
 // Runs Stage IV. Throws glamr::Error naming the field when sizes disagree (people with
 // different T, T x 72 keypoints, K count, ...) or when there is nobody.
 GlobalOptResult OptimizeGlobal(const BodyModel& body, const GlobalOptInput& input, const GlobalOptOptions& options = {});

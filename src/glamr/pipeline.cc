@@ -119,10 +119,13 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
     o.optimize_focal = YamlGet<bool>(s, "optimize_focal", o.optimize_focal, path, "stage4");
     o.focal_scale_min = YamlGet<double>(s, "focal_scale_min", o.focal_scale_min, path, "stage4");
     o.focal_scale_max = YamlGet<double>(s, "focal_scale_max", o.focal_scale_max, path, "stage4");
-    if (!(o.focal_scale_min >= 0.01 && o.focal_scale_min <= o.focal_scale_max && o.focal_scale_max <= 100))
-      throw MakeError(YamlWhere(path, s["focal_scale_min"] ? s["focal_scale_min"] : s["focal_scale_max"], "stage4.focal_scale_min"),
-                      ": focal_scale_min ", o.focal_scale_min, " and focal_scale_max ", o.focal_scale_max,
-                      " must satisfy 0.01 <= min <= max <= 100");
+    const std::string bad_focal = FocalScaleBoundsError(o.focal_scale_min, o.focal_scale_max);
+    if (!bad_focal.empty()) {
+      // Name the bound that was given and is at fault: the maximum when it alone is out of range
+      // or the minimum was not given.
+      const char* key = !(o.focal_scale_max <= 100) || !s["focal_scale_min"] ? "focal_scale_max" : "focal_scale_min";
+      throw MakeError(YamlWhere(path, s[key], std::string("stage4.") + key), ": ", bad_focal);
+    }
     if (o.max_iterations < 1) throw MakeError(YamlWhere(path, s["max_iterations"], "stage4.max_iterations"), ": must be >= 1");
     const std::vector<std::string> solvers = {"sparse_normal_cholesky", "sparse_schur", "iterative_schur", "dense_qr"};
     if (std::find(solvers.begin(), solvers.end(), o.linear_solver) == solvers.end())

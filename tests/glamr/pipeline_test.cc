@@ -505,7 +505,7 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
            {"static_camera_min_step_ratio: -1\n", "field 'static_camera_min_step_ratio': -1 is not in [0, 100]"},
            {"static_camera_candidate: 3\n", "static_camera_candidate"},
            {"stage4:\n  focal_scale_min: 5\n", "field 'stage4.focal_scale_min': focal_scale_min 5 and focal_scale_max 4"},
-           {"stage4:\n  focal_scale_max: 200\n", "field 'stage4.focal_scale_min': focal_scale_min 0.5 and focal_scale_max 200"},
+           {"stage4:\n  focal_scale_max: 200\n", "field 'stage4.focal_scale_max': focal_scale_min 0.5 and focal_scale_max 200"},
            {"stage4:\n  weights:\n    focal_prior: -1\n", "stage4.weights.focal_prior"}}) {
     {
       std::ofstream f(dir + "/e.yaml");
