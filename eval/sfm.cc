@@ -42,7 +42,8 @@ nlohmann::json OptionsJson(const SfmOptions& o) {
           {"min_baseline_ratio", o.min_baseline_ratio},
           {"min_baseline_per_turn", o.min_baseline_per_turn},
           {"min_ground_inlier_fraction", o.min_ground_inlier_fraction},
-          {"seed", o.seed}};
+          {"seed", o.seed},
+          {"mapper_attempts", o.mapper_attempts}};
 }
 
 nlohmann::json RecordJson(const SfmRecord& r) {
@@ -53,6 +54,7 @@ nlohmann::json RecordJson(const SfmRecord& r) {
           {"registered", r.registered},
           {"registered_fraction", r.registered_fraction},
           {"models", r.models},
+          {"mapper_attempts", r.mapper_attempts},
           {"points", r.points},
           {"reprojection_error_px", r.reprojection_error_px},
           {"baseline_ratio", r.baseline_ratio},
@@ -73,6 +75,7 @@ SfmRecord RecordFromJson(const nlohmann::json& j) {
   r.registered = j.at("registered").get<int>();
   r.registered_fraction = j.at("registered_fraction").get<double>();
   r.models = j.at("models").get<int>();
+  r.mapper_attempts = j.value("mapper_attempts", 1);
   r.points = j.at("points").get<int>();
   r.reprojection_error_px = j.at("reprojection_error_px").get<double>();
   r.baseline_ratio = j.at("baseline_ratio").get<double>();
@@ -263,6 +266,147 @@ SfmCameras Fail(SfmCameras c, const std::string& why) {
   return c;
 }
 
+// The cameras of the mapper's largest model in work/sparse, in z-up metres, or why not. `*broken`
+// is set when the model itself looks broken (too few frames registered, no ground plane, no frame
+// that gives the scale), which another run of the mapper may not repeat; a static camera or a
+// pan is what the footage is, and is not.
+SfmCameras ModelCameras(const BodyModel& body, const Observations& obs, const fs::path& work, const SfmOptions& o,
+                        const std::vector<int>& used, const std::string& log, SfmCameras res, bool* broken) {
+  SfmRecord& rec = res.record;
+  const int T = obs.num_frames;
+  std::string err;
+  rec.models = 0;
+  // The largest model.
+  std::map<std::string, ColmapImage> images;
+  std::vector<Eigen::Vector3d> xyz;
+  std::vector<double> perr;
+  for (const auto& e : fs::directory_iterator(work / "sparse")) {
+    if (!e.is_directory()) continue;
+    ++rec.models;
+    const fs::path txt = work / ("txt_" + e.path().filename().string());
+    fs::create_directories(txt);
+    err = RunColmap(o, "model_converter --input_path " + ShellQuote(e.path().string()) + " --output_path " + ShellQuote(txt.string()) +
+                           " --output_type TXT",
+                    log);
+    if (!err.empty()) return Fail(res, err);
+    std::map<std::string, ColmapImage> im = ReadImagesTxt((txt / "images.txt").string());
+    if (im.size() > images.size()) {
+      images = std::move(im);
+      xyz.clear();
+      perr.clear();
+      ReadPointsTxt((txt / "points3D.txt").string(), &xyz, &perr);
+    }
+  }
+  rec.registered = static_cast<int>(images.size());
+  rec.registered_fraction = rec.frames_used ? static_cast<double>(rec.registered) / rec.frames_used : 0;
+  rec.points = static_cast<int>(xyz.size());
+  double e_sum = 0;
+  for (double e : perr) e_sum += e;
+  rec.reprojection_error_px = perr.empty() ? 0 : e_sum / perr.size();
+  if (rec.models == 0) return Fail(res, "COLMAP made no reconstruction (no initial pair with enough parallax and matches)");
+  if (rec.registered_fraction < o.min_registered_fraction) {
+    char b[200];
+    std::snprintf(b, sizeof(b), "only %d of %d frames registered in the largest of %d models", rec.registered, rec.frames_used,
+                  rec.models);
+    *broken = true;
+    return Fail(res, b);
+  }
+
+  // Registered cameras (COLMAP units), their centres, the scene depth.
+  std::vector<Eigen::Matrix4d> cams(T, Eigen::Matrix4d::Identity());
+  std::vector<bool> known(T, false);
+  std::vector<Eigen::Vector3d> centres;
+  for (int t : used) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", t);
+    const auto it = images.find(name);
+    if (it == images.end()) continue;
+    cams[t].topLeftCorner<3, 3>() = it->second.R;
+    cams[t].topRightCorner<3, 1>() = it->second.t;
+    known[t] = true;
+    centres.push_back(-it->second.R.transpose() * it->second.t);
+  }
+  const std::string no_parallax = ParallaxFailure(centres, xyz, o.min_baseline_ratio, &rec.baseline_ratio);
+  if (!no_parallax.empty()) return Fail(res, no_parallax);
+  std::vector<Eigen::Matrix3d> rotations;
+  for (int t = 0; t < T; ++t)
+    if (known[t]) rotations.push_back(cams[t].topLeftCorner<3, 3>());
+  double turn = 0;
+  const std::string pan = PanFailure(rotations, rec.baseline_ratio, o.min_baseline_per_turn, &turn);
+  rec.turn_deg = turn * 180 / M_PI;
+  if (!pan.empty()) return Fail(res, pan);
+  Eigen::Vector3d cmean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& c : centres) cmean += c;
+  cmean /= static_cast<double>(centres.size());
+  std::vector<double> depth;
+  for (const Eigen::Vector3d& p : xyz) depth.push_back((p - cmean).norm());
+  const double scene_depth = Median(depth);
+
+  // The ground: the dominant plane, its normal pointing to the cameras.
+  Eigen::Vector3d n(0, 0, 1);
+  double d = 0;
+  rec.ground_inlier_fraction = GroundPlane(xyz, 0.01 * scene_depth, o.seed, &n, &d);
+  *broken = rec.ground_inlier_fraction < o.min_ground_inlier_fraction;
+  if (*broken)
+    return Fail(res, "no ground plane among the points (" + std::to_string(rec.ground_inlier_fraction) + " on the best plane)");
+  if (n.dot(cmean) - d < 0) n = -n, d = -d;
+
+  // Metres per unit: the camera height over the ground implied by the estimates (the lowest
+  // joint of the person seen longest stands on it), against the height in the reconstruction.
+  int anchor = 0, most = -1;
+  for (int i = 0; i < obs.num_people; ++i) {
+    const int k = static_cast<int>(std::count(obs.visible[i].begin(), obs.visible[i].end(), true));
+    if (k > most) most = k, anchor = i;
+  }
+  std::vector<double> ratios;
+  for (int t = 0; t < T; ++t) {
+    if (!known[t] || !obs.visible[anchor][t]) continue;
+    const Eigen::Matrix3d& R = cams[t].topLeftCorner<3, 3>();
+    const Eigen::Vector3d c = -R.transpose() * cams[t].topRightCorner<3, 1>();
+    const double h_units = n.dot(c) - d;
+    const Eigen::Vector3d up_cam = R * n;
+    const JointMat off =
+        PelvisRelativeJoints(body, obs.est_betas[anchor].row(t).transpose(), obs.est_pose_body[anchor].row(t).transpose());
+    const Eigen::Matrix3d Rp = rot::AxisAngleToMatrix<double>(obs.est_orient_cam[anchor].row(t).transpose());
+    double lowest = 1e30;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const Eigen::Vector3d J = Rp * off.row(j).transpose() + obs.est_root_cam[anchor].row(t).transpose();
+      lowest = std::min(lowest, up_cam.dot(J));
+    }
+    if (h_units > 0 && -lowest > 0) ratios.push_back(-lowest / h_units);
+  }
+  if (ratios.empty()) {
+    *broken = true;
+    return Fail(res, "no registered frame sees the person seen longest: no scale");
+  }
+  const double s = Median(ratios);
+  rec.metres_per_unit = s;
+
+  // World: z along the ground normal, x along the first camera's view projected on the ground,
+  // origin on the ground below the first camera; metres.
+  const int first = static_cast<int>(std::find(known.begin(), known.end(), true) - known.begin());
+  const Eigen::Matrix3d& R0 = cams[first].topLeftCorner<3, 3>();
+  const Eigen::Vector3d c0 = -R0.transpose() * cams[first].topRightCorner<3, 1>();
+  Eigen::Vector3d x = R0.row(2).transpose();
+  x = (x - x.dot(n) * n).normalized();
+  const Eigen::Vector3d y = n.cross(x);
+  Eigen::Matrix3d Rw;  // world_from_sfm rotation
+  Rw.row(0) = x.transpose();
+  Rw.row(1) = y.transpose();
+  Rw.row(2) = n.transpose();
+  const Eigen::Vector3d origin = c0 - (n.dot(c0) - d) * n;
+  for (int t = 0; t < T; ++t) {
+    if (!known[t]) continue;
+    const Eigen::Matrix3d R = cams[t].topLeftCorner<3, 3>();
+    const Eigen::Vector3d tt = cams[t].topRightCorner<3, 1>();
+    cams[t].topLeftCorner<3, 3>() = R * Rw.transpose();
+    cams[t].topRightCorner<3, 1>() = s * (R * origin + tt);
+  }
+  res.cam_from_world = InterpolateCameras(cams, known);
+  rec.ok = true;
+  return res;
+}
+
 // The reconstruction itself (no cache).
 SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const Observations& obs, const fs::path& work,
                        const SfmOptions& o) {
@@ -354,156 +498,48 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
                     "sequential_matcher --database_path " + db + " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " + th +
                         " --SequentialMatching.overlap " + std::to_string(o.overlap) + " --SequentialMatching.loop_detection 0",
                     log);
-  bool mapper_ran = false;
-  if (err.empty()) {
-    mapper_ran = true;
-    char tri[32];
-    std::snprintf(tri, sizeof(tri), "%g", o.init_min_tri_angle_deg);
+  if (!err.empty()) {
+    rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
+    return Fail(res, err);
+  }
+  // The mapper, again with another seed of its random sampling when its model is broken (see
+  // ModelCameras): its choices hang on the matches, which COLMAP does not reproduce exactly.
+  char tri[32];
+  std::snprintf(tri, sizeof(tri), "%g", o.init_min_tri_angle_deg);
+  for (int attempt = 0;; ++attempt) {
+    rec.mapper_attempts = attempt + 1;
+    fs::remove_all(work / "sparse");
+    fs::create_directories(work / "sparse");
+    for (const auto& e : fs::directory_iterator(work))
+      if (e.is_directory() && e.path().filename().string().rfind("txt_", 0) == 0) fs::remove_all(e.path());
     err = RunColmap(o,
-                    "mapper --database_path " + db + " --image_path " + ShellQuote((work / "images").string()) + " --output_path " +
-                        ShellQuote((work / "sparse").string()) + " --Mapper.num_threads " + th + " --Mapper.init_min_tri_angle " +
-                        tri + " --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 --Mapper.ba_refine_extra_params 0",
+                    "mapper --random_seed " + std::to_string(attempt) + " --database_path " + db + " --image_path " +
+                        ShellQuote((work / "images").string()) + " --output_path " + ShellQuote((work / "sparse").string()) +
+                        " --Mapper.num_threads " + th + " --Mapper.init_min_tri_angle " + tri +
+                        " --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 --Mapper.ba_refine_extra_params 0",
                     log);
-  }
-  rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
-  rec.features_per_image = MeanFeaturesPerImage(log);
-  // COLMAP 3.8's mapper exits with status 1 ("failed to create sparse model") when it finds no
-  // initial pair: that is SfM failing on this sequence, not COLMAP failing to run.
-  if (mapper_ran && !err.empty() && fs::is_directory(work / "sparse") && fs::is_empty(work / "sparse")) {
-    char b[300];
-    std::snprintf(b, sizeof(b),
-                  "COLMAP made no reconstruction: no initial pair of frames with enough inlier matches and a triangulation "
-                  "angle of at least %g deg (%.0f features an image; a nearly pure rotation or too little texture)",
-                  o.init_min_tri_angle_deg, rec.features_per_image);
-    return Fail(res, b);
-  }
-  if (!err.empty()) return Fail(res, err);
-
-  // The largest model.
-  std::map<std::string, ColmapImage> images;
-  std::vector<Eigen::Vector3d> xyz;
-  std::vector<double> perr;
-  for (const auto& e : fs::directory_iterator(work / "sparse")) {
-    if (!e.is_directory()) continue;
-    ++rec.models;
-    const fs::path txt = work / ("txt_" + e.path().filename().string());
-    fs::create_directories(txt);
-    err = RunColmap(o, "model_converter --input_path " + ShellQuote(e.path().string()) + " --output_path " + ShellQuote(txt.string()) +
-                           " --output_type TXT",
-                    log);
+    rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
+    rec.features_per_image = MeanFeaturesPerImage(log);
+    // COLMAP 3.8's mapper exits with status 1 ("failed to create sparse model") when it finds no
+    // initial pair: that is SfM failing on this sequence, not COLMAP failing to run.
+    if (!err.empty() && fs::is_directory(work / "sparse") && fs::is_empty(work / "sparse")) {
+      char b[300];
+      std::snprintf(b, sizeof(b),
+                    "COLMAP made no reconstruction: no initial pair of frames with enough inlier matches and a triangulation "
+                    "angle of at least %g deg (%.0f features an image; a nearly pure rotation or too little texture)",
+                    o.init_min_tri_angle_deg, rec.features_per_image);
+      return Fail(res, b);
+    }
     if (!err.empty()) return Fail(res, err);
-    std::map<std::string, ColmapImage> im = ReadImagesTxt((txt / "images.txt").string());
-    if (im.size() > images.size()) {
-      images = std::move(im);
-      xyz.clear();
-      perr.clear();
-      ReadPointsTxt((txt / "points3D.txt").string(), &xyz, &perr);
+    bool broken = false;
+    SfmCameras r = ModelCameras(body, obs, work, o, used, log, res, &broken);
+    if (r.record.ok || !broken || attempt + 1 >= o.mapper_attempts) {
+      if (!r.record.ok && attempt > 0) r.record.failure += " (" + std::to_string(attempt + 1) + " mapper attempts)";
+      return r;
     }
   }
-  rec.registered = static_cast<int>(images.size());
-  rec.registered_fraction = rec.frames_used ? static_cast<double>(rec.registered) / rec.frames_used : 0;
-  rec.points = static_cast<int>(xyz.size());
-  double e_sum = 0;
-  for (double e : perr) e_sum += e;
-  rec.reprojection_error_px = perr.empty() ? 0 : e_sum / perr.size();
-  if (rec.models == 0) return Fail(res, "COLMAP made no reconstruction (no initial pair with enough parallax and matches)");
-  if (rec.registered_fraction < o.min_registered_fraction) {
-    char b[200];
-    std::snprintf(b, sizeof(b), "only %d of %d frames registered in the largest of %d models", rec.registered, rec.frames_used,
-                  rec.models);
-    return Fail(res, b);
-  }
-
-  // Registered cameras (COLMAP units), their centres, the scene depth.
-  std::vector<Eigen::Matrix4d> cams(T, Eigen::Matrix4d::Identity());
-  std::vector<bool> known(T, false);
-  std::vector<Eigen::Vector3d> centres;
-  for (int t : used) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06d.png", t);
-    const auto it = images.find(name);
-    if (it == images.end()) continue;
-    cams[t].topLeftCorner<3, 3>() = it->second.R;
-    cams[t].topRightCorner<3, 1>() = it->second.t;
-    known[t] = true;
-    centres.push_back(-it->second.R.transpose() * it->second.t);
-  }
-  const std::string no_parallax = ParallaxFailure(centres, xyz, o.min_baseline_ratio, &rec.baseline_ratio);
-  if (!no_parallax.empty()) return Fail(res, no_parallax);
-  std::vector<Eigen::Matrix3d> rotations;
-  for (int t = 0; t < T; ++t)
-    if (known[t]) rotations.push_back(cams[t].topLeftCorner<3, 3>());
-  double turn = 0;
-  const std::string pan = PanFailure(rotations, rec.baseline_ratio, o.min_baseline_per_turn, &turn);
-  rec.turn_deg = turn * 180 / M_PI;
-  if (!pan.empty()) return Fail(res, pan);
-  Eigen::Vector3d cmean = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& c : centres) cmean += c;
-  cmean /= static_cast<double>(centres.size());
-  std::vector<double> depth;
-  for (const Eigen::Vector3d& p : xyz) depth.push_back((p - cmean).norm());
-  const double scene_depth = Median(depth);
-
-  // The ground: the dominant plane, its normal pointing to the cameras.
-  Eigen::Vector3d n(0, 0, 1);
-  double d = 0;
-  rec.ground_inlier_fraction = GroundPlane(xyz, 0.01 * scene_depth, o.seed, &n, &d);
-  if (rec.ground_inlier_fraction < o.min_ground_inlier_fraction)
-    return Fail(res, "no ground plane among the points (" + std::to_string(rec.ground_inlier_fraction) + " on the best plane)");
-  if (n.dot(cmean) - d < 0) n = -n, d = -d;
-
-  // Metres per unit: the camera height over the ground implied by the estimates (the lowest
-  // joint of the person seen longest stands on it), against the height in the reconstruction.
-  int anchor = 0, most = -1;
-  for (int i = 0; i < obs.num_people; ++i) {
-    const int k = static_cast<int>(std::count(obs.visible[i].begin(), obs.visible[i].end(), true));
-    if (k > most) most = k, anchor = i;
-  }
-  std::vector<double> ratios;
-  for (int t = 0; t < T; ++t) {
-    if (!known[t] || !obs.visible[anchor][t]) continue;
-    const Eigen::Matrix3d& R = cams[t].topLeftCorner<3, 3>();
-    const Eigen::Vector3d c = -R.transpose() * cams[t].topRightCorner<3, 1>();
-    const double h_units = n.dot(c) - d;
-    const Eigen::Vector3d up_cam = R * n;
-    const JointMat off =
-        PelvisRelativeJoints(body, obs.est_betas[anchor].row(t).transpose(), obs.est_pose_body[anchor].row(t).transpose());
-    const Eigen::Matrix3d Rp = rot::AxisAngleToMatrix<double>(obs.est_orient_cam[anchor].row(t).transpose());
-    double lowest = 1e30;
-    for (int j = 0; j < kNumJoints; ++j) {
-      const Eigen::Vector3d J = Rp * off.row(j).transpose() + obs.est_root_cam[anchor].row(t).transpose();
-      lowest = std::min(lowest, up_cam.dot(J));
-    }
-    if (h_units > 0 && -lowest > 0) ratios.push_back(-lowest / h_units);
-  }
-  if (ratios.empty()) return Fail(res, "no registered frame sees the person seen longest: no scale");
-  const double s = Median(ratios);
-  rec.metres_per_unit = s;
-
-  // World: z along the ground normal, x along the first camera's view projected on the ground,
-  // origin on the ground below the first camera; metres.
-  const int first = static_cast<int>(std::find(known.begin(), known.end(), true) - known.begin());
-  const Eigen::Matrix3d& R0 = cams[first].topLeftCorner<3, 3>();
-  const Eigen::Vector3d c0 = -R0.transpose() * cams[first].topRightCorner<3, 1>();
-  Eigen::Vector3d x = R0.row(2).transpose();
-  x = (x - x.dot(n) * n).normalized();
-  const Eigen::Vector3d y = n.cross(x);
-  Eigen::Matrix3d Rw;  // world_from_sfm rotation
-  Rw.row(0) = x.transpose();
-  Rw.row(1) = y.transpose();
-  Rw.row(2) = n.transpose();
-  const Eigen::Vector3d origin = c0 - (n.dot(c0) - d) * n;
-  for (int t = 0; t < T; ++t) {
-    if (!known[t]) continue;
-    const Eigen::Matrix3d R = cams[t].topLeftCorner<3, 3>();
-    const Eigen::Vector3d tt = cams[t].topRightCorner<3, 1>();
-    cams[t].topLeftCorner<3, 3>() = R * Rw.transpose();
-    cams[t].topRightCorner<3, 1>() = s * (R * origin + tt);
-  }
-  res.cam_from_world = InterpolateCameras(cams, known);
-  rec.ok = true;
-  return res;
 }
 
 }  // namespace

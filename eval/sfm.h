@@ -20,7 +20,7 @@ namespace glamr::eval {
 
 struct SfmOptions {
   std::string colmap = "colmap";  // the executable
-  int threads = 2;
+  int threads = 2;                // of each COLMAP step (COLMAP's matches differ from run to run, on 1 thread too)
   int nice = 15;                  // run COLMAP under `nice -n`
   int max_frames = 100;           // longer sequences use every k-th frame (the rest interpolated)
   int max_features = 4000;        // SIFT features per image
@@ -39,6 +39,9 @@ struct SfmOptions {
   double min_baseline_per_turn = 0.3;  // measured: 0.18 on dynamic-h36m's pan, 0.41-0.8 on the crowd orbit
   double min_ground_inlier_fraction = 0.2;  // of the points, on the dominant plane
   uint64_t seed = 0;  // of the ground-plane RANSAC
+  // Runs of COLMAP's mapper (random seeds 0, 1, ...) while its model looks broken: too few frames
+  // registered, no ground plane, or no registered frame that gives the scale.
+  int mapper_attempts = 3;
 };
 
 // What happened on one sequence (record.json in the cache).
@@ -50,6 +53,7 @@ struct SfmRecord {
   int registered = 0;   // of frames_used, in the largest model
   double registered_fraction = 0;
   int models = 0;  // reconstructions COLMAP made (more than one: it split)
+  int mapper_attempts = 0;  // mapper runs (more than one: an earlier model was broken)
   int points = 0;  // 3D points of the largest model
   double features_per_image = 0;  // SIFT features the extractor kept, mean over the frames used
   double reprojection_error_px = 0;  // mean over its points

@@ -71,6 +71,15 @@ void RegisterEvalCommands(CLI::App& app) {
   ev->add_option("--convae", a->convae, "Weights of the convae baseline (`glamr train convae`)")->capture_default_str();
   ev->add_option("--sfm-cache", a->sfm_cache, "Where the SfM baselines cache each sequence's cameras (default: SEQ_DIR/sfm)");
   ev->add_option("--colmap", a->sfm.colmap, "COLMAP executable of the SfM baselines")->capture_default_str();
+  ev->add_option("--sfm-threads", a->sfm.threads,
+                 "Threads of each COLMAP step (1: the same frames give the same cameras; COLMAP is not deterministic on more)")
+      ->capture_default_str()
+      ->check(AtLeast(1));
+  ev->add_option("--sfm-mapper-attempts", a->sfm.mapper_attempts,
+                 "Runs of COLMAP's mapper, each with another seed, while its model looks broken (few frames registered, no "
+                 "ground, no scale)")
+      ->capture_default_str()
+      ->check(AtLeast(1));
   ev->add_option("--sfm-max-frames", a->sfm.max_frames, "Frames given to COLMAP (every k-th frame of longer sequences)")
       ->capture_default_str()
       ->check(AtLeast(1));

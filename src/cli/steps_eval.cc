@@ -90,6 +90,7 @@ void WriteSfmReports(const std::vector<eval::SfmSequenceReport>& reports, const 
                                 {"registered", c.registered},
                                 {"registered_fraction", c.registered_fraction},
                                 {"models", c.models},
+                                {"mapper_attempts", c.mapper_attempts},
                                 {"points", c.points},
                                 {"reprojection_error_px", c.reprojection_error_px},
                                 {"baseline_ratio", c.baseline_ratio},

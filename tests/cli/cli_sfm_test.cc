@@ -1,6 +1,8 @@
 // The SfM baselines end to end: `glamr synth` renders a short orbit with instance masks,
 // `glamr eval --baselines sfm-linear` runs COLMAP on it and reports the recovered camera path
-// against the truth (eval/sfm.h); a second eval reads the cache.
+// against the truth (eval/sfm.h); a second eval reads the cache. COLMAP's matches differ from run
+// to run; once in the sanitized suite its model turned 3.9 degrees instead of the orbit's 32 and
+// gave no scale, which is why a broken model now runs the mapper again (docs/sanitizers.md).
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <nlohmann/json.hpp>
@@ -196,6 +197,7 @@ TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
   EXPECT_TRUE(c.cam_from_world.empty());
   EXPECT_TRUE(std::filesystem::exists(dir + "/cache/colmap.log"));
   EXPECT_FALSE(std::filesystem::exists(dir + "/cache/work"));
+  EXPECT_EQ(c.record.mapper_attempts, 1);  // no initial pair is the footage, not bad luck: not run again
   // Any other COLMAP failure names the command and its exit status (not the raw wait status).
   {
     std::ofstream f(fake);
@@ -203,6 +205,67 @@ TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
   }
   const SfmCameras d = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache2", o);
   EXPECT_EQ(d.record.failure, "colmap feature_extractor failed (exit status 2): ERROR: no such database");
+}
+
+// A broken model (here one frame of four registered) sends the mapper round again with the next
+// random seed, up to mapper_attempts runs; the record counts them and the failure says so. A
+// stand-in `colmap` logs each mapper call and makes the same one-frame model every time.
+TEST(SequenceSfmCameras, BrokenModelRunsTheMapperAgainWithAnotherSeed) {
+  const std::string dir = test::TempDir("sfm-retry");
+  const std::string seq = dir + "/seq";
+  std::filesystem::create_directories(seq + "/frames");
+  std::filesystem::create_directories(seq + "/masks");
+  const int T = 4;
+  Observations obs;
+  obs.num_frames = T;
+  obs.num_people = 1;
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  K(0, 0) = K(1, 1) = 100;
+  K(0, 2) = 32;
+  K(1, 2) = 24;
+  obs.K.assign(T, K);
+  for (int t = 0; t < T; ++t) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.png", t);
+    cv::imwrite(seq + "/frames/" + name, cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * t, 90, 160)));
+    cv::imwrite(seq + "/masks/" + name, cv::Mat::zeros(48, 64, CV_8U));
+  }
+  const std::string fake = dir + "/colmap", calls = dir + "/mapper_calls.txt";
+  {
+    std::ofstream f(fake);
+    f << "#!/bin/sh\n"
+         "out=''; prev=''\n"
+         "for a in \"$@\"; do [ \"$prev\" = --output_path ] && out=$a; prev=$a; done\n"
+         "case \"$1\" in\n"
+         "  feature_extractor) echo '  Features:        100' ;;\n"
+         "  sequential_matcher) ;;\n"
+         "  mapper) echo \"$2 $3\" >> " << test::ShellQuote(calls) << "; mkdir -p \"$out/0\" ;;\n"
+         "  model_converter)\n"
+         "    printf '1 1 0 0 0 0 0 0 1 000000.png\\n\\n' > \"$out/images.txt\"\n"
+         "    printf '1 0 0 0 0 0 0 0.5\\n' > \"$out/points3D.txt\" ;;\n"
+         "  *) exit 3 ;;\n"
+         "esac\n";
+  }
+  std::filesystem::permissions(fake, std::filesystem::perms::owner_all);
+  SfmOptions o;
+  o.colmap = fake;
+  o.mapper_attempts = 3;
+  const SfmCameras c = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache", o);
+  EXPECT_FALSE(c.record.ok);
+  EXPECT_EQ(c.record.failure, "only 1 of 4 frames registered in the largest of 1 models (3 mapper attempts)");
+  EXPECT_EQ(c.record.mapper_attempts, 3);
+  EXPECT_EQ(c.record.models, 1);  // the last run's, not a sum over the runs
+  std::ifstream f(calls);
+  std::stringstream log;
+  log << f.rdbuf();
+  EXPECT_EQ(log.str(), "--random_seed 0\n--random_seed 1\n--random_seed 2\n");
+  EXPECT_EQ(ReadJsonFile(dir + "/cache/record.json")["record"]["mapper_attempts"], 3);
+  // One attempt: the same failure, without the count.
+  std::filesystem::remove(calls);
+  o.mapper_attempts = 1;
+  const SfmCameras d = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache1", o);
+  EXPECT_EQ(d.record.failure, "only 1 of 4 frames registered in the largest of 1 models");
+  EXPECT_EQ(d.record.mapper_attempts, 1);
 }
 
 }  // namespace
