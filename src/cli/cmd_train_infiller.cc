@@ -73,6 +73,16 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
   c->add_option("--diversity-scale", o.diversity_scale,
                 "Distance scale of the diversity term: squared 6D distance summed over the pose")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  c->add_option("--prior-modes", m.prior_modes,
+                 "Modes of the learned prior (sample i from mode i mod M); more than 1 needs --prior-samples >= M")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  c->add_option("--mode-kl-weight", o.mode_kl_weight, "Weight of the other prior modes' KL to mode 0")->capture_default_str();
+  c->add_option("--mode-init-noise", o.mode_init_noise,
+                "Growing a one-mode --init-from: noise on the new modes' tokens, times their mean magnitude")
+      ->capture_default_str();
+  c->add_flag("--train-only-prior", o.train_only_prior,
+              "Train only the prior; the encoder, posterior and decoder stay as --init-from left them");
   c->add_option("--min-occlusion", o.min_occlusion, "Shortest training occlusion, frames")->capture_default_str();
   c->add_option("--max-occlusion", o.max_occlusion, "Longest training occlusion, frames")->capture_default_str();
   c->add_option("--start-occlusion-prob", o.start_occlusion_prob,

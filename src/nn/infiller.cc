@@ -65,7 +65,7 @@ InfillerEigenNet::InfillerEigenNet(const InfillerConfig& c, const NamedTensors& 
   context_in_.Load(src, "context_in", kPose6D + d, d);
   decoder_in_.Load(src, "decoder_in", c.latent + d, d);
   summary_token_ = src.Reshaped("summary_token", {1, 1, d}, 1, d);
-  prior_tokens_ = src.Reshaped("prior_tokens", {2, 1, d}, 2, d);
+  prior_tokens_ = src.Reshaped("prior_tokens", {2, c.prior_modes, d}, 2 * c.prior_modes, d);  // row = token * M + mode
   encoder_.resize(c.encoder_layers);
   for (int i = 0; i < c.encoder_layers; ++i) encoder_[i].Load(src, "encoder." + std::to_string(i), d, c.heads, c.feedforward);
   prior_.resize(c.prior_layers);
@@ -116,12 +116,29 @@ MatF InfillerEigenNet::RunStack(const std::vector<DecoderLayerF>& stack, MatF x,
 }
 
 void InfillerEigenNet::Prior(const InfillerMemory& m, MatF* mu, MatF* logvar) const {
-  const int N = m.n;
-  MatF x(2 * N, config_.d_model);
-  for (int n = 0; n < N; ++n) x.middleRows(2 * n, 2) = prior_tokens_;
-  x = RunStack(prior_, std::move(x), N, 2, m);
-  MatF first(N, config_.d_model), second(N, config_.d_model);
-  for (int n = 0; n < N; ++n) first.row(n) = x.row(2 * n), second.row(n) = x.row(2 * n + 1);
+  const int N = m.n, M = config_.prior_modes, NM = N * M;
+  // Each mode's two tokens attend their window's context on their own: N * M sequences of 2,
+  // sequence n * M + mode, the memory of window n repeated for each mode.
+  const InfillerMemory* mem = &m;
+  InfillerMemory rep;
+  if (M > 1) {
+    const Eigen::Index Lm = m.memory.rows() / N;
+    rep.n = NM;
+    rep.memory.resize(static_cast<Eigen::Index>(NM) * Lm, m.memory.cols());
+    rep.ignored.resize(static_cast<size_t>(NM) * static_cast<size_t>(Lm));
+    for (int n = 0; n < N; ++n)
+      for (int k = 0; k < M; ++k) {
+        const int s = n * M + k;
+        rep.memory.middleRows(s * Lm, Lm) = m.memory.middleRows(n * Lm, Lm);
+        std::copy(m.ignored.begin() + n * Lm, m.ignored.begin() + (n + 1) * Lm, rep.ignored.begin() + s * Lm);
+      }
+    mem = &rep;
+  }
+  MatF x(2 * NM, config_.d_model);
+  for (int s = 0; s < NM; ++s) x.row(2 * s) = prior_tokens_.row(s % M), x.row(2 * s + 1) = prior_tokens_.row(M + s % M);
+  x = RunStack(prior_, std::move(x), NM, 2, *mem);
+  MatF first(NM, config_.d_model), second(NM, config_.d_model);
+  for (int s = 0; s < NM; ++s) first.row(s) = x.row(2 * s), second.row(s) = x.row(2 * s + 1);
   *mu = prior_mu_.Forward(first);
   *logvar = prior_logvar_.Forward(second).cwiseMax(-12.0f).cwiseMin(8.0f);
 }
@@ -309,8 +326,15 @@ InfillResult InfillWith(const InfillerBackend& net, const Eigen::MatrixXd& pose_
         std::copy(known.begin() + w0, known.begin() + w0 + W, vis.begin() + static_cast<std::ptrdiff_t>(i) * W);
       }
       const InfillerMemory memory = net.EncodeContext(x, vis, N);
-      MatF mu, logvar;
-      net.Prior(memory, &mu, &logvar);
+      MatF mu_modes, logvar_modes;
+      net.Prior(memory, &mu_modes, &logvar_modes);
+      const int M = c.prior_modes;
+      MatF mu(N, c.latent), logvar(N, c.latent);
+      for (int i = 0; i < N; ++i) {
+        const int row = i * M + (options.prior_mean ? 0 : i % M);
+        mu.row(i) = mu_modes.row(row);
+        logvar.row(i) = logvar_modes.row(row);
+      }
       MatF z = mu;
       if (!options.prior_mean) {
         MatF eps(N, c.latent);
@@ -371,6 +395,7 @@ void CheckInfillerConfig(const InfillerConfig& c) {
   positive(c.encoder_layers, "encoder_layers");
   positive(c.posterior_layers, "posterior_layers");
   positive(c.prior_layers, "prior_layers");
+  positive(c.prior_modes, "prior_modes");
   positive(c.decoder_layers, "decoder_layers");
   positive(c.mlp_hidden1, "mlp_hidden1");
   positive(c.mlp_hidden2, "mlp_hidden2");
@@ -396,6 +421,7 @@ std::string InfillerConfigToJson(const InfillerConfig& c) {
                       {"context", c.context},
                       {"infill", c.infill},
                       {"lookahead", c.lookahead}};
+  if (c.prior_modes != 1) j["prior_modes"] = c.prior_modes;  // absent: one mode (every file written before modes existed)
   return j.dump();
 }
 
@@ -415,6 +441,7 @@ InfillerConfig InfillerConfigFromJson(const std::string& text, const std::string
                                                     {"encoder_layers", &c.encoder_layers},
                                                     {"posterior_layers", &c.posterior_layers},
                                                     {"prior_layers", &c.prior_layers},
+                                                    {"prior_modes", &c.prior_modes},
                                                     {"decoder_layers", &c.decoder_layers},
                                                     {"mlp_hidden1", &c.mlp_hidden1},
                                                     {"mlp_hidden2", &c.mlp_hidden2},

@@ -26,6 +26,12 @@ struct InfillerConfig {
   int encoder_layers = 2;    // context encoder
   int posterior_layers = 2;  // q(z | X, C)
   int prior_layers = 1;      // p(z | C)
+  // Modes of the learned prior: M pairs of tokens attend the context through the same prior
+  // layers, each giving a diagonal Gaussian. Inference draws sample i from mode i mod M (the
+  // prior mean is mode 0's); 1 is the paper's single Gaussian. A multi-modal prior puts its M
+  // samples at M different motions instead of scattering them round the average one (Yuan &
+  // Kitani's DLow, ECCV 2020, with the sampler inside the prior; models/infiller.md).
+  int prior_modes = 1;
   int decoder_layers = 2;
   int mlp_hidden1 = 256, mlp_hidden2 = 128;  // output MLP before the linear map to the pose
   double dropout = 0.1;
@@ -68,7 +74,7 @@ class Infiller {
 };
 
 struct InfillOptions {
-  int num_samples = 1;      // samples drawn from the prior, sample i with seed + i
+  int num_samples = 1;      // samples drawn from the prior, sample i with seed + i (from mode i mod prior_modes)
   bool prior_mean = false;  // use z = prior mean instead (one result, no randomness)
   uint64_t seed = 0;
   double temperature = 1.0;  // samples: z = mu + temperature * sigma * eps (0 gives the prior mean)

@@ -32,7 +32,8 @@ class InfillerBackend {
   virtual const InfillerConfig& config() const = 0;
   // pose6d: N * W rows of 138; visible: N * W flags.
   virtual InfillerMemory EncodeContext(const MatF& pose6d, const std::vector<char>& visible, int N) const = 0;
-  // p(z | C): mu and log-variance (clamped to [-12, 8]), N x latent each.
+  // p(z | C): mu and log-variance (clamped to [-12, 8]) of each of the config's prior_modes M
+  // modes, N * M x latent each, row n * M + mode.
   virtual void Prior(const InfillerMemory& memory, MatF* mu, MatF* logvar) const = 0;
   // z: N x latent -> N * W rows of 138 (6D pose).
   virtual MatF Decode(const MatF& z, const InfillerMemory& memory) const = 0;

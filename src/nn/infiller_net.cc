@@ -31,7 +31,7 @@ InfillerNetImpl::InfillerNetImpl(const InfillerConfig& c) : config_(c) {
   decoder_in_ = register_module("decoder_in", torch::nn::Linear(c.latent + d, d));
   summary_token_ = register_parameter("summary_token", torch::randn({1, 1, d}) * 0.02);
   posterior_tokens_ = register_parameter("posterior_tokens", torch::randn({2, 1, d}) * 0.02);
-  prior_tokens_ = register_parameter("prior_tokens", torch::randn({2, 1, d}) * 0.02);
+  prior_tokens_ = register_parameter("prior_tokens", torch::randn({2, c.prior_modes, d}) * 0.02);
   torch::nn::ModuleList enc;
   for (int i = 0; i < c.encoder_layers; ++i)
     enc->push_back(torch::nn::TransformerEncoderLayer(
@@ -78,10 +78,23 @@ GaussianParams InfillerNetImpl::Posterior(const torch::Tensor& pose6d_full, cons
   return {post_mu_->forward(x[0]), post_logvar_->forward(x[1]).clamp(-12.0, 8.0)};
 }
 
+GaussianParams InfillerNetImpl::PriorModes(const torch::Tensor& memory, const torch::Tensor& memory_mask) {
+  const int64_t N = memory.size(1), M = config_.prior_modes, d = config_.d_model;
+  // Sequence k * N + n: mode k's two tokens attending window n's context.
+  const torch::Tensor tokens = prior_tokens_.unsqueeze(2).expand({2, M, N, d}).reshape({2, M * N, d});
+  torch::Tensor x = RunDecoderStack(prior_, tokens, memory.repeat({1, M, 1}), memory_mask.repeat({M, 1}));
+  const int64_t L = config_.latent;
+  return {prior_mu_->forward(x[0]).view({M, N, L}), prior_logvar_->forward(x[1]).clamp(-12.0, 8.0).view({M, N, L})};
+}
+
 GaussianParams InfillerNetImpl::Prior(const torch::Tensor& memory, const torch::Tensor& memory_mask) {
-  const int64_t N = memory.size(1);
-  torch::Tensor x = RunDecoderStack(prior_, prior_tokens_.expand({2, N, config_.d_model}), memory, memory_mask);
-  return {prior_mu_->forward(x[0]), prior_logvar_->forward(x[1]).clamp(-12.0, 8.0)};
+  if (config_.prior_modes == 1) {
+    const int64_t N = memory.size(1);
+    torch::Tensor x = RunDecoderStack(prior_, prior_tokens_.expand({2, N, config_.d_model}), memory, memory_mask);
+    return {prior_mu_->forward(x[0]), prior_logvar_->forward(x[1]).clamp(-12.0, 8.0)};
+  }
+  const GaussianParams p = PriorModes(memory, memory_mask);
+  return {p.mu[0], p.logvar[0]};
 }
 
 torch::Tensor InfillerNetImpl::Decode(const torch::Tensor& z, const torch::Tensor& memory, const torch::Tensor& memory_mask) {

@@ -29,8 +29,11 @@ class InfillerNetImpl : public torch::nn::Module {
   std::pair<torch::Tensor, torch::Tensor> EncodeContext(const torch::Tensor& pose6d, const torch::Tensor& visible);
   // q(z | X, C): two learned tokens and the full window's frames attend the context.
   GaussianParams Posterior(const torch::Tensor& pose6d_full, const torch::Tensor& memory, const torch::Tensor& memory_mask);
-  // p(z | C): two learned tokens attend the context.
+  // p(z | C): two learned tokens attend the context. With several prior modes, mode 0.
   GaussianParams Prior(const torch::Tensor& memory, const torch::Tensor& memory_mask);
+  // Every mode (config().prior_modes M): each mode's two tokens attend the context on their
+  // own; mu and logvar (M, N, latent).
+  GaussianParams PriorModes(const torch::Tensor& memory, const torch::Tensor& memory_mask);
   // z (N, latent) repeated per frame with the frame's time code, attending the context;
   // returns (W, N, 138) 6D pose.
   torch::Tensor Decode(const torch::Tensor& z, const torch::Tensor& memory, const torch::Tensor& memory_mask);

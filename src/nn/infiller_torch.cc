@@ -69,9 +69,10 @@ InfillerMemory TorchInfillerBackend::EncodeContext(const MatF& pose6d, const std
 
 void TorchInfillerBackend::Prior(const InfillerMemory& m, MatF* mu, MatF* logvar) const {
   torch::NoGradGuard no_grad;
-  const GaussianParams p = net_.Prior(ToSeqFirst(m.memory, m.n), Flags(m.ignored, m.n));
-  *mu = FromRows(p.mu);
-  *logvar = FromRows(p.logvar);
+  const GaussianParams p = net_.PriorModes(ToSeqFirst(m.memory, m.n), Flags(m.ignored, m.n));
+  // (M, N, latent) -> rows n * M + mode.
+  *mu = FromRows(p.mu.transpose(0, 1).reshape({-1, p.mu.size(2)}).contiguous());
+  *logvar = FromRows(p.logvar.transpose(0, 1).reshape({-1, p.logvar.size(2)}).contiguous());
 }
 
 MatF TorchInfillerBackend::Decode(const MatF& z, const InfillerMemory& m) const {

@@ -109,6 +109,7 @@ nlohmann::json OcclusionKey(const InfillerTrainOptions& o, double extrapolate_pr
   if (o.prior_samples > 0) k["prior_samples"] = {o.prior_samples, o.prior_sample_weight};
   if (o.speed_weight > 0) k["speed_weight"] = o.speed_weight;
   if (o.diversity_weight > 0) k["diversity"] = {o.diversity_weight, o.diversity_scale};
+  if (o.mode_kl_weight > 0) k["mode_kl_weight"] = o.mode_kl_weight;
   if (o.kl_weight != 1e-3) k["kl_weight"] = o.kl_weight;
   return k;
 }
@@ -292,6 +293,7 @@ struct Losses {
   torch::Tensor kl_dims;  // (latent) KL of each latent dimension, mean over windows
   torch::Tensor prior_best;  // best-of-K prior-sample occluded error (defined when prior_samples > 0)
   torch::Tensor speed, diversity;  // the prior samples' speed and diversity terms (when weighted)
+  torch::Tensor mode_kl;           // the other prior modes' KL to mode 0 (when weighted)
 };
 
 // Per window (W, B) error -> (B) mean over the window's occluded frames (0 without any).
@@ -320,8 +322,25 @@ Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, const InfillerTrainOp
   const torch::Tensor occ = b.visible.logical_not().transpose(0, 1).to(torch::kFloat32);
   l.occluded_rec = (err * occ).sum() / occ.sum().clamp_min(1.0);
   if (o.prior_samples > 0) {
-    const int64_t K = o.prior_samples, B = b.pose6d.size(1);
-    const torch::Tensor mu = p.mu.repeat({K, 1}), logvar = p.logvar.repeat({K, 1});
+    const int64_t K = o.prior_samples, B = b.pose6d.size(1), M = net.config().prior_modes;
+    torch::Tensor mu = p.mu.repeat({K, 1}), logvar = p.logvar.repeat({K, 1});
+    if (M > 1) {
+      // Sample k from mode k mod M: (K B, latent), sample-major as the repeats above.
+      const GaussianParams pm = net.PriorModes(memory, mask);
+      const torch::Tensor idx = torch::arange(K, torch::kLong).remainder(M);
+      mu = pm.mu.index_select(0, idx).reshape({K * B, -1});
+      logvar = pm.logvar.index_select(0, idx).reshape({K * B, -1});
+      if (o.mode_kl_weight > 0) {
+        const torch::Tensor others_mu = pm.mu.slice(0, 1), others_lv = pm.logvar.slice(0, 1);
+        const torch::Tensor m0_mu = pm.mu[0].detach().unsqueeze(0).expand_as(others_mu);
+        const torch::Tensor m0_lv = pm.logvar[0].detach().unsqueeze(0).expand_as(others_lv);
+        l.mode_kl = GaussianKlPerDim(others_mu.reshape({-1, others_mu.size(2)}), others_lv.reshape({-1, others_lv.size(2)}),
+                                     m0_mu.reshape({-1, m0_mu.size(2)}), m0_lv.reshape({-1, m0_lv.size(2)}))
+                        .sum(1)
+                        .mean();
+        l.total = l.total + o.mode_kl_weight * l.mode_kl;
+      }
+    }
     const torch::Tensor zk = mu + torch::exp(0.5 * logvar) * torch::randn_like(mu);
     const torch::Tensor yk = net.Decode(zk, memory.repeat({1, K, 1}), mask.repeat({K, 1}));  // (W, K B, 138)
     const torch::Tensor errk = (yk - b.pose6d.repeat({1, K, 1})).pow(2).sum(-1);              // (W, K B)
@@ -373,7 +392,7 @@ ValResult Validate(InfillerNetImpl& net, const std::vector<Batch>& batches, cons
     for (int64_t k = 0; k < kd.numel(); ++k) r.kl_dims[static_cast<size_t>(k)] += w * kd.data_ptr<double>()[k];
     n += w;
   }
-  net.train();
+  if (!o.train_only_prior) net.train();  // prior-only training runs without dropout (below)
   r.loss /= n;
   r.rec /= n;
   r.kl /= n;
@@ -532,6 +551,12 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     throw MakeError("train infiller: speed_weight ", o.speed_weight, " needs prior_samples >= 1 (the samples it scores)");
   if (o.diversity_weight > 0 && o.prior_samples < 2)
     throw MakeError("train infiller: diversity_weight ", o.diversity_weight, " needs prior_samples >= 2");
+  if (!(o.mode_kl_weight >= 0)) throw MakeError("train infiller: mode_kl_weight ", o.mode_kl_weight, " must not be negative");
+  if (o.model.prior_modes > 1 && o.prior_samples < o.model.prior_modes)
+    throw MakeError("train infiller: prior_modes ", o.model.prior_modes, " needs prior_samples >= ", o.model.prior_modes,
+                    " (one sample of each mode), not ", o.prior_samples);
+  if (o.train_only_prior && o.init_from.empty())
+    throw MakeError("train infiller: train_only_prior needs init_from (the encoder and decoder it keeps)");
   if (!(o.time_warp_max >= 1.0 && o.time_warp_max <= 4.0))
     throw MakeError("train infiller: time_warp_max ", o.time_warp_max, " must lie in [1, 4]");
   std::vector<InferenceWindowPattern> patterns;
@@ -554,8 +579,24 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
 
   InfillerNet model = NewInfillerNet(o.model, o.seed);
   InfillerNetImpl& net = *model;
-  net.train();
-  torch::optim::Adam adam(net.parameters(), torch::optim::AdamOptions(o.lr));
+  // Training only the prior runs the network without dropout: the frozen decoder then decodes
+  // the prior's samples as inference will, and the prior is not fitted to a noisier decoder.
+  if (o.train_only_prior) {
+    net.eval();
+  } else {
+    net.train();
+  }
+  std::vector<torch::Tensor> trained;
+  for (const auto& p : net.named_parameters()) {
+    const bool prior_part = p.key() == "prior_tokens" || p.key().rfind("prior.", 0) == 0 || p.key().rfind("prior_mu.", 0) == 0 ||
+                            p.key().rfind("prior_logvar.", 0) == 0;
+    if (!o.train_only_prior || prior_part) {
+      trained.push_back(p.value());
+    } else {
+      p.value().set_requires_grad(false);
+    }
+  }
+  torch::optim::Adam adam(trained, torch::optim::AdamOptions(o.lr));
   int step = 0;
   double elapsed = 0.0, best_val = std::numeric_limits<double>::infinity();
   int best_step = 0;
@@ -568,11 +609,33 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
 
   if (!o.init_from.empty() && !(o.resume && std::filesystem::exists(rep.checkpoint))) {
     const Infiller src = Infiller::Load(o.init_from);
-    if (InfillerConfigToJson(src.config()) != config_json)
+    InfillerConfig same_modes = src.config();
+    same_modes.prior_modes = o.model.prior_modes;
+    if (InfillerConfigToJson(same_modes) != config_json || (src.config().prior_modes != 1 && src.config().prior_modes != o.model.prior_modes))
       throw MakeError(o.init_from, ": --init-from model's sizes ", InfillerConfigToJson(src.config()), " differ from this run's ",
-                      config_json);
-    CopyIntoModule(src.impl().tensors, o.init_from, &net);
-    say("weights initialised from " + o.init_from);
+                      config_json, " (only a one-mode prior may grow modes)");
+    if (src.config().prior_modes == o.model.prior_modes) {
+      CopyIntoModule(src.impl().tensors, o.init_from, &net);
+      say("weights initialised from " + o.init_from);
+    } else {
+      // A one-mode prior grows modes: every mode starts as its tokens plus noise (seeded), so
+      // that mode 0 starts as the source's prior and the others next to it.
+      NamedTensors t = src.impl().tensors;
+      const int64_t M = o.model.prior_modes, d = o.model.d_model;
+      torch::manual_seed(Mix(o.seed, 0x4D4F4445ULL));
+      for (NamedTensor& nt : t) {
+        if (nt.name != "prior_tokens") continue;
+        const torch::Tensor one = torch::from_blob(nt.data.data(), {2, 1, d}, torch::kFloat32).clone();
+        torch::Tensor grown = one.repeat({1, M, 1});
+        const torch::Tensor noise = torch::randn({2, M, d}) * o.mode_init_noise * one.abs().mean();
+        grown.slice(1, 1) += noise.slice(1, 1);
+        grown = grown.contiguous();
+        nt.shape = {2, M, d};
+        nt.data.assign(grown.data_ptr<float>(), grown.data_ptr<float>() + grown.numel());
+      }
+      CopyIntoModule(t, o.init_from, &net);
+      say("weights initialised from " + o.init_from + ", its prior grown to " + std::to_string(M) + " modes");
+    }
   }
   if (o.resume && std::filesystem::exists(rep.checkpoint)) {
     torch::serialize::InputArchive a;
@@ -617,6 +680,9 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                         {"time_warp", {o.time_warp_prob, o.time_warp_max}},
                         {"reverse_prob", o.reverse_prob},
                         {"init_from", o.init_from},
+                        {"prior_modes", o.model.prior_modes},
+                        {"mode_kl_weight", o.mode_kl_weight},
+                        {"train_only_prior", o.train_only_prior},
                         {"mirror", o.mirror},
                         {"val_loss", val_loss},
                         {"train_clips", train_src.num_clips()},

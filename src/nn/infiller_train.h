@@ -48,6 +48,18 @@ struct InfillerTrainOptions {
   double speed_weight = 0.0;
   double diversity_weight = 0.0;
   double diversity_scale = 1.0;
+  // With model.prior_modes M > 1, prior sample k comes from mode k mod M (k < K), so the best-of-K
+  // and diversity terms place the modes at different motions; the ELBO's KL(q || p) is mode 0's.
+  // mode_kl_weight: each other mode's KL to mode 0 (gradient stopped at mode 0), mean over the
+  // modes, so that the modes stay where mode 0 puts its mass.
+  double mode_kl_weight = 0.0;
+  // Growing a one-mode init_from to M modes: modes 1.. start as its prior tokens plus Gaussian
+  // noise of this many times the tokens' mean magnitude.
+  double mode_init_noise = 1.0;
+  // Train only the prior (its tokens, layers and output maps); the context encoder, the
+  // posterior and the decoder stay as init_from left them, so that sampling terms cannot pull
+  // the decoder towards the average motion (models/infiller.md: best of K did).
+  bool train_only_prior = false;
   double grad_clip = 5.0;
   int min_occlusion = 10, max_occlusion = 40;  // occlusion length, frames
   // Probability that the occlusion may also cover the context frames, so the first window of

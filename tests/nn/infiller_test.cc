@@ -679,6 +679,86 @@ TEST(InfillerTrain, FreeBitsAndBestOfPriorSamples) {
   EXPECT_EQ(prior_moved("kl_under_floor", 1.0, 5.0, 0), 0.0);
 }
 
+// A one-mode infiller grows a multi-mode prior: mode 0 starts as its prior, the other modes
+// next to it; with train_only_prior only the prior's tensors move (the decoder and encoder are
+// bitwise those of init_from), and the mode terms reach the other modes' tokens. Mode counts
+// that the prior samples cannot cover, and prior-only training from scratch, are errors.
+TEST(InfillerTrain, PriorModesGrowFromOneModeAndTrainOnlyThePrior) {
+  const std::string dir = test::TempDir("infiller_train_modes");
+  std::vector<MotionClip> train, val;
+  for (int i = 0; i < 4; ++i) train.push_back(SyntheticClip(120, i));
+  val.push_back(SyntheticClip(120, 10));
+  InfillerTrainOptions o;
+  o.model = TinyConfig();
+  o.model.dropout = 0.0;
+  o.batch_size = 8;
+  o.max_steps = 1;
+  o.val_every = 1;
+  o.val_windows = 16;
+  o.warmup_steps = 1;
+  o.lr = o.lr_final = 0.0;
+  o.seed = 4;
+  o.out = dir + "/one.pt";
+  TrainInfiller(train, val, o);
+
+  InfillerTrainOptions m = o;
+  m.model.prior_modes = 3;
+  m.prior_samples = 3;
+  m.diversity_weight = 1.0;
+  m.mode_kl_weight = 0.1;
+  m.train_only_prior = true;
+  m.init_from = o.out;
+  m.lr = m.lr_final = 1e-2;
+  m.max_steps = 3;
+  m.val_every = 3;
+  m.out = dir + "/modes.pt";
+  TrainInfiller(train, val, m);
+  const WeightsFileContents src = ReadWeightsFileNoTorch(o.out), dst = ReadWeightsFileNoTorch(m.out);
+  const int64_t d = o.model.d_model;
+  const NamedTensor& t1 = FindTensor(src.tensors, "prior_tokens", {2, 1, d}, o.out);
+  const NamedTensor& t3 = FindTensor(dst.tensors, "prior_tokens", {2, 3, d}, m.out);
+  auto max_change = [](const std::vector<float>& a, const std::vector<float>& b) {
+    double c = 0;
+    for (size_t k = 0; k < a.size(); ++k) c = std::max(c, std::abs(double(a[k]) - b[k]));
+    return c;
+  };
+  std::vector<float> mode2(t3.data.begin() + 2 * d, t3.data.begin() + 3 * d);  // token 0 of mode 2
+  std::vector<float> tok0(t1.data.begin(), t1.data.begin() + d);
+  EXPECT_GT(max_change(mode2, tok0), 1e-4);  // trained and grown with noise
+  int prior_moved = 0;
+  for (const NamedTensor& a : src.tensors) {
+    if (a.name == "prior_tokens") continue;
+    const NamedTensor& b = FindTensor(dst.tensors, a.name, a.shape, m.out);
+    const bool prior_part = a.name.rfind("prior", 0) == 0;
+    if (!prior_part) EXPECT_EQ(max_change(a.data, b.data), 0.0) << a.name;
+    prior_moved += prior_part && max_change(a.data, b.data) > 0 ? 1 : 0;
+  }
+  EXPECT_GT(prior_moved, 0);
+  EXPECT_EQ(Infiller::Load(m.out).config().prior_modes, 3);
+
+  // Grown without training (lr 0): mode 0 is the source's prior exactly.
+  InfillerTrainOptions g = m;
+  g.lr = g.lr_final = 0.0;
+  g.max_steps = 1;
+  g.val_every = 1;
+  g.out = dir + "/grown.pt";
+  TrainInfiller(train, val, g);
+  const WeightsFileContents grown = ReadWeightsFileNoTorch(g.out);
+  const NamedTensor& tg = FindTensor(grown.tensors, "prior_tokens", {2, 3, d}, g.out);
+  for (int tok = 0; tok < 2; ++tok)
+    for (int64_t k = 0; k < d; ++k) EXPECT_EQ(tg.data[(tok * 3) * d + k], t1.data[tok * d + k]);
+
+  InfillerTrainOptions bad = m;
+  bad.prior_samples = 2;
+  bad.out = dir + "/bad.pt";
+  EXPECT_THROW(TrainInfiller(train, val, bad), Error);
+  bad = m;
+  bad.init_from.clear();
+  bad.out = dir + "/bad2.pt";
+  EXPECT_THROW(TrainInfiller(train, val, bad), Error);
+  std::filesystem::remove_all(dir);
+}
+
 // The latent diagnosis: one row per kind of z; a single z has no diversity and its best of
 // samples is its error; samples differ; the truth's own speed ratio is finite.
 TEST(InfillerTrain, LatentDiagnosisRows) {

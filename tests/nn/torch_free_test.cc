@@ -233,6 +233,79 @@ TEST(TorchFree, SavedFreshNetworksReadBack) {
   std::filesystem::remove_all(dir);
 }
 
+// A prior of three modes: Eigen and torch agree mode by mode, each mode's tokens attend the
+// context on their own (mode 0 of a three-mode net is the one-mode net with mode 0's tokens),
+// sample i is drawn from mode i mod 3, the prior mean is mode 0's, and the configuration
+// round-trips (a file without the field has one mode).
+TEST(TorchFree, PriorModesMatchTorchAndGiveOneSampleEach) {
+  torch::set_num_threads(1);
+  const std::string dir = test::TempDir("torch_free_modes");
+  InfillerConfig ic;
+  ic.d_model = 32, ic.heads = 2, ic.feedforward = 48, ic.latent = 8, ic.mlp_hidden1 = 40, ic.mlp_hidden2 = 24;
+  ic.prior_modes = 3;
+  const Infiller a(ic, 4);
+  a.Save(dir + "/m.pt");
+  const Infiller b = Infiller::Load(dir + "/m.pt");
+  EXPECT_EQ(b.config().prior_modes, 3);
+  EXPECT_NE(InfillerConfigToJson(b.config()).find("\"prior_modes\":3"), std::string::npos);
+  InfillerConfig one = ic;
+  one.prior_modes = 1;
+  EXPECT_EQ(InfillerConfigToJson(one).find("prior_modes"), std::string::npos);
+  EXPECT_EQ(InfillerConfigFromJson(InfillerConfigToJson(one), "x").prior_modes, 1);
+  InfillerConfig zero = ic;
+  zero.prior_modes = 0;
+  EXPECT_THROW(CheckInfillerConfig(zero), Error);
+
+  InfillerNet torch_net = ToTorchNet(b);
+  const TorchInfillerBackend torch_backend(*torch_net);
+  const InfillerBackend& eigen = b.impl().net;
+  const int W = ic.window(), N = 2, M = 3;
+  const Eigen::MatrixXd pose = Walk(120);
+  const MatF p6 = AxisAngleRowsTo6D(pose.topRows(2 * W)).cast<float>();
+  std::vector<char> v(N * W);
+  for (int n = 0; n < N; ++n)
+    for (int t = 0; t < W; ++t) v[n * W + t] = !(t >= 10 + 4 * n && t < 35);
+  const InfillerMemory me = eigen.EncodeContext(p6, v, N), mt = torch_backend.EncodeContext(p6, v, N);
+  MatF mu_e, lv_e, mu_t, lv_t;
+  eigen.Prior(me, &mu_e, &lv_e);
+  torch_backend.Prior(mt, &mu_t, &lv_t);
+  ASSERT_EQ(mu_e.rows(), N * M);
+  EXPECT_LT(MaxDiff(mu_e, mu_t), 1e-5f);
+  EXPECT_LT(MaxDiff(lv_e, lv_t), 1e-5f);
+  EXPECT_GT((mu_e.row(0) - mu_e.row(1)).cwiseAbs().maxCoeff(), 1e-3f);  // the modes differ
+  // Mode 0 alone: a one-mode net holding mode 0's tokens gives the same Gaussian.
+  {
+    InfillerNet single = NewInfillerNet(one, 4);
+    torch::NoGradGuard g;
+    for (auto& p : single->named_parameters()) {
+      const torch::Tensor src = torch_net->named_parameters()[p.key()];
+      p.value().copy_(p.key() == "prior_tokens" ? src.slice(1, 0, 1) : src);
+    }
+    const TorchInfillerBackend sb(*single);
+    MatF mu1, lv1;
+    sb.Prior(sb.EncodeContext(p6, v, N), &mu1, &lv1);
+    ASSERT_EQ(mu1.rows(), N);
+    for (int n = 0; n < N; ++n) EXPECT_LT((mu1.row(n) - mu_e.row(n * M)).cwiseAbs().maxCoeff(), 1e-5f);
+  }
+  // Samples at temperature 0 are their modes' means: 0, 1, 2, then mode 0 again.
+  std::vector<bool> vis(pose.rows(), true);
+  for (int t = 30; t < 80; ++t) vis[t] = false;
+  InfillOptions o;
+  o.num_samples = 4;
+  o.temperature = 0;
+  const InfillResult r = Infill(b, pose, vis, o);
+  EXPECT_EQ(MaxDiff(r.samples[0], r.samples[3]), 0.0);
+  EXPECT_GT(MaxDiff(r.samples[0], r.samples[1]), 1e-4);
+  EXPECT_GT(MaxDiff(r.samples[1], r.samples[2]), 1e-4);
+  InfillOptions pm = o;
+  pm.prior_mean = true;
+  pm.num_samples = 1;
+  EXPECT_EQ(MaxDiff(Infill(b, pose, vis, pm).samples[0], r.samples[0]), 0.0);
+  o.temperature = 1;
+  EXPECT_LT(MaxDiff(Infill(b, pose, vis, o).samples[2], InfillWith(torch_backend, pose, vis, o).samples[2]), 1e-4);
+  std::filesystem::remove_all(dir);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Damaged files.
 
