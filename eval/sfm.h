@@ -20,7 +20,9 @@ namespace glamr::eval {
 
 struct SfmOptions {
   std::string colmap = "colmap";  // the executable
-  int threads = 2;                // of each COLMAP step (COLMAP's matches differ from run to run, on 1 thread too)
+  // Of each COLMAP step. Beside another COLMAP run, 4 of 9 orbit models on two threads were
+  // wrong, 1 of 6 on one (docs/evaluation.md). Matches differ between runs on one thread too.
+  int threads = 1;
   int nice = 15;                  // run COLMAP under `nice -n`
   int max_frames = 100;           // longer sequences use every k-th frame (the rest interpolated)
   int max_features = 4000;        // SIFT features per image

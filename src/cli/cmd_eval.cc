@@ -72,7 +72,7 @@ void RegisterEvalCommands(CLI::App& app) {
   ev->add_option("--sfm-cache", a->sfm_cache, "Where the SfM baselines cache each sequence's cameras (default: SEQ_DIR/sfm)");
   ev->add_option("--colmap", a->sfm.colmap, "COLMAP executable of the SfM baselines")->capture_default_str();
   ev->add_option("--sfm-threads", a->sfm.threads,
-                 "Threads of each COLMAP step (1: the same frames give the same cameras; COLMAP is not deterministic on more)")
+                 "Threads of each COLMAP step (on more than 1 its models were broken more often, docs/evaluation.md)")
       ->capture_default_str()
       ->check(AtLeast(1));
   ev->add_option("--sfm-mapper-attempts", a->sfm.mapper_attempts,

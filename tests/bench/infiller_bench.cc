@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
   }
   glamr::nn::InfillerTrainOptions o;
   o.model = inf.config();
+  o.prior_samples = o.model.prior_modes > 1 ? o.model.prior_modes : 0;  // a multi-mode prior trains on one sample of each mode
   o.max_steps = 10;
   o.val_every = 10;
   o.val_windows = 8;

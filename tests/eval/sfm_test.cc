@@ -151,15 +151,11 @@ TEST(SequenceSfmCameras, RecordsWhyWithoutMasksAndCachesTheRecord) {
   EXPECT_EQ(ReadJsonFile(dir + "/cache/record.json")["record"]["ok"], false);
 }
 
-// COLMAP 3.8's mapper exits with status 1 when it finds no initial pair (a pure rotation, too
-// little texture): the record says SfM made no reconstruction, with the mean feature count, and
-// COLMAP's log is kept. A stand-in `colmap` script plays that run.
-TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
-  const std::string dir = test::TempDir("sfm-noinit");
-  const std::string seq = dir + "/seq";
+// A sequence folder of T flat 64 x 48 frames with empty masks, and observations that give
+// only its intrinsics (for the stand-in COLMAP runs below).
+Observations FlatSequence(const std::string& seq, int T) {
   std::filesystem::create_directories(seq + "/frames");
   std::filesystem::create_directories(seq + "/masks");
-  const int T = 4;
   Observations obs;
   obs.num_frames = T;
   obs.num_people = 1;
@@ -174,6 +170,17 @@ TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
     cv::imwrite(seq + "/frames/" + name, cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * t, 90, 160)));
     cv::imwrite(seq + "/masks/" + name, cv::Mat::zeros(48, 64, CV_8U));
   }
+  return obs;
+}
+
+// COLMAP 3.8's mapper exits with status 1 when it finds no initial pair (a pure rotation, too
+// little texture): the record says SfM made no reconstruction, with the mean feature count, and
+// COLMAP's log is kept. A stand-in `colmap` script plays that run.
+TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
+  const std::string dir = test::TempDir("sfm-noinit");
+  const std::string seq = dir + "/seq";
+  const int T = 4;
+  const Observations obs = FlatSequence(seq, T);
   const std::string fake = dir + "/colmap";
   {
     std::ofstream f(fake);
@@ -213,23 +220,8 @@ TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
 TEST(SequenceSfmCameras, BrokenModelRunsTheMapperAgainWithAnotherSeed) {
   const std::string dir = test::TempDir("sfm-retry");
   const std::string seq = dir + "/seq";
-  std::filesystem::create_directories(seq + "/frames");
-  std::filesystem::create_directories(seq + "/masks");
   const int T = 4;
-  Observations obs;
-  obs.num_frames = T;
-  obs.num_people = 1;
-  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
-  K(0, 0) = K(1, 1) = 100;
-  K(0, 2) = 32;
-  K(1, 2) = 24;
-  obs.K.assign(T, K);
-  for (int t = 0; t < T; ++t) {
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06d.png", t);
-    cv::imwrite(seq + "/frames/" + name, cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 * t, 90, 160)));
-    cv::imwrite(seq + "/masks/" + name, cv::Mat::zeros(48, 64, CV_8U));
-  }
+  const Observations obs = FlatSequence(seq, T);
   const std::string fake = dir + "/colmap", calls = dir + "/mapper_calls.txt";
   {
     std::ofstream f(fake);

@@ -591,11 +591,11 @@ std::array<double, 3> FirstValidation(const std::string& csv_path) {
 // rec + kl_weight * sum_d max(KL_d, floor); with a floor above every dimension's KL that is
 // rec + kl_weight * latent * floor. The best-of-K prior-sample term adds a positive amount,
 // nothing at weight 0, and falls when trained.
-TEST(InfillerTrain, FreeBitsAndBestOfPriorSamples) {
-  const std::string dir = test::TempDir("infiller_train_latent");
-  std::vector<MotionClip> train, val;
-  for (int i = 0; i < 4; ++i) train.push_back(SyntheticClip(120, i));
-  val.push_back(SyntheticClip(120, 10));
+// Four synthetic training clips, one validation clip, and options for one step of the tiny
+// network without dropout at learning rate 0, validated once (the latent tests below).
+InfillerTrainOptions OneValidationRun(std::vector<MotionClip>* train, std::vector<MotionClip>* val) {
+  for (int i = 0; i < 4; ++i) train->push_back(SyntheticClip(120, i));
+  val->push_back(SyntheticClip(120, 10));
   InfillerTrainOptions o;
   o.model = TinyConfig();
   o.model.dropout = 0.0;
@@ -605,6 +605,13 @@ TEST(InfillerTrain, FreeBitsAndBestOfPriorSamples) {
   o.val_windows = 16;
   o.warmup_steps = 1;
   o.lr = o.lr_final = 0.0;
+  return o;
+}
+
+TEST(InfillerTrain, FreeBitsAndBestOfPriorSamples) {
+  const std::string dir = test::TempDir("infiller_train_latent");
+  std::vector<MotionClip> train, val;
+  InfillerTrainOptions o = OneValidationRun(&train, &val);
   o.kl_weight = 1.0;
   o.seed = 4;
   auto run = [&](const std::string& name, const InfillerTrainOptions& oo) {
@@ -686,17 +693,7 @@ TEST(InfillerTrain, FreeBitsAndBestOfPriorSamples) {
 TEST(InfillerTrain, PriorModesGrowFromOneModeAndTrainOnlyThePrior) {
   const std::string dir = test::TempDir("infiller_train_modes");
   std::vector<MotionClip> train, val;
-  for (int i = 0; i < 4; ++i) train.push_back(SyntheticClip(120, i));
-  val.push_back(SyntheticClip(120, 10));
-  InfillerTrainOptions o;
-  o.model = TinyConfig();
-  o.model.dropout = 0.0;
-  o.batch_size = 8;
-  o.max_steps = 1;
-  o.val_every = 1;
-  o.val_windows = 16;
-  o.warmup_steps = 1;
-  o.lr = o.lr_final = 0.0;
+  InfillerTrainOptions o = OneValidationRun(&train, &val);
   o.seed = 4;
   o.out = dir + "/one.pt";
   TrainInfiller(train, val, o);

@@ -27,7 +27,7 @@ std::string Model(const std::string& name) { return std::string(GLAMR_SOURCE_DIR
 #define SKIP_IF_ABSENT(path) \
   if (!std::filesystem::exists(path)) GTEST_SKIP() << (path) << " is absent (not committed in this checkout)"
 
-const char* const kInfillers[] = {"infiller.pt", "infiller_motion.pt"};
+const char* const kInfillers[] = {"infiller.pt", "infiller_motion.pt", "infiller_modes.pt"};
 const char* const kPredictors[] = {"trajpred.pt", "trajpred_noego.pt", "trajpred_pipeline.pt", "trajpred_run.pt"};
 
 // The module's tensors as LibTorch's reader gives them (InputArchive, the path training uses).
@@ -138,7 +138,11 @@ TEST(TorchFree, InfillerForwardAndInfillMatchTorch) {
     torch_backend.Prior(mt, &mu_t, &lv_t);
     EXPECT_LT(MaxDiff(mu_e, mu_t), 1e-5f) << path;
     EXPECT_LT(MaxDiff(lv_e, lv_t), 1e-5f) << path;
-    const MatF de = eigen.Decode(mu_t, mt), dt = torch_backend.Decode(mu_t, mt);
+    // Decode mode 0's mean (rows n * M of a multi-mode prior).
+    const int M = c.prior_modes;
+    MatF z0(N, c.latent);
+    for (int n = 0; n < N; ++n) z0.row(n) = mu_t.row(n * M);
+    const MatF de = eigen.Decode(z0, mt), dt = torch_backend.Decode(z0, mt);
     EXPECT_LT(MaxDiff(de, dt), 1e-5f) << path;
 
     // The whole inference: samples, both passes, best-match blend, boundary correction.
