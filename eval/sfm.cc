@@ -276,6 +276,10 @@ SfmCameras ModelCameras(const BodyModel& body, const Observations& obs, const fs
   const int T = obs.num_frames;
   std::string err;
   rec.models = 0;
+  auto fail_broken = [&](const std::string& why) {
+    *broken = true;
+    return Fail(res, why);
+  };
   // The largest model.
   std::map<std::string, ColmapImage> images;
   std::vector<Eigen::Vector3d> xyz;
@@ -308,8 +312,7 @@ SfmCameras ModelCameras(const BodyModel& body, const Observations& obs, const fs
     char b[200];
     std::snprintf(b, sizeof(b), "only %d of %d frames registered in the largest of %d models", rec.registered, rec.frames_used,
                   rec.models);
-    *broken = true;
-    return Fail(res, b);
+    return fail_broken(b);
   }
 
   // Registered cameras (COLMAP units), their centres, the scene depth.
@@ -346,9 +349,8 @@ SfmCameras ModelCameras(const BodyModel& body, const Observations& obs, const fs
   Eigen::Vector3d n(0, 0, 1);
   double d = 0;
   rec.ground_inlier_fraction = GroundPlane(xyz, 0.01 * scene_depth, o.seed, &n, &d);
-  *broken = rec.ground_inlier_fraction < o.min_ground_inlier_fraction;
-  if (*broken)
-    return Fail(res, "no ground plane among the points (" + std::to_string(rec.ground_inlier_fraction) + " on the best plane)");
+  if (rec.ground_inlier_fraction < o.min_ground_inlier_fraction)
+    return fail_broken("no ground plane among the points (" + std::to_string(rec.ground_inlier_fraction) + " on the best plane)");
   if (n.dot(cmean) - d < 0) n = -n, d = -d;
 
   // Metres per unit: the camera height over the ground implied by the estimates (the lowest
@@ -375,10 +377,7 @@ SfmCameras ModelCameras(const BodyModel& body, const Observations& obs, const fs
     }
     if (h_units > 0 && -lowest > 0) ratios.push_back(-lowest / h_units);
   }
-  if (ratios.empty()) {
-    *broken = true;
-    return Fail(res, "no registered frame sees the person seen longest: no scale");
-  }
+  if (ratios.empty()) return fail_broken("no registered frame sees the person seen longest: no scale");
   const double s = Median(ratios);
   rec.metres_per_unit = s;
 
@@ -498,6 +497,7 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
                     "sequential_matcher --database_path " + db + " --SiftMatching.use_gpu 0 --SiftMatching.num_threads " + th +
                         " --SequentialMatching.overlap " + std::to_string(o.overlap) + " --SequentialMatching.loop_detection 0",
                     log);
+  rec.features_per_image = MeanFeaturesPerImage(log);
   if (!err.empty()) {
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
@@ -521,7 +521,6 @@ SfmCameras Reconstruct(const BodyModel& body, const std::string& seq_dir, const 
                     log);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     rec.cpu_seconds = ChildrenCpuSeconds() - cpu0;
-    rec.features_per_image = MeanFeaturesPerImage(log);
     // COLMAP 3.8's mapper exits with status 1 ("failed to create sparse model") when it finds no
     // initial pair: that is SfM failing on this sequence, not COLMAP failing to run.
     if (!err.empty() && fs::is_directory(work / "sparse") && fs::is_empty(work / "sparse")) {

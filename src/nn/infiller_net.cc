@@ -88,11 +88,6 @@ GaussianParams InfillerNetImpl::PriorModes(const torch::Tensor& memory, const to
 }
 
 GaussianParams InfillerNetImpl::Prior(const torch::Tensor& memory, const torch::Tensor& memory_mask) {
-  if (config_.prior_modes == 1) {
-    const int64_t N = memory.size(1);
-    torch::Tensor x = RunDecoderStack(prior_, prior_tokens_.expand({2, N, config_.d_model}), memory, memory_mask);
-    return {prior_mu_->forward(x[0]), prior_logvar_->forward(x[1]).clamp(-12.0, 8.0)};
-  }
   const GaussianParams p = PriorModes(memory, memory_mask);
   return {p.mu[0], p.logvar[0]};
 }

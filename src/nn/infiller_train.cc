@@ -308,7 +308,9 @@ torch::Tensor OccludedMean(const torch::Tensor& err, const torch::Tensor& occ) {
 Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, const InfillerTrainOptions& o, bool sample_z) {
   auto [memory, mask] = net.EncodeContext(b.input, b.visible);
   const GaussianParams q = net.Posterior(b.pose6d, memory, mask);
-  const GaussianParams p = net.Prior(memory, mask);
+  // Every mode of the prior (one pass); the ELBO's KL is mode 0's.
+  const GaussianParams pm = net.PriorModes(memory, mask);
+  const GaussianParams p{pm.mu[0], pm.logvar[0]};
   torch::Tensor z = q.mu;
   if (sample_z) z = q.mu + torch::exp(0.5 * q.logvar) * torch::randn_like(q.mu);
   const torch::Tensor y = net.Decode(z, memory, mask);
@@ -326,7 +328,6 @@ Losses ComputeLosses(InfillerNetImpl& net, const Batch& b, const InfillerTrainOp
     torch::Tensor mu = p.mu.repeat({K, 1}), logvar = p.logvar.repeat({K, 1});
     if (M > 1) {
       // Sample k from mode k mod M: (K B, latent), sample-major as the repeats above.
-      const GaussianParams pm = net.PriorModes(memory, mask);
       const torch::Tensor idx = torch::arange(K, torch::kLong).remainder(M);
       mu = pm.mu.index_select(0, idx).reshape({K * B, -1});
       logvar = pm.logvar.index_select(0, idx).reshape({K * B, -1});

@@ -151,6 +151,12 @@ TEST(SequenceSfmCameras, RecordsWhyWithoutMasksAndCachesTheRecord) {
   EXPECT_EQ(ReadJsonFile(dir + "/cache/record.json")["record"]["ok"], false);
 }
 
+// Writes an executable shell script (a stand-in COLMAP).
+void WriteScript(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  std::filesystem::permissions(path, std::filesystem::perms::owner_all);
+}
+
 // A sequence folder of T flat 64 x 48 frames with empty masks, and observations that give
 // only its intrinsics (for the stand-in COLMAP runs below).
 Observations FlatSequence(const std::string& seq, int T) {
@@ -182,17 +188,13 @@ TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
   const int T = 4;
   const Observations obs = FlatSequence(seq, T);
   const std::string fake = dir + "/colmap";
-  {
-    std::ofstream f(fake);
-    f << "#!/bin/sh\n"
-         "case \"$1\" in\n"
-         "  feature_extractor) echo '  Features:        120'; echo '  Features:        80' ;;\n"
-         "  sequential_matcher) echo 'Matching image [1/4]' ;;\n"
-         "  mapper) echo 'ERROR: failed to create sparse model'; exit 1 ;;\n"
-         "  *) exit 3 ;;\n"
-         "esac\n";
-  }
-  std::filesystem::permissions(fake, std::filesystem::perms::owner_all);
+  WriteScript(fake, "#!/bin/sh\n"
+                  "case \"$1\" in\n"
+                  "  feature_extractor) echo '  Features:        120'; echo '  Features:        80' ;;\n"
+                  "  sequential_matcher) echo 'Matching image [1/4]' ;;\n"
+                  "  mapper) echo 'ERROR: failed to create sparse model'; exit 1 ;;\n"
+                  "  *) exit 3 ;;\n"
+                  "esac\n");
   SfmOptions o;
   o.colmap = fake;
   const SfmCameras c = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache", o);
@@ -206,10 +208,7 @@ TEST(SequenceSfmCameras, MapperWithoutInitialPairIsNoReconstruction) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/cache/work"));
   EXPECT_EQ(c.record.mapper_attempts, 1);  // no initial pair is the footage, not bad luck: not run again
   // Any other COLMAP failure names the command and its exit status (not the raw wait status).
-  {
-    std::ofstream f(fake);
-    f << "#!/bin/sh\necho 'ERROR: no such database'; exit 2\n";
-  }
+  WriteScript(fake, "#!/bin/sh\necho 'ERROR: no such database'; exit 2\n");
   const SfmCameras d = SequenceSfmCameras(DefaultBodyModel(), seq, obs, dir + "/cache2", o);
   EXPECT_EQ(d.record.failure, "colmap feature_extractor failed (exit status 2): ERROR: no such database");
 }
@@ -223,22 +222,18 @@ TEST(SequenceSfmCameras, BrokenModelRunsTheMapperAgainWithAnotherSeed) {
   const int T = 4;
   const Observations obs = FlatSequence(seq, T);
   const std::string fake = dir + "/colmap", calls = dir + "/mapper_calls.txt";
-  {
-    std::ofstream f(fake);
-    f << "#!/bin/sh\n"
-         "out=''; prev=''\n"
-         "for a in \"$@\"; do [ \"$prev\" = --output_path ] && out=$a; prev=$a; done\n"
-         "case \"$1\" in\n"
-         "  feature_extractor) echo '  Features:        100' ;;\n"
-         "  sequential_matcher) ;;\n"
-         "  mapper) echo \"$2 $3\" >> " << test::ShellQuote(calls) << "; mkdir -p \"$out/0\" ;;\n"
-         "  model_converter)\n"
-         "    printf '1 1 0 0 0 0 0 0 1 000000.png\\n\\n' > \"$out/images.txt\"\n"
-         "    printf '1 0 0 0 0 0 0 0.5\\n' > \"$out/points3D.txt\" ;;\n"
-         "  *) exit 3 ;;\n"
-         "esac\n";
-  }
-  std::filesystem::permissions(fake, std::filesystem::perms::owner_all);
+  WriteScript(fake, "#!/bin/sh\n"
+                  "out=''; prev=''\n"
+                  "for a in \"$@\"; do [ \"$prev\" = --output_path ] && out=$a; prev=$a; done\n"
+                  "case \"$1\" in\n"
+                  "  feature_extractor) echo '  Features:        100' ;;\n"
+                  "  sequential_matcher) ;;\n"
+                  "  mapper) echo \"$2 $3\" >> " + test::ShellQuote(calls) + "; mkdir -p \"$out/0\" ;;\n"
+                  "  model_converter)\n"
+                  "    printf '1 1 0 0 0 0 0 0 1 000000.png\\n\\n' > \"$out/images.txt\"\n"
+                  "    printf '1 0 0 0 0 0 0 0.5\\n' > \"$out/points3D.txt\" ;;\n"
+                  "  *) exit 3 ;;\n"
+                  "esac\n");
   SfmOptions o;
   o.colmap = fake;
   o.mapper_attempts = 3;
