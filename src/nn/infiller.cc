@@ -109,38 +109,65 @@ InfillerMemory InfillerEigenNet::EncodeContext(const MatF& pose6d, const std::ve
   return m;
 }
 
+namespace {
+void CheckModes(const std::vector<int>& modes, int N, int M) {
+  if (static_cast<int>(modes.size()) != N) throw MakeError("InfillerBackend::PriorOfModes: ", modes.size(), " modes for ", N, " windows");
+  for (int k : modes)
+    if (k < 0 || k >= M) throw MakeError("InfillerBackend::PriorOfModes: mode ", k, " of a prior with ", M, " modes");
+}
+}  // namespace
+
 MatF InfillerEigenNet::RunStack(const std::vector<DecoderLayerF>& stack, MatF x, int N, int L, const InfillerMemory& m) const {
   const int Lm = static_cast<int>(m.memory.rows()) / N;
   for (const DecoderLayerF& layer : stack) x = layer.Forward(x, N, L, m.memory, Lm, m.ignored);
   return x;
 }
 
-void InfillerEigenNet::Prior(const InfillerMemory& m, MatF* mu, MatF* logvar) const {
-  const int N = m.n, M = config_.prior_modes, NM = N * M;
-  // Each mode's two tokens attend their window's context on their own: N * M sequences of 2,
-  // sequence n * M + mode, the memory of window n repeated for each mode.
-  const InfillerMemory* mem = &m;
-  InfillerMemory rep;
-  if (M > 1) {
-    const Eigen::Index Lm = m.memory.rows() / N;
-    rep.n = NM;
-    rep.memory.resize(static_cast<Eigen::Index>(NM) * Lm, m.memory.cols());
-    rep.ignored.resize(static_cast<size_t>(NM) * static_cast<size_t>(Lm));
-    for (int n = 0; n < N; ++n)
-      for (int k = 0; k < M; ++k) {
-        const int s = n * M + k;
-        rep.memory.middleRows(s * Lm, Lm) = m.memory.middleRows(n * Lm, Lm);
-        std::copy(m.ignored.begin() + n * Lm, m.ignored.begin() + (n + 1) * Lm, rep.ignored.begin() + s * Lm);
-      }
-    mem = &rep;
-  }
-  MatF x(2 * NM, config_.d_model);
-  for (int s = 0; s < NM; ++s) x.row(2 * s) = prior_tokens_.row(s % M), x.row(2 * s + 1) = prior_tokens_.row(M + s % M);
-  x = RunStack(prior_, std::move(x), NM, 2, *mem);
-  MatF first(NM, config_.d_model), second(NM, config_.d_model);
-  for (int s = 0; s < NM; ++s) first.row(s) = x.row(2 * s), second.row(s) = x.row(2 * s + 1);
+void InfillerEigenNet::PriorOfTokens(const InfillerMemory& m, const std::vector<int>& token_mode, MatF* mu, MatF* logvar) const {
+  const int S = static_cast<int>(token_mode.size()), M = config_.prior_modes;
+  MatF x(2 * S, config_.d_model);
+  for (int s = 0; s < S; ++s) x.row(2 * s) = prior_tokens_.row(token_mode[s]), x.row(2 * s + 1) = prior_tokens_.row(M + token_mode[s]);
+  x = RunStack(prior_, std::move(x), S, 2, m);
+  MatF first(S, config_.d_model), second(S, config_.d_model);
+  for (int s = 0; s < S; ++s) first.row(s) = x.row(2 * s), second.row(s) = x.row(2 * s + 1);
   *mu = prior_mu_.Forward(first);
   *logvar = prior_logvar_.Forward(second).cwiseMax(-12.0f).cwiseMin(8.0f);
+}
+
+void InfillerEigenNet::Prior(const InfillerMemory& m, MatF* mu, MatF* logvar) const {
+  const int N = m.n, M = config_.prior_modes, NM = N * M;
+  std::vector<int> token_mode(static_cast<size_t>(NM));
+  for (int s = 0; s < NM; ++s) token_mode[s] = s % M;
+  if (M == 1) return PriorOfTokens(m, token_mode, mu, logvar);
+  // Each mode's two tokens attend their window's context on their own: N * M sequences of 2,
+  // sequence n * M + mode, the memory of window n repeated for each mode.
+  const Eigen::Index Lm = m.memory.rows() / N;
+  InfillerMemory rep;
+  rep.n = NM;
+  rep.memory.resize(static_cast<Eigen::Index>(NM) * Lm, m.memory.cols());
+  rep.ignored.resize(static_cast<size_t>(NM) * static_cast<size_t>(Lm));
+  for (int n = 0; n < N; ++n)
+    for (int k = 0; k < M; ++k) {
+      const int s = n * M + k;
+      rep.memory.middleRows(s * Lm, Lm) = m.memory.middleRows(n * Lm, Lm);
+      std::copy(m.ignored.begin() + n * Lm, m.ignored.begin() + (n + 1) * Lm, rep.ignored.begin() + s * Lm);
+    }
+  PriorOfTokens(rep, token_mode, mu, logvar);
+}
+
+void InfillerEigenNet::PriorOfModes(const InfillerMemory& m, const std::vector<int>& modes, MatF* mu, MatF* logvar) const {
+  CheckModes(modes, m.n, config_.prior_modes);
+  PriorOfTokens(m, modes, mu, logvar);
+}
+
+void InfillerBackend::PriorOfModes(const InfillerMemory& m, const std::vector<int>& modes, MatF* mu, MatF* logvar) const {
+  const int M = config().prior_modes;
+  CheckModes(modes, m.n, M);
+  MatF mu_all, logvar_all;
+  Prior(m, &mu_all, &logvar_all);
+  mu->resize(m.n, mu_all.cols());
+  logvar->resize(m.n, logvar_all.cols());
+  for (int n = 0; n < m.n; ++n) mu->row(n) = mu_all.row(n * M + modes[n]), logvar->row(n) = logvar_all.row(n * M + modes[n]);
 }
 
 MatF InfillerEigenNet::Decode(const MatF& z, const InfillerMemory& m) const {
@@ -308,6 +335,9 @@ InfillResult InfillWith(const InfillerBackend& net, const Eigen::MatrixXd& pose_
   std::vector<NormalStream> noise;
   for (int i = 0; i < N; ++i) noise.emplace_back(options.seed + static_cast<uint64_t>(i) * 0x9E3779B97F4A7C15ULL);
 
+  // Sample i draws from mode i mod M; the prior mean is mode 0's.
+  std::vector<int> sample_modes(static_cast<size_t>(N));
+  for (int i = 0; i < N; ++i) sample_modes[i] = options.prior_mean ? 0 : i % c.prior_modes;
   MatF x(static_cast<Eigen::Index>(N) * W, kPose6D);
   std::vector<char> vis(static_cast<size_t>(N) * W);
   for (int w0 = 0;; w0 += stride) {
@@ -326,15 +356,8 @@ InfillResult InfillWith(const InfillerBackend& net, const Eigen::MatrixXd& pose_
         std::copy(known.begin() + w0, known.begin() + w0 + W, vis.begin() + static_cast<std::ptrdiff_t>(i) * W);
       }
       const InfillerMemory memory = net.EncodeContext(x, vis, N);
-      MatF mu_modes, logvar_modes;
-      net.Prior(memory, &mu_modes, &logvar_modes);
-      const int M = c.prior_modes;
-      MatF mu(N, c.latent), logvar(N, c.latent);
-      for (int i = 0; i < N; ++i) {
-        const int row = i * M + (options.prior_mean ? 0 : i % M);
-        mu.row(i) = mu_modes.row(row);
-        logvar.row(i) = logvar_modes.row(row);
-      }
+      MatF mu, logvar;
+      net.PriorOfModes(memory, sample_modes, &mu, &logvar);
       MatF z = mu;
       if (!options.prior_mean) {
         MatF eps(N, c.latent);

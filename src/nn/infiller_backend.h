@@ -35,6 +35,9 @@ class InfillerBackend {
   // p(z | C): mu and log-variance (clamped to [-12, 8]) of each of the config's prior_modes M
   // modes, N * M x latent each, row n * M + mode.
   virtual void Prior(const InfillerMemory& memory, MatF* mu, MatF* logvar) const = 0;
+  // Only mode modes[n] of window n (N entries in [0, M)): N x latent each, row n. What
+  // inference needs, one Gaussian per sample; the default picks the rows of the all-modes Prior.
+  virtual void PriorOfModes(const InfillerMemory& memory, const std::vector<int>& modes, MatF* mu, MatF* logvar) const;
   // z: N x latent -> N * W rows of 138 (6D pose).
   virtual MatF Decode(const MatF& z, const InfillerMemory& memory) const = 0;
 };
@@ -46,9 +49,13 @@ class InfillerEigenNet : public InfillerBackend {
   const InfillerConfig& config() const override { return config_; }
   InfillerMemory EncodeContext(const MatF& pose6d, const std::vector<char>& visible, int N) const override;
   void Prior(const InfillerMemory& memory, MatF* mu, MatF* logvar) const override;
+  // Runs the prior layers on the wanted mode's tokens only (no copy of the memory per mode).
+  void PriorOfModes(const InfillerMemory& memory, const std::vector<int>& modes, MatF* mu, MatF* logvar) const override;
   MatF Decode(const MatF& z, const InfillerMemory& memory) const override;
 
  private:
+  // The prior layers on sequence s = the tokens of mode token_mode[s] attending memory window s.
+  void PriorOfTokens(const InfillerMemory& memory, const std::vector<int>& token_mode, MatF* mu, MatF* logvar) const;
   MatF RunStack(const std::vector<DecoderLayerF>& stack, MatF x, int N, int L, const InfillerMemory& m) const;
 
   InfillerConfig config_;

@@ -277,6 +277,23 @@ TEST(TorchFree, PriorModesMatchTorchAndGiveOneSampleEach) {
   EXPECT_LT(MaxDiff(mu_e, mu_t), 1e-5f);
   EXPECT_LT(MaxDiff(lv_e, lv_t), 1e-5f);
   EXPECT_GT((mu_e.row(0) - mu_e.row(1)).cwiseAbs().maxCoeff(), 1e-3f);  // the modes differ
+  // One wanted mode per window (what inference runs): the Eigen net computes only that mode,
+  // the torch backend picks the rows of all modes; both equal those rows.
+  {
+    const std::vector<int> wanted = {2, 1};
+    MatF mu_p, lv_p, mu_q, lv_q;
+    eigen.PriorOfModes(me, wanted, &mu_p, &lv_p);
+    torch_backend.PriorOfModes(mt, wanted, &mu_q, &lv_q);
+    ASSERT_EQ(mu_p.rows(), N);
+    for (int n = 0; n < N; ++n) {
+      EXPECT_LT((mu_p.row(n) - mu_e.row(n * M + wanted[n])).cwiseAbs().maxCoeff(), 1e-5f);
+      EXPECT_LT((lv_p.row(n) - lv_e.row(n * M + wanted[n])).cwiseAbs().maxCoeff(), 1e-5f);
+    }
+    EXPECT_LT(MaxDiff(mu_p, mu_q), 1e-5f);
+    EXPECT_LT(MaxDiff(lv_p, lv_q), 1e-5f);
+    EXPECT_THROW(eigen.PriorOfModes(me, {0, 3}, &mu_p, &lv_p), Error);
+    EXPECT_THROW(eigen.PriorOfModes(me, {0}, &mu_p, &lv_p), Error);
+  }
   // Mode 0 alone: a one-mode net holding mode 0's tokens gives the same Gaussian.
   {
     InfillerNet single = NewInfillerNet(one, 4);
@@ -304,7 +321,8 @@ TEST(TorchFree, PriorModesMatchTorchAndGiveOneSampleEach) {
   InfillOptions pm = o;
   pm.prior_mean = true;
   pm.num_samples = 1;
-  EXPECT_EQ(MaxDiff(Infill(b, pose, vis, pm).samples[0], r.samples[0]), 0.0);
+  // Equal up to float rounding: one sample's prior runs as a smaller product than four.
+  EXPECT_LT(MaxDiff(Infill(b, pose, vis, pm).samples[0], r.samples[0]), 1e-5);
   o.temperature = 1;
   EXPECT_LT(MaxDiff(Infill(b, pose, vis, o).samples[2], InfillWith(torch_backend, pose, vis, o).samples[2]), 1e-4);
   std::filesystem::remove_all(dir);
