@@ -17,6 +17,7 @@ static_camera_candidate: true  # also run Stage IV with every camera held at the
 static_camera_max_step_rms: 0.6  # m/s, [0, 10]: that run wins when its E_reg step residual on visible steps is at most this
 static_camera_min_step_ratio: 2.0  # [0, 100]: ... and at least this many times the free-camera winner's
 heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)
+fixed_travel_heading: false   # E_reg's steps in each body's own heading (ours); true: the initial heading path, the authors' (docs/pipeline.md)
 cleanup:
   max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations
 stage4:
@@ -36,11 +37,11 @@ stage4:
     reg_dxy: 3.0e+2        # E_reg ego step
     reg_z: 1.0e+2          # E_reg root height
     reg_eta: 5.0e+3        # E_reg tilt (6D)
-    reg_dphi: 3.0e+3       # E_reg heading change
+    reg_dphi: 3.0e+3       # E_reg heading change (only with heading_from_estimates: false)
     reg_dxy_visible_scale: 1.0   # reg_dxy times this between two visible frames; ours (docs/pipeline.md)
     root_smooth: 1.0e+2    # world root-orientation smoothness across occluded frames; ours (docs/pipeline.md)
     root_smooth_visible: 0.0   # the same between visible frames
-    cam_rot_smooth: 1.0e+3     # E_cam rotation smoothness; ours (the paper's 1e1), chosen on the val split (docs/pipeline.md)
+    cam_rot_smooth: 3.0e+2     # E_cam rotation smoothness; ours (the paper's 1e1), chosen on the val split (docs/pipeline.md)
     cam_rot_smooth_unseen_scale: 1.0   # cam_rot_smooth times this on steps where nobody is seen on both frames; ours (docs/pipeline.md)
     cam_rot_accel: 0.0         # E_cam angular acceleration (ours; a steady pan is free), per (rad/s^2)^2
     cam_centre_smooth: 1.0e+4  # E_cam centre smoothness: the authors' Dynamic Human3.6M value (their dynamic-camera config: 1e3), chosen on the val split (docs/pipeline.md)

@@ -59,7 +59,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   CheckYamlKeys(root,
                 {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "static_camera_candidate", "static_camera_max_step_rms", "static_camera_min_step_ratio",
                  "oracle_trajectory",
-                 "heading_from_estimates", "cleanup", "stage4"},
+                 "heading_from_estimates", "fixed_travel_heading", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
@@ -76,6 +76,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.trajpred_candidates = YamlGet<int>(root, "trajpred_candidates", c.trajpred_candidates, path, "");
   c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
   c.heading_from_estimates = YamlGet<bool>(root, "heading_from_estimates", c.heading_from_estimates, path, "");
+  c.fixed_travel_heading = YamlGet<bool>(root, "fixed_travel_heading", c.fixed_travel_heading, path, "");
   c.static_camera_start = YamlGet<bool>(root, "static_camera_start", c.static_camera_start, path, "");
   c.static_camera_candidate = YamlGet<bool>(root, "static_camera_candidate", c.static_camera_candidate, path, "");
   c.static_camera_max_step_rms = YamlGet<double>(root, "static_camera_max_step_rms", c.static_camera_max_step_rms, path, "");
@@ -435,6 +436,11 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     if (i != anchor) order.push_back(i);
 
   const bool heading_from_estimates = config.heading_from_estimates && config.use_trajpred && config.oracle_trajectory.empty();
+  // The heading slots of the E_reg target are then the estimates seen through one static
+  // camera, which a panning camera makes wrong by its pan: no dphi residual (the authors mask
+  // dphi on every frame, `dheading_mask`); the body's heading is held by E_traj through the
+  // camera and, across occlusions, by root_smooth.
+  if (heading_from_estimates) stage4.weights.reg_dphi = 0.0;
   double t_cam = 0, t_opt = 0;
   int chosen = -1;
   GlobalOptResult best_opt;
@@ -504,7 +510,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
       gp.init_root_world = init_root[i];
       gp.init_orient_world = init_orient[i];
       gp.ego_pred = ego[i];
-      if (heading_from_estimates) {
+      if (heading_from_estimates && config.fixed_travel_heading) {
         gp.travel_heading.resize(T);
         for (int t = 0; t < T; ++t)
           gp.travel_heading(t) = RootHeading(rot::AxisAngleToQuat<double>(init_orient[i].row(t).transpose()));

@@ -69,12 +69,19 @@ struct PipelineConfig {
   // Heading initialised as the authors do (docs/pipeline.md, step 4): a static camera from the
   // anchor's first visible frame; every person's heading replaced on all frames by the
   // estimator's seen through it (interpolated over occlusions); cameras then set per frame from
-  // that trajectory; in Stage IV the heading path is held for the steps and each person gets a
-  // free yaw (GlobalOptPerson::travel_heading). false: Stage III's own heading, as before.
+  // that trajectory (Stage IV: fixed_travel_heading below). false: Stage III's own heading, as
+  // before December 2026.
   bool heading_from_estimates = true;
+  // With heading_from_estimates, E_reg has no dphi residual (the authors' dheading mask), and
+  // its steps (dx, dy) are measured in each body's own heading, which E_traj ties to the
+  // camera where the person is seen (ours, the default): a camera that pans with the person it
+  // follows is then turned by Stage III's forward steps. true: in the frame of that heading
+  // path as initialised plus one free yaw per person, with a per-frame heading offset on the
+  // body (the authors' parameterisation, the default until 16 December 2026; docs/pipeline.md).
+  bool fixed_travel_heading = false;
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   // Stage IV options. The pipeline's camera smoothness is stronger than GlobalOptWeights'
-  // defaults (rotation 1e3 instead of the paper's 1e1, centre 1e4, the authors' Dynamic
+  // defaults (rotation 3e2 instead of the paper's 1e1, centre 1e4, the authors' Dynamic
   // Human3.6M value, instead of 1e1): chosen on the val-split benchmark with the heading
   // initialisation above, where a weak camera prior lets the camera turn with Stage III's
   // speed error (docs/pipeline.md).
@@ -82,7 +89,7 @@ struct PipelineConfig {
 
   static GlobalOptOptions PipelineStage4Defaults() {
     GlobalOptOptions o;
-    o.weights.cam_rot_smooth = 1e3;
+    o.weights.cam_rot_smooth = 3e2;
     o.weights.cam_centre_smooth = 1e4;  // the authors' Dynamic Human3.6M config (docs/pipeline.md)
     return o;
   }

@@ -435,6 +435,42 @@ TEST(Pipeline, InitialHeadingComesFromTheEstimates) {
   EXPECT_GT(h_old, h_new + 5.0);
 }
 
+// A camera that pans to follow a walker (as the dynamic-h36m crop follows its person): the
+// estimates seen through the first frame's camera turn the heading by the pan, so a step path
+// held to that heading (the authors' parameterisation, fixed_travel_heading) bends the walk,
+// while steps measured in the body's own heading (the default) let Stage III's forward steps
+// turn the camera with the walker. Stage III is exact here; only the heading path differs.
+TEST(Pipeline, StepsInTheBodysHeadingFollowAPanningCamera) {
+  test::SceneOptions so;
+  so.frames = 150;
+  const test::Scene s = test::MakeScene(so);
+  double pan = 0;
+  for (int t = 0; t < s.T; ++t) pan = std::max(pan, test::MaxCamRotErrorDeg({s.cam_from_world[0]}, {s.cam_from_world[t]}));
+  GlobalOptInput in = test::MakeOptInput(s);
+  GlobalOptPerson& p = in.people[0];
+  const Eigen::MatrixXd ego = EgoWithEstimatedHeading(p.ego_pred, s.cam_from_world[0], p.est_root_cam, p.est_orient_cam, p.visible);
+  p.ego_pred = ego;
+  EgoToGlobal(ego, &p.init_root_world, &p.init_orient_world);
+  in.init_cam_from_world = InitialCameras(p.init_root_world, p.init_orient_world, p.est_root_cam, p.est_orient_cam, p.visible);
+  GlobalOptOptions o = PipelineConfig{}.stage4;
+  o.weights.reg_dphi = 0;  // the pipeline drops it with the estimated heading
+  const GlobalOptResult body = OptimizeGlobal(DefaultBodyModel(), in, o);
+  p.travel_heading.resize(s.T);
+  for (int t = 0; t < s.T; ++t) p.travel_heading(t) = RootHeading(rot::AxisAngleToQuat<double>(p.init_orient_world.row(t).transpose()));
+  const GlobalOptResult path = OptimizeGlobal(DefaultBodyModel(), in, o);
+  const double e_init = test::MaxRootError(p.init_root_world, s.truth[0].trans);
+  const double e_body = test::MaxRootError(body.root_world[0], s.truth[0].trans);
+  const double e_path = test::MaxRootError(path.root_world[0], s.truth[0].trans);
+  std::printf("camera panning %.1f deg: root error %.3f m at the start, %.3f m with steps in the body's heading, %.3f m along "
+              "the initial heading path\n",
+              pan, e_init, e_body, e_path);
+  EXPECT_GT(pan, 20.0);
+  EXPECT_GT(e_init, 0.5);
+  // What is left with the body's heading is the rotation smoothness's price on a 60-degree pan.
+  EXPECT_LT(e_body, 0.5);
+  EXPECT_GT(e_path, 5 * e_body);
+}
+
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   const PipelineConfig c = LoadPipelineConfig(std::string(GLAMR_SOURCE_DIR) + "/scenes/glamr-run.yaml");
   // The shipped file and the built-in defaults agree, and both hold the paper's numbers (camera centre
@@ -450,13 +486,15 @@ TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   EXPECT_EQ(w.reg_eta, 5e3);
   EXPECT_EQ(w.reg_dphi, 3e3);
   EXPECT_EQ(w.root_smooth, 1e2);
-  EXPECT_EQ(w.cam_rot_smooth, 1e3);     // ours, chosen on the val split
+  EXPECT_EQ(w.cam_rot_smooth, 3e2);     // ours, chosen on the val split
   EXPECT_EQ(w.cam_centre_smooth, 1e4);  // the authors' Dynamic Human3.6M config (glamr_h36m.yml)
   const GlobalOptWeights& built_in = PipelineConfig{}.stage4.weights;
   EXPECT_EQ(built_in.cam_rot_smooth, w.cam_rot_smooth);
   EXPECT_EQ(built_in.cam_centre_smooth, w.cam_centre_smooth);
   EXPECT_EQ(c.trajpred_path, PipelineConfig{}.trajpred_path);
   EXPECT_TRUE(c.heading_from_estimates);
+  EXPECT_FALSE(c.fixed_travel_heading);  // ours: E_reg's steps in the body's own heading
+  EXPECT_EQ(c.fixed_travel_heading, PipelineConfig{}.fixed_travel_heading);
   EXPECT_EQ(w.cam_up, 1e6);
   EXPECT_EQ(w.pen, 0.0);
   EXPECT_EQ(w.pen_radius_m, d.pen_radius_m);
