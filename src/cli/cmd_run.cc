@@ -33,6 +33,9 @@ void RegisterRunCommands(CLI::App& app) {
   run->add_option("--oracle-trajectory", a->o.oracle_trajectory,
                   "Diagnostic: a glamr synth gt.npz whose true trajectories replace Stage III's (an upper bound)")
       ->check(CLI::ExistingFile);
+  run->add_option("--oracle-pose", a->o.oracle_pose,
+                  "Diagnostic: a glamr synth gt.npz whose true body poses replace Stage II's infilled frames (an upper bound)")
+      ->check(CLI::ExistingFile);
   run->callback([a] { RunSequence(a->seq_dir, a->out_dir, ResolveRunConfig(a->o, "glamr run"), true); });
 }
 

@@ -69,6 +69,7 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   if (o.no_trajpred) config.use_trajpred = false;
   if (o.no_ego) config.stage4.world_trajectory_reg = true;
   if (!o.oracle_trajectory.empty()) config.oracle_trajectory = o.oracle_trajectory;
+  if (!o.oracle_pose.empty()) config.oracle_pose = o.oracle_pose;
   ResolveModel(config.infiller_path, "infiller", who);
   if (config.use_trajpred) ResolveModel(config.trajpred_path, "trajpred", who);
   else config.trajpred_path.clear();

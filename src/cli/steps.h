@@ -23,6 +23,7 @@ struct RunOverrides {
   bool no_trajpred = false;
   bool no_ego = false;  // GlobalOptOptions::world_trajectory_reg
   std::string oracle_trajectory;  // diagnostic: true trajectories (gt.npz) instead of Stage III
+  std::string oracle_pose;        // diagnostic: true body poses (gt.npz) instead of Stage II's infilled frames
 };
 
 // The config with overrides applied and model paths resolved: a relative path is looked up in

@@ -58,7 +58,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   if (!root || root.IsNull()) return c;
   CheckYamlKeys(root,
                 {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "static_camera_candidate", "static_camera_max_step_rms", "static_camera_min_step_ratio",
-                 "oracle_trajectory",
+                 "oracle_trajectory", "oracle_pose",
                  "heading_from_estimates", "fixed_travel_heading", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
@@ -75,6 +75,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.use_trajpred = YamlGet<bool>(root, "use_trajpred", c.use_trajpred, path, "");
   c.trajpred_candidates = YamlGet<int>(root, "trajpred_candidates", c.trajpred_candidates, path, "");
   c.oracle_trajectory = YamlGet<std::string>(root, "oracle_trajectory", c.oracle_trajectory, path, "");
+  c.oracle_pose = YamlGet<std::string>(root, "oracle_pose", c.oracle_pose, path, "");
   c.heading_from_estimates = YamlGet<bool>(root, "heading_from_estimates", c.heading_from_estimates, path, "");
   c.fixed_travel_heading = YamlGet<bool>(root, "fixed_travel_heading", c.fixed_travel_heading, path, "");
   c.static_camera_start = YamlGet<bool>(root, "static_camera_start", c.static_camera_start, path, "");
@@ -323,6 +324,22 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
       pr.pose_body = pr.pose_body_samples.at(0);
     }
     pr.betas = InterpolateRows(obs.est_betas[i], pr.visible_used);
+  }
+  if (!config.oracle_pose.empty()) {
+    const NpzMap gt = ReadNpz(config.oracle_pose);
+    const auto it = gt.find("pose_body");
+    if (it == gt.end()) throw MakeError(config.oracle_pose, ": oracle pose has no 'pose_body' array");
+    const std::vector<Eigen::MatrixXd> m = it->second.ToMatricesXd();
+    if (static_cast<int>(m.size()) != P || m[0].rows() != T || m[0].cols() != 69)
+      throw MakeError(config.oracle_pose, ": 'pose_body' is ", it->second.ShapeString(), ", expected (", P, ", ", T, ", 69)");
+    for (int i = 0; i < P; ++i) {
+      PersonResult& pr = res.people[i];
+      for (int t = 0; t < T; ++t)
+        if (!pr.visible_used[t]) {
+          pr.pose_body.row(t) = m[i].row(t);
+          for (Eigen::MatrixXd& s : pr.pose_body_samples) s.row(t) = m[i].row(t);
+        }
+    }
   }
   res.timings_s.emplace_back("infill", Seconds(t0));
 

@@ -66,6 +66,11 @@ struct PipelineConfig {
   // P x T x 3) whose true trajectories replace the predictor's in the initialisation and in
   // E_reg, bounding what a perfect predictor would give. Empty: the predictor.
   std::string oracle_trajectory;
+  // Diagnostic ablation "oracle Stage II": a glamr synth gt.npz whose true body pose
+  // (pose_body, P x T x 69) replaces Stage II's output on the frames Stage II fills (every
+  // frame not visible after the clean-up), bounding what a perfect infiller would give Stages
+  // III and IV. Empty: the infiller.
+  std::string oracle_pose;
   // Heading initialised as the authors do (docs/pipeline.md, step 4): a static camera from the
   // anchor's first visible frame; every person's heading replaced on all frames by the
   // estimator's seen through it (interpolated over occlusions); cameras then set per frame from

@@ -336,6 +336,47 @@ TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
   EXPECT_NE(e.find("'trans'"), std::string::npos) << e;
 }
 
+// The oracle pose replaces exactly the frames Stage II fills, in the result and its samples.
+TEST(Pipeline, OraclePoseReplacesTheInfilledFrames) {
+  test::SceneOptions so;
+  so.frames = 60;
+  const test::Scene s = test::MakeScene(so);
+  const std::string dir = test::TempDir("pipeline-oracle-pose");
+  const Observations obs = ObsWithGap(s, dir, 0, 25, 45);
+  const UntrainedNetworks nets;
+  NpzMap gt;
+  gt["pose_body"] = NdArray::FromMatrix<double>(s.truth[0].pose_body);
+  gt["pose_body"].shape = {1, s.T, 69};
+  WriteNpz(dir + "/gt.npz", gt);
+  PipelineConfig config;
+  config.stage4.max_iterations = 1;
+  config.num_samples = 2;
+  const PipelineResult u = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config);
+  config.oracle_pose = dir + "/gt.npz";
+  const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config);
+  const PersonResult& p = r.people[0];
+  ASSERT_EQ(p.pose_body_samples.size(), 2u);
+  double gap_infilled = 0;
+  for (int t = 0; t < s.T; ++t) {
+    const Eigen::RowVectorXd want = p.visible_used[t] ? u.people[0].pose_body.row(t) : s.truth[0].pose_body.row(t);
+    EXPECT_EQ((p.pose_body.row(t) - want).cwiseAbs().maxCoeff(), 0.0) << "frame " << t;
+    EXPECT_EQ((p.pose_body_samples[1].row(t) - (p.visible_used[t] ? u.people[0].pose_body_samples[1].row(t) : want))
+                  .cwiseAbs()
+                  .maxCoeff(),
+              0.0)
+        << "frame " << t;
+    if (!p.visible_used[t]) gap_infilled = std::max(gap_infilled, (u.people[0].pose_body.row(t) - want).cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(gap_infilled, 1e-3);  // the untrained infiller's frames were not the truth
+  gt["pose_body"] = NdArray::FromMatrix<double>(Eigen::MatrixXd(s.truth[0].pose_body.topRows(s.T - 1)));
+  gt["pose_body"].shape = {1, s.T - 1, 69};
+  WriteNpz(dir + "/bad.npz", gt);
+  config.oracle_pose = dir + "/bad.npz";
+  const std::string e = ErrorOf([&] { RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config); });
+  EXPECT_NE(e.find("bad.npz"), std::string::npos) << e;
+  EXPECT_NE(e.find("'pose_body'"), std::string::npos) << e;
+}
+
 // Heading and the rest of the orientation are interpolated apart: the heading linearly (the
 // short way round through +-pi), the tilt by slerp; visible frames are kept.
 TEST(Pipeline, OrientationInterpolationSeparatesTheHeading) {
