@@ -51,6 +51,10 @@ void RegisterTrainTrajpredCommands(CLI::App& app) {
   c->add_flag("--no-ego", a->no_ego, "Train the 'no ego' variant (direct global output, paper Table 4)");
   c->add_flag("--resume", a->o.resume, "Continue from OUT.ckpt when it exists");
   c->add_flag("--no-mirror", a->no_mirror, "No left-right mirroring augmentation");
+  c->add_option("--time-warps", a->o.time_warps,
+                "Also train on every clip played at these rates (comma-separated, each in [0.25, 4], e.g. 0.8,1.25)")
+      ->delimiter(',')
+      ->check(CLI::Range(0.25, 4.0));
   c->add_flag("--visibility-input", a->o.config.visibility_input,
               "Give the network the per-frame visibility of the body pose as a 70th input (needed by --infiller)");
   c->add_flag("--infill-sample", a->o.infill_sample,

@@ -20,6 +20,7 @@
 #include "src/core/rotation.h"
 #include "src/motion/ego_trajectory.h"
 #include "src/motion/mirror.h"
+#include "src/motion/resample.h"
 #include "src/nn/nn_common.h"
 #include "src/nn/nn_common_torch.h"
 #include "src/nn/infiller.h"
@@ -77,9 +78,23 @@ ClipData PrepareClip(const MotionClip& c, const InfillSetup& inf, uint64_t clip_
   return d;
 }
 
-// Clips of at least min_frames; with mirror, each is followed by its left-right mirror.
-std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min_frames, bool mirror, const InfillSetup& inf,
-                                   uint64_t seed, const char* what) {
+}  // namespace
+
+MotionClip TimeWarpClip(const MotionClip& clip, double rate) {
+  if (!(rate >= 0.25 && rate <= 4)) throw MakeError("TimeWarpClip: rate ", rate, " is not in [0.25, 4]");
+  MotionClip played = clip;
+  played.fps = clip.fps * rate;  // the same frames shown faster...
+  MotionClip out = ResampleClip(played, clip.fps);  // ... and sampled at the clip's rate again
+  out.name = clip.name + "@x" + std::to_string(rate).substr(0, 4);
+  return out;
+}
+
+namespace {
+
+// Clips of at least min_frames (after any time warp); with mirror, each is followed by its
+// left-right mirror, and each of those by its time-warped copies.
+std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min_frames, bool mirror,
+                                   const std::vector<double>& time_warps, const InfillSetup& inf, uint64_t seed, const char* what) {
   std::vector<ClipData> out;
   int n = 0;
   for (const MotionClip& c : clips) {
@@ -87,8 +102,13 @@ std::vector<ClipData> PrepareClips(const std::vector<MotionClip>& clips, int min
     if (c.num_frames() < min_frames) continue;
     if (c.pose_body.rows() != c.num_frames() || c.pose_body.cols() != 69 || c.root_orient.rows() != c.num_frames())
       throw MakeError("train trajpred: clip '", c.name, "' has inconsistent trans/root_orient/pose_body sizes");
-    out.push_back(PrepareClip(c, inf, seed + 2 * n));
-    if (mirror) out.push_back(PrepareClip(MirrorClip(c), inf, seed + 2 * n + 1));
+    std::vector<MotionClip> versions = {c};
+    if (mirror) versions.push_back(MirrorClip(c));
+    const size_t played = versions.size();
+    for (size_t v = 0; v < played; ++v)
+      for (double rate : time_warps) versions.push_back(TimeWarpClip(versions[v], rate));
+    for (size_t k = 0; k < versions.size(); ++k)  // the clip seed + 2n and its mirror + 1, as without warps
+      if (versions[k].num_frames() >= min_frames) out.push_back(PrepareClip(versions[k], inf, seed + 2 * n + (k < 2 ? k : 7919 * k)));
     ++n;
     if (inf.variants > 0 && !inf.o->quiet && n % 100 == 0)
       std::fprintf(stderr, "train trajpred: infilled %d %s clips\n", n, what);
@@ -223,6 +243,7 @@ double LearningRate(const TrajTrainOptions& o, int it) {
 std::string RunKey(const TrajTrainOptions& o) {
   nlohmann::json j = {{"config", TrajPredConfigToJson(o.config)}, {"seed", o.seed}, {"batch", o.batch}, {"seq_len", o.seq_len}};
   if (o.mirror) j["mirror"] = true;  // absent when off, so checkpoints from before the option still resume
+  if (!o.time_warps.empty()) j["time_warps"] = o.time_warps;  // likewise
   if (!o.infiller.empty())
     j["infilled"] = {{"variants", o.occlusion_variants}, {"clean_fraction", o.clean_fraction}, {"gaps", {o.gap_min, o.gap_max}},
                      {"visible", {o.visible_min, o.visible_max}}};
@@ -360,10 +381,12 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
     inf.infiller = infiller.get();
     inf.variants = o.occlusion_variants;
   }
-  const std::vector<ClipData> train = PrepareClips(train_clips, L, o.mirror, inf, o.seed * 1000 + 17, "training");
+  for (double rate : o.time_warps)
+    if (!(rate >= 0.25 && rate <= 4)) throw MakeError("train trajpred: time warp ", rate, " is not in [0.25, 4]");
+  const std::vector<ClipData> train = PrepareClips(train_clips, L, o.mirror, o.time_warps, inf, o.seed * 1000 + 17, "training");
   InfillSetup vinf = inf;
   vinf.variants = std::min(1, inf.variants);
-  const std::vector<ClipData> val = PrepareClips(val_clips, L, false, vinf, 999331, "validation");
+  const std::vector<ClipData> val = PrepareClips(val_clips, L, false, {}, vinf, 999331, "validation");
   if (train.empty()) throw MakeError("train trajpred: no training clip has at least ", L, " frames (", train_clips.size(), " clips given)");
   int64_t train_frames = 0;
   for (const ClipData& c : train) train_frames += c.rows();
@@ -428,6 +451,7 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
                         {"batch", o.batch},
                         {"seq_len", o.seq_len},
                         {"mirror", o.mirror},
+                        {"time_warps", o.time_warps},
                         {"lr", o.lr},
                         {"lr_final", o.lr_final},
                         {"kl_weight", o.kl_weight},

@@ -38,6 +38,11 @@ struct TrajTrainOptions {
   int val_every = 250;
   int checkpoint_every = 250;
   bool mirror = true;       // also train on the left-right mirror of every clip (src/motion/mirror.h)
+  // Time-warp augmentation: every training clip (and mirror) is also played at each of these
+  // rates (TimeWarpClip: 1.25 is a quarter faster, its steps a quarter longer), so that the
+  // network reads the pace from how fast the body moves rather than from which motion it is.
+  // Each rate in [0.25, 4]; empty: none.
+  std::vector<double> time_warps;
   bool resume = false;      // continue from out + ".ckpt" when it exists
   double max_minutes = 0;   // > 0: checkpoint and stop after this much wall time (resume later)
   std::string data_description;  // free text stored in the model's metadata (sources, licences)
@@ -62,6 +67,10 @@ struct TrajTrainOptions {
   // when resuming from a checkpoint.
   std::string init_from;
 };
+
+// The clip played `rate` times as fast (linear resampling at 30 fps: about num_frames / rate
+// frames, the same path covered in less time). Throws unless rate is in [0.25, 4].
+MotionClip TimeWarpClip(const MotionClip& clip, double rate);
 
 // A per-frame visibility mask (true = seen) of T frames alternating visible stretches of
 // [visible_min, visible_max] frames and occluded ones of [gap_min, gap_max], starting

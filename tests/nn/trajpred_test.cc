@@ -1,6 +1,7 @@
 #include "src/nn/trajpred.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -200,6 +201,43 @@ TEST(TrajTraining, NoEgoVariantTrains) {
   EXPECT_FALSE(TrajPredictor::Load(o.out).config().ego);
   // Too-short clips only: a clear error.
   o.seq_len = 1000;
+  EXPECT_THROW(TrainTrajPredictor({Walk(20, 4)}, {}, o), Error);
+}
+
+// Time warp: the same path in 1 / rate of the time, so root speed times rate; the training run
+// records its rates and refuses rates outside [0.25, 4].
+TEST(TrajTraining, TimeWarpPlaysTheClipFasterOrSlower) {
+  const MotionClip c = Walk(120, 4);
+  auto speed = [](const MotionClip& m) {
+    double d = 0;
+    for (int t = 1; t < m.num_frames(); ++t) d += (m.trans.row(t) - m.trans.row(t - 1)).head<2>().norm();
+    return d * m.fps / (m.num_frames() - 1);
+  };
+  for (double rate : {0.8, 1.25, 2.0}) {
+    const MotionClip w = TimeWarpClip(c, rate);
+    EXPECT_EQ(w.fps, c.fps);
+    EXPECT_NEAR(w.num_frames(), (c.num_frames() - 1) / rate + 1, 1.0) << rate;
+    EXPECT_NEAR(speed(w) / speed(c), rate, 0.02 * rate) << rate;
+    EXPECT_LT((w.trans.row(0) - c.trans.row(0)).norm(), 1e-9);
+    // The same path: the end is at most one frame's travel short.
+    EXPECT_LT((w.trans.bottomRows(1) - c.trans.bottomRows(1)).norm(), 1.05 * speed(w) / w.fps) << rate;
+  }
+  EXPECT_THROW(TimeWarpClip(c, 0.1), Error);
+  EXPECT_THROW(TimeWarpClip(c, 5.0), Error);
+
+  const std::string dir = test::TempDir("trajpred-warp");
+  TrajTrainOptions o;
+  o.config = Tiny(true);
+  o.out = dir + "/m.pt";
+  o.iterations = 4;
+  o.batch = 4;
+  o.seq_len = 30;
+  o.quiet = true;
+  o.time_warps = {0.8, 1.25};
+  EXPECT_TRUE(TrainTrajPredictor({Walk(20, 4)}, {}, o).finished);
+  const nlohmann::json meta = nlohmann::json::parse(TrajPredictor::Load(o.out).metadata());
+  EXPECT_EQ(meta.at("time_warps"), nlohmann::json::parse("[0.8, 1.25]"));
+  o.time_warps = {0.1};
   EXPECT_THROW(TrainTrajPredictor({Walk(20, 4)}, {}, o), Error);
 }
 
