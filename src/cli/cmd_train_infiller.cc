@@ -83,6 +83,8 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--train-only-prior", o.train_only_prior,
               "Train only the prior; the encoder, posterior and decoder stay as --init-from left them");
+  c->add_flag("--select-best-of-prior-samples", o.select_best_of_prior_samples,
+              "Keep the weights whose best prior sample is closest on validation (needs --prior-samples), not the lowest loss");
   c->add_option("--min-occlusion", o.min_occlusion, "Shortest training occlusion, frames")->capture_default_str();
   c->add_option("--max-occlusion", o.max_occlusion, "Longest training occlusion, frames")->capture_default_str();
   c->add_option("--start-occlusion-prob", o.start_occlusion_prob,

@@ -517,6 +517,8 @@ double InfillerLearningRate(const InfillerTrainOptions& o, int step) {
 InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const std::vector<MotionClip>& val,
                                   const InfillerTrainOptions& o, const std::function<void(const std::string&)>& log) {
   CheckInfillerConfig(o.model);
+  if (o.select_best_of_prior_samples && o.prior_samples <= 0)
+    throw Error("train infiller: selecting by the best of the prior samples needs --prior-samples");
   if (o.out.empty()) throw Error("train infiller: no output path (--out)");
   if (o.batch_size < 1 || o.max_steps < 1 || o.val_every < 1 || o.log_every < 1 || o.val_windows < 1)
     throw Error("train infiller: batch size, steps, val/log intervals and val windows must be positive");
@@ -607,6 +609,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   // The occlusion distribution of training and validation; when a resumed run changes it, the
   // validation losses are no longer comparable, so selection of the best weights starts over.
   const nlohmann::json occlusion_key = OcclusionKey(o, o.extrapolate_prob);
+  const std::string select_key = o.select_best_of_prior_samples ? "best_of_prior_samples" : "loss";
 
   if (!o.init_from.empty() && !(o.resume && std::filesystem::exists(rep.checkpoint))) {
     const Infiller src = Infiller::Load(o.init_from);
@@ -652,9 +655,10 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     say("resumed from " + rep.checkpoint + " at step " + std::to_string(step));
     // Checkpoints from before extrapolate_prob existed were trained without it.
     const nlohmann::json old_key = st.value("occlusion", OcclusionKey(o, 0.0));
-    if (old_key != occlusion_key) {
-      say("occlusion settings changed (" + old_key.dump() + " -> " + occlusion_key.dump() +
-          "): the best-validation selection starts over at step " + std::to_string(step));
+    const std::string old_select = st.value("select", "loss");
+    if (old_key != occlusion_key || old_select != select_key) {
+      say("occlusion settings or selection changed (" + old_key.dump() + " " + old_select + " -> " + occlusion_key.dump() +
+          " " + select_key + "): the best-validation selection starts over at step " + std::to_string(step));
       best_val = std::numeric_limits<double>::infinity();
       best_step = step;
     }
@@ -694,7 +698,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
   };
   auto save_checkpoint = [&]() {
     const nlohmann::json st = {{"step", step}, {"seconds", elapsed}, {"best_val_loss", best_val}, {"best_step", best_step},
-                               {"occlusion", occlusion_key}};
+                               {"occlusion", occlusion_key}, {"select", select_key}};
     SaveTrainingCheckpoint(rep.checkpoint, kCheckpointFormat, config_json, net, adam, st.dump(),
                            {{"log_csv", CsvText(rows)}, {"kl_csv", kl_csv}});
     AtomicWriteFile(rep.log_csv, CsvText(rows));
@@ -723,8 +727,9 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     r.val_kl = v.kl;
     r.val_prior_occluded_rec = v.prior_occluded_rec;
     rows.push_back(r);
-    if (v.loss < best_val) {
-      best_val = v.loss;
+    const double criterion = o.select_best_of_prior_samples ? v.prior_best : v.loss;
+    if (criterion < best_val) {
+      best_val = criterion;
       best_step = step;
       SaveWeightsFile(net, kInfillerFormat, config_json, metadata(step, v.loss), o.out);
     }

@@ -60,6 +60,12 @@ struct InfillerTrainOptions {
   // posterior and the decoder stay as init_from left them, so that sampling terms cannot pull
   // the decoder towards the average motion (models/infiller.md: best of K did).
   bool train_only_prior = false;
+  // Which validation number selects the weights written to `out`: the validation loss (the
+  // default), or, with select_best_of_prior_samples (needs prior_samples > 0), the occluded
+  // frames' error of the best of the prior samples, what best-of-N PA-MPJPE scores: with the
+  // pace and diversity terms in the loss, the loss can rise while the samples get closer.
+  // Changing it on resume starts the selection over.
+  bool select_best_of_prior_samples = false;
   double grad_clip = 5.0;
   int min_occlusion = 10, max_occlusion = 40;  // occlusion length, frames
   // Probability that the occlusion may also cover the context frames, so the first window of
@@ -105,7 +111,7 @@ struct InfillerTrainReport {
   int steps = 0;
   double train_seconds = 0.0;
   double last_train_loss = 0.0;
-  double best_val_loss = 0.0;
+  double best_val_loss = 0.0;  // of the selection criterion (the loss, or the best prior sample's error)
   int best_step = 0;
   int train_windows_available = 0;  // distinct window starts in the training clips
   std::string log_csv, plot_png, checkpoint;

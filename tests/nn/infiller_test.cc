@@ -727,7 +727,9 @@ TEST(InfillerTrain, PriorModesGrowFromOneModeAndTrainOnlyThePrior) {
     if (a.name == "prior_tokens") continue;
     const NamedTensor& b = FindTensor(dst.tensors, a.name, a.shape, m.out);
     const bool prior_part = a.name.rfind("prior", 0) == 0;
-    if (!prior_part) EXPECT_EQ(max_change(a.data, b.data), 0.0) << a.name;
+    if (!prior_part) {
+      EXPECT_EQ(max_change(a.data, b.data), 0.0) << a.name;
+    }
     prior_moved += prior_part && max_change(a.data, b.data) > 0 ? 1 : 0;
   }
   EXPECT_GT(prior_moved, 0);
@@ -754,6 +756,43 @@ TEST(InfillerTrain, PriorModesGrowFromOneModeAndTrainOnlyThePrior) {
   bad.out = dir + "/bad2.pt";
   EXPECT_THROW(TrainInfiller(train, val, bad), Error);
   std::filesystem::remove_all(dir);
+}
+
+// Selecting by the best prior sample: the weights written are those of the validation whose
+// best-of-K error is lowest (marked *best), whatever the loss did; changing the criterion on
+// resume starts the selection over; it needs prior samples.
+TEST(InfillerTrain, SelectionByTheBestPriorSample) {
+  const std::string dir = test::TempDir("infiller_train_select");
+  std::vector<MotionClip> train, val;
+  InfillerTrainOptions o = OneValidationRun(&train, &val);
+  o.seed = 5;
+  o.prior_samples = 2;
+  o.speed_weight = 5.0;  // a loss that is not the selection's criterion
+  o.lr = o.lr_final = 3e-3;
+  o.max_steps = 6;
+  o.select_best_of_prior_samples = true;
+  o.out = dir + "/m.pt";
+  std::vector<std::pair<double, bool>> vals;  // best-of-K error, marked best
+  const InfillerTrainReport r = TrainInfiller(train, val, o, [&](const std::string& line) {
+    const size_t k = line.find("best of 2 prior samples ");
+    if (k != std::string::npos) vals.emplace_back(std::stod(line.substr(k + 24)), line.find("*best") != std::string::npos);
+  });
+  ASSERT_EQ(vals.size(), 6u);
+  double lowest = 1e300;
+  for (const auto& [v, best] : vals) {
+    EXPECT_EQ(best, v < lowest) << v;  // every new low is kept, nothing else
+    lowest = std::min(lowest, v);
+  }
+  EXPECT_NEAR(r.best_val_loss, lowest, 1e-4 * lowest);
+  // Resuming with the loss as the criterion starts the selection over.
+  InfillerTrainOptions l = o;
+  l.select_best_of_prior_samples = false;
+  l.max_steps = 7;
+  bool restarted = false;
+  TrainInfiller(train, val, l, [&](const std::string& line) { restarted |= line.find("selection starts over") != std::string::npos; });
+  EXPECT_TRUE(restarted);
+  o.prior_samples = 0;
+  EXPECT_THROW(TrainInfiller(train, val, o), Error);
 }
 
 // The latent diagnosis: one row per kind of z; a single z has no diversity and its best of
