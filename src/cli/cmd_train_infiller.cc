@@ -33,8 +33,9 @@ int Run(TrainInfillerArgs& a) {
   std::fprintf(stderr, "%s\n", a.o.sources_note.c_str());
   const nn::InfillerTrainReport r =
       nn::TrainInfiller(train, val, a.o, [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); });
-  std::printf("trained %s: %d steps in %.0f s, best val loss %.4f at step %d (log %s, plot %s)\n", a.out.c_str(), r.steps,
-              r.train_seconds, r.best_val_loss, r.best_step, r.log_csv.c_str(), r.plot_png.c_str());
+  std::printf("trained %s: %d steps in %.0f s, best %s %.4f at step %d (log %s, plot %s)\n", a.out.c_str(), r.steps,
+              r.train_seconds, a.o.select_best_of_prior_samples ? "best-of-prior-samples error" : "val loss", r.best_val_loss,
+              r.best_step, r.log_csv.c_str(), r.plot_png.c_str());
   return 0;
 }
 
