@@ -20,6 +20,15 @@ double MeanSpeed(const Eigen::MatrixXd& p, double fps) {
   return s * fps / (p.rows() - 1);
 }
 
+// Mean horizontal speed over the steps t-1 -> t with both frames unseen; NaN when there is none.
+double MeanOccludedSpeed(const Eigen::MatrixXd& p, const std::vector<bool>& visible, double fps) {
+  double s = 0;
+  int n = 0;
+  for (Eigen::Index t = 1; t < p.rows() && t < static_cast<Eigen::Index>(visible.size()); ++t)
+    if (!visible[t - 1] && !visible[t]) s += (p.row(t).head<2>() - p.row(t - 1).head<2>()).norm(), ++n;
+  return n ? s * fps / n : std::nan("");
+}
+
 // Mean |(h_t - h_0) - (g_t - g_0)| in degrees, headings unwrapped.
 double HeadingError(const std::vector<double>& h, const std::vector<double>& g) {
   double e = 0;
@@ -80,6 +89,11 @@ std::vector<TrajectoryDiagnostic> DiagnoseTrajectories(const SequenceTruth& trut
     d.true_speed_m_s = MeanSpeed(gp, truth.fps);
     d.init_speed_m_s = MeanSpeed(ir[i], truth.fps);
     d.final_speed_m_s = MeanSpeed(fr[i], truth.fps);
+    if (i < static_cast<int>(truth.visible.size())) {
+      d.true_occluded_speed_m_s = MeanOccludedSpeed(gp, truth.visible[i], truth.fps);
+      d.init_occluded_speed_m_s = MeanOccludedSpeed(ir[i], truth.visible[i], truth.fps);
+      d.final_occluded_speed_m_s = MeanOccludedSpeed(fr[i], truth.visible[i], truth.fps);
+    }
     d.init_root_err_mm = AlignedRootError(ir[i], hi, gp, g);
     d.final_root_err_mm = AlignedRootError(fr[i], hf, gp, g);
     out.push_back(d);
@@ -96,15 +110,24 @@ MetricTable DiagnosticTable(const std::vector<TrajectoryDiagnostic>& rows) {
                {"init_speed", "speed, initial", "m/s", 2, false, false},
                {"final_speed", "speed, final", "m/s", 2, false, false},
                {"init_speed_ratio", "speed ratio, initial", "", 2, false, false},
+               {"true_occluded_speed", "true speed, occluded steps", "m/s", 2, false, false},
+               {"init_occluded_speed", "speed, initial, occluded steps", "m/s", 2, false, false},
+               {"final_occluded_speed", "speed, final, occluded steps", "m/s", 2, false, false},
                {"init_root_err", "root error, initial", "mm", 0, true},
                {"final_root_err", "root error, final", "mm", 0, true}};
   auto values = [](const std::vector<const TrajectoryDiagnostic*>& v) {
-    std::vector<double> x(8, 0.0);
+    // Column order as above; each a mean over the people that have it (the occluded speeds are
+    // NaN for a person never unseen).
+    std::vector<double> sum(11, 0.0), count(11, 0.0);
     for (const TrajectoryDiagnostic* d : v) {
-      x[0] += d->init_heading_err_deg, x[1] += d->final_heading_err_deg, x[2] += d->true_speed_m_s;
-      x[3] += d->init_speed_m_s, x[4] += d->final_speed_m_s, x[6] += d->init_root_err_mm, x[7] += d->final_root_err_mm;
+      const double x[11] = {d->init_heading_err_deg, d->final_heading_err_deg, d->true_speed_m_s, d->init_speed_m_s,
+                            d->final_speed_m_s, 0.0, d->true_occluded_speed_m_s, d->init_occluded_speed_m_s,
+                            d->final_occluded_speed_m_s, d->init_root_err_mm, d->final_root_err_mm};
+      for (int k = 0; k < 11; ++k)
+        if (std::isfinite(x[k])) sum[k] += x[k], count[k] += 1;
     }
-    for (double& a : x) a /= std::max<size_t>(1, v.size());
+    std::vector<double> x(11);
+    for (int k = 0; k < 11; ++k) x[k] = count[k] > 0 ? sum[k] / count[k] : std::nan("");
     x[5] = x[2] > 1e-9 ? x[3] / x[2] : std::nan("");
     return x;
   };

@@ -4,6 +4,7 @@
 // `init_root_*` arrays of result.npz) and of the final one (after Stage IV), against the truth.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,9 @@ struct TrajectoryDiagnostic {
   double init_heading_err_deg = 0, final_heading_err_deg = 0;
   // Mean horizontal root speed, m/s.
   double true_speed_m_s = 0, init_speed_m_s = 0, final_speed_m_s = 0;
+  // The same over the steps whose two frames are both invisible (the benchmark's visibility):
+  // where Stage III reads infilled motion. NaN when the person is never unseen for two frames.
+  double true_occluded_speed_m_s = NAN, init_occluded_speed_m_s = NAN, final_occluded_speed_m_s = NAN;
   // Root (pelvis) error after aligning frame 0's xy and heading with the truth (the G-MPJPE
   // alignment of one window spanning the sequence), mm; init and final.
   double init_root_err_mm = 0, final_root_err_mm = 0;

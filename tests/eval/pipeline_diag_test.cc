@@ -73,6 +73,17 @@ TEST(PipelineDiag, ExactAndKnownErrors) {
   EXPECT_NEAR(d[0].init_speed_m_s, 0.0, 1e-12);
   EXPECT_NEAR(d[0].final_heading_err_deg, 0.0, 1e-9);
   EXPECT_NEAR(d[0].final_root_err_mm, 0.0, 1e-6);
+  EXPECT_TRUE(std::isnan(d[0].true_occluded_speed_m_s));  // no visibility given: never unseen
+  // Unseen from frame 30 to 59: the speeds over those steps alone.
+  SequenceTruth occluded = truth;
+  occluded.visible.assign(1, std::vector<bool>(T, true));
+  for (int t = 30; t < 60; ++t) occluded.visible[0][t] = false;
+  const TrajectoryDiagnostic o30 = DiagnoseTrajectories(occluded, dir + "/result.npz", "GLAMR").at(0);
+  EXPECT_NEAR(o30.true_occluded_speed_m_s, 1.0, 1e-3);
+  EXPECT_NEAR(o30.final_occluded_speed_m_s, 1.0, 1e-3);
+  EXPECT_NEAR(o30.init_occluded_speed_m_s, 0.0, 1e-12);
+  const MetricTable both = DiagnosticTable({d[0], o30});
+  EXPECT_NEAR(both.rows[0].values[both.ColumnIndex("true_occluded_speed")], 1.0, 1e-3);  // the person who has it
   // Standing still facing the first heading: the heading error is the mean of the truth's turn,
   // (1/3 rad/s) t, over the 3 s, in degrees.
   double turn = 0, dist = 0;
