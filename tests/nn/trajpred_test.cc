@@ -185,16 +185,21 @@ TEST(TrajTraining, LossFallsResumeContinuesAndSeedReproduces) {
   EXPECT_THROW(TrainTrajPredictor(train, val, other), Error);
 }
 
-TEST(TrajTraining, NoEgoVariantTrains) {
-  const std::string dir = test::TempDir("trajpred-noego");
+// A few quiet iterations of a tiny predictor on 30-frame windows, writing dir/m.pt.
+TrajTrainOptions TinyRun(const std::string& dir, bool ego, int iterations) {
   TrajTrainOptions o;
-  o.config = Tiny(false);
+  o.config = Tiny(ego);
   o.out = dir + "/m.pt";
-  o.iterations = 10;
+  o.iterations = iterations;
   o.batch = 4;
   o.seq_len = 30;
-  o.log_every = 5;
   o.quiet = true;
+  return o;
+}
+
+TEST(TrajTraining, NoEgoVariantTrains) {
+  TrajTrainOptions o = TinyRun(test::TempDir("trajpred-noego"), false, 10);
+  o.log_every = 5;
   const TrajTrainResult r = TrainTrajPredictor({Walk(20, 4)}, {}, o);
   EXPECT_TRUE(r.finished);
   EXPECT_TRUE(std::isfinite(r.train_loss));
@@ -225,14 +230,7 @@ TEST(TrajTraining, TimeWarpPlaysTheClipFasterOrSlower) {
   EXPECT_THROW(TimeWarpClip(c, 0.1), Error);
   EXPECT_THROW(TimeWarpClip(c, 5.0), Error);
 
-  const std::string dir = test::TempDir("trajpred-warp");
-  TrajTrainOptions o;
-  o.config = Tiny(true);
-  o.out = dir + "/m.pt";
-  o.iterations = 4;
-  o.batch = 4;
-  o.seq_len = 30;
-  o.quiet = true;
+  TrajTrainOptions o = TinyRun(test::TempDir("trajpred-warp"), true, 4);
   o.time_warps = {0.8, 1.25};
   EXPECT_TRUE(TrainTrajPredictor({Walk(20, 4)}, {}, o).finished);
   const nlohmann::json meta = nlohmann::json::parse(TrajPredictor::Load(o.out).metadata());
