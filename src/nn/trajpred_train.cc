@@ -381,8 +381,6 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
     inf.infiller = infiller.get();
     inf.variants = o.occlusion_variants;
   }
-  for (double rate : o.time_warps)
-    if (!(rate >= 0.25 && rate <= 4)) throw MakeError("train trajpred: time warp ", rate, " is not in [0.25, 4]");
   const std::vector<ClipData> train = PrepareClips(train_clips, L, o.mirror, o.time_warps, inf, o.seed * 1000 + 17, "training");
   InfillSetup vinf = inf;
   vinf.variants = std::min(1, inf.variants);

@@ -230,11 +230,16 @@ TEST(TrajTraining, TimeWarpPlaysTheClipFasterOrSlower) {
   EXPECT_THROW(TimeWarpClip(c, 0.1), Error);
   EXPECT_THROW(TimeWarpClip(c, 5.0), Error);
 
+  // Training on a 4 s clip: with warps it also sees the clip and its mirror at both rates.
   TrajTrainOptions o = TinyRun(test::TempDir("trajpred-warp"), true, 4);
+  EXPECT_TRUE(TrainTrajPredictor({Walk(20, 4)}, {}, o).finished);
+  const nlohmann::json plain = nlohmann::json::parse(TrajPredictor::Load(o.out).metadata());
   o.time_warps = {0.8, 1.25};
   EXPECT_TRUE(TrainTrajPredictor({Walk(20, 4)}, {}, o).finished);
   const nlohmann::json meta = nlohmann::json::parse(TrajPredictor::Load(o.out).metadata());
   EXPECT_EQ(meta.at("time_warps"), nlohmann::json::parse("[0.8, 1.25]"));
+  EXPECT_EQ(plain.at("train_clips").get<int>(), 2);
+  EXPECT_EQ(meta.at("train_clips").get<int>(), 3 * plain.at("train_clips").get<int>());
   o.time_warps = {0.1};
   EXPECT_THROW(TrainTrajPredictor({Walk(20, 4)}, {}, o), Error);
 }
