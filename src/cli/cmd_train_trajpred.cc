@@ -76,6 +76,13 @@ void RegisterTrainTrajpredCommands(CLI::App& app) {
   c->add_option("--lr-final", a->o.lr_final, "Learning rate at the last iteration")->capture_default_str();
   c->add_option("--kl-weight", a->o.kl_weight, "Weight of KL(q || p)")->capture_default_str();
   c->add_option("--dphi-weight", a->o.dphi_weight, "Weight of the mean squared heading change")->capture_default_str();
+  c->add_option("--prior-recon-weight", a->o.prior_recon_weight,
+                "Also train the prior mean's decoding as a point prediction, with this weight (0: the paper's loss)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  c->add_flag("--prior-recon-true-heading", a->o.prior_recon_true_heading,
+              "With --prior-recon-weight: integrate the prior mean's steps along the true heading, as glamr run does along the "
+              "estimates' heading");
   c->add_option("--threads", a->o.threads, "LibTorch threads")->capture_default_str();
   c->add_option("--seed", a->o.seed, "Seed of initialisation, windows and noise")->capture_default_str();
   c->add_option("--checkpoint-every", a->o.checkpoint_every, "Iterations between checkpoints")->capture_default_str();

@@ -231,6 +231,16 @@ LossParts ComputeLoss(TrajPredNet& net, const Batch& batch, const torch::Tensor&
   l.kl = GaussianKl(post.mu, post.logvar, prior.mu, prior.logvar).mean();
   l.dphi = c.ego ? (dphi.narrow(1, 1, dphi.size(1) - 1) * dphi.narrow(1, 1, dphi.size(1) - 1)).mean() : torch::zeros({});
   l.total = l.trans + l.rot + o.kl_weight * l.kl + o.dphi_weight * l.dphi;
+  if (!use_prior && o.prior_recon_weight > 0) {
+    torch::Tensor out_p = net->Decode(prior.mu, ctx);
+    if (c.ego) out_p = FixEgoStart(out_p);
+    if (c.ego && o.prior_recon_true_heading)
+      out_p = torch::cat({out_p.narrow(-1, 0, kEgoDphi), batch.target.narrow(-1, kEgoDphi, 2)}, -1);
+    torch::Tensor tr_p, R_p, dphi_p;
+    OutputToGlobal(c, out_p, &tr_p, &R_p, &dphi_p);
+    const torch::Tensor dp = tr_p - batch.gt_trans;
+    l.total = l.total + o.prior_recon_weight * ((dp * dp).sum(-1).mean() + SquaredGeodesic(R_p, batch.gt_rot).mean());
+  }
   if (trans_err_m) *trans_err_m = d.norm(2, -1).mean();
   return l;
 }
@@ -244,6 +254,8 @@ std::string RunKey(const TrajTrainOptions& o) {
   nlohmann::json j = {{"config", TrajPredConfigToJson(o.config)}, {"seed", o.seed}, {"batch", o.batch}, {"seq_len", o.seq_len}};
   if (o.mirror) j["mirror"] = true;  // absent when off, so checkpoints from before the option still resume
   if (!o.time_warps.empty()) j["time_warps"] = o.time_warps;  // likewise
+  if (o.prior_recon_weight > 0) j["prior_recon_weight"] = o.prior_recon_weight;  // likewise
+  if (o.prior_recon_weight > 0 && o.prior_recon_true_heading) j["prior_recon_true_heading"] = true;
   if (!o.infiller.empty())
     j["infilled"] = {{"variants", o.occlusion_variants}, {"clean_fraction", o.clean_fraction}, {"gaps", {o.gap_min, o.gap_max}},
                      {"visible", {o.visible_min, o.visible_max}}};
@@ -454,6 +466,8 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
                         {"lr_final", o.lr_final},
                         {"kl_weight", o.kl_weight},
                         {"dphi_weight", o.dphi_weight},
+                        {"prior_recon_weight", o.prior_recon_weight},
+                        {"prior_recon_true_heading", o.prior_recon_true_heading},
                         {"seed", o.seed},
                         {"threads", o.threads},
                         {"train_clips", train.size()},

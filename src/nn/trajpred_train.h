@@ -31,6 +31,14 @@ struct TrajTrainOptions {
   double lr_final = 1e-4;
   double kl_weight = 1e-3;
   double dphi_weight = 0.1;
+  // > 0: the loss also decodes the prior mean (what `glamr run` uses) and adds this weight times
+  // its translation + rotation error, so that the prior mean is trained as a point prediction
+  // instead of being whatever the decoder makes of the prior's centre. 0: the paper's loss.
+  double prior_recon_weight = 0;
+  // With prior_recon_weight: the prior mean's steps are integrated along the true heading (the
+  // target's), as `glamr run` integrates Stage III's steps along the heading of the estimates,
+  // so that term scores only what the pipeline keeps of Stage III (steps, height, tilt).
+  bool prior_recon_true_heading = false;
   double grad_clip = 5.0;   // global gradient norm
   int threads = 1;          // torch intra-op threads
   uint64_t seed = 1;

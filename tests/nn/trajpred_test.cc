@@ -244,6 +244,45 @@ TEST(TrajTraining, TimeWarpPlaysTheClipFasterOrSlower) {
   EXPECT_THROW(TrainTrajPredictor({Walk(20, 4)}, {}, o), Error);
 }
 
+// The prior-mean term: with a zero learning rate every run sees the same weights and batches,
+// so the training loss grows by the weight times the prior mean's error (linear in the weight)
+// while the prior-mean validation error stays; integrating along the true heading changes the
+// term; the run records it, and a checkpoint of the other loss does not resume.
+TEST(TrajTraining, PriorReconAddsThePriorMeansError) {
+  const std::string dir = test::TempDir("trajpred-prior-recon");
+  const std::vector<MotionClip> clips = {Walk(31, 4), Walk(32, 4)};
+  TrajTrainOptions o = TinyRun(dir, true, 4);
+  o.lr = o.lr_final = 0.0;
+  o.log_every = 4;
+  o.val_every = 4;
+  auto run = [&](double w, bool heading, const std::string& name) {
+    TrajTrainOptions r = o;
+    r.prior_recon_weight = w;
+    r.prior_recon_true_heading = heading;
+    r.out = dir + "/" + name + ".pt";
+    return TrainTrajPredictor(clips, clips, r);
+  };
+  const TrajTrainResult paper = run(0, false, "paper"), one = run(1, false, "one"), two = run(2, false, "two");
+  const TrajTrainResult heading = run(1, true, "heading");
+  const double term = one.train_loss - paper.train_loss;
+  EXPECT_GT(term, 1e-3);
+  EXPECT_NEAR(two.train_loss - paper.train_loss, 2 * term, 1e-4 * (1 + term));
+  EXPECT_NEAR(one.val_trans_m, paper.val_trans_m, 1e-9);
+  EXPECT_GT(std::abs(heading.train_loss - one.train_loss), 1e-6);
+  const nlohmann::json meta = nlohmann::json::parse(TrajPredictor::Load(dir + "/heading.pt").metadata());
+  EXPECT_EQ(meta.at("prior_recon_weight").get<double>(), 1.0);
+  EXPECT_TRUE(meta.at("prior_recon_true_heading").get<bool>());
+  // A checkpoint of the paper's loss does not resume with the term.
+  TrajTrainOptions stop = o;
+  stop.out = dir + "/stop.pt";
+  stop.max_minutes = 1e-9;
+  EXPECT_FALSE(TrainTrajPredictor(clips, clips, stop).finished);
+  stop.max_minutes = 0;
+  stop.resume = true;
+  stop.prior_recon_weight = 1;
+  EXPECT_THROW(TrainTrajPredictor(clips, clips, stop), Error);
+}
+
 TEST(TrajTraining, RandomOcclusionMaskKeepsItsRanges) {
   const std::vector<bool> m = RandomOcclusionMask(600, 5, 40, 10, 20, 7);
   EXPECT_EQ(m, RandomOcclusionMask(600, 5, 40, 10, 20, 7));
