@@ -374,6 +374,12 @@ TrajTrainResult TrainTrajPredictor(const std::vector<MotionClip>& train_clips, c
   if (o.out.empty()) throw Error("train trajpred: no output path (--out)");
   if (o.seq_len < 2) throw MakeError("train trajpred: seq_len ", o.seq_len, " must be at least 2");
   if (o.batch < 1 || o.iterations < 1) throw MakeError("train trajpred: batch and iterations must be at least 1");
+  if (!(o.prior_recon_weight >= 0) || !std::isfinite(o.prior_recon_weight))
+    throw MakeError("train trajpred: prior_recon_weight ", o.prior_recon_weight, " must be finite and >= 0");
+  if (o.prior_recon_true_heading && !(o.prior_recon_weight > 0))
+    throw MakeError("train trajpred: prior_recon_true_heading needs prior_recon_weight > 0");
+  if (o.prior_recon_true_heading && !o.config.ego)
+    throw MakeError("train trajpred: prior_recon_true_heading needs the ego variant (the no-ego output has no steps to integrate)");
   CheckTrajPredConfig(o.config);
   const auto wall0 = std::chrono::steady_clock::now();
   torch::set_num_threads(std::max(1, o.threads));

@@ -281,6 +281,17 @@ TEST(TrajTraining, PriorReconAddsThePriorMeansError) {
   stop.resume = true;
   stop.prior_recon_weight = 1;
   EXPECT_THROW(TrainTrajPredictor(clips, clips, stop), Error);
+  // The heading flag needs the term and the ego variant; the weight must be >= 0.
+  TrajTrainOptions bad = o;
+  bad.out = dir + "/bad.pt";
+  bad.prior_recon_true_heading = true;
+  EXPECT_THROW(TrainTrajPredictor(clips, clips, bad), Error);
+  bad.prior_recon_weight = 1;
+  bad.config = Tiny(false);
+  EXPECT_THROW(TrainTrajPredictor(clips, clips, bad), Error);
+  bad = o;
+  bad.prior_recon_weight = -1;
+  EXPECT_THROW(TrainTrajPredictor(clips, clips, bad), Error);
 }
 
 TEST(TrajTraining, RandomOcclusionMaskKeepsItsRanges) {
