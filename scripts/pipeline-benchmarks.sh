@@ -51,7 +51,6 @@ need_lib() {
   "$glamr" motion import ../shared/mocap --out "$lib" > "$work/import.log" 2>&1
 }
 
-# spec_and_args BENCHMARK: prints "SPEC ARGS..." for glamr synth.
 split_spec() {  # split_spec SPLIT: a copy of the dynamic-h36m spec with that split
   local out="$work/dynamic-h36m-$1.yaml"
   sed "s/split: test/split: $1/" scenes/dynamic-h36m.yaml > "$out"
@@ -97,11 +96,12 @@ for b in "${benches[@]}"; do
   [ $baselines = 1 ] && bl=()
   "$glamr" eval "$out" --gt "$gt" "${bl[@]}" --out "$out.eval" > "$out.eval.log" 2>&1 ||
     { echo "pipeline-benchmarks.sh: glamr eval failed on $b (log: $out.eval.log)" >&2; exit 1; }
+  # glamr eval names the result's method after its folder ($b).
   rows+=("$(python3 - "$out.eval/table1.json" "$b" <<'EOF'
 import json, sys
 rows = json.load(open(sys.argv[1]))["rows"]
 overall = {r["method"]: r["values"]["g_mpjpe"] for r in rows if r["sequence"] == "overall"}
-glamr = next(v for m, v in overall.items() if not m.startswith(("estimates", "GLAMR w/o")))
+glamr = overall[sys.argv[2]]
 lin = overall.get("estimates + linear interp. + static camera")
 cells = [sys.argv[2], "%.1f" % glamr]
 if lin is not None:

@@ -78,7 +78,7 @@ void RegisterTrainTrajpredCommands(CLI::App& app) {
   c->add_option("--dphi-weight", a->o.dphi_weight, "Weight of the mean squared heading change")->capture_default_str();
   c->add_option("--prior-recon-weight", a->o.prior_recon_weight,
                 "Also train the prior mean's decoding as a point prediction, with this weight (0: the paper's loss)")
-      ->check(CLI::Range(0.0, 100.0))
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   c->add_flag("--prior-recon-true-heading", a->o.prior_recon_true_heading,
               "With --prior-recon-weight: integrate the prior mean's steps along the true heading, as glamr run does along the "

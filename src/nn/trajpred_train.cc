@@ -212,6 +212,18 @@ torch::Tensor FixEgoStart(const torch::Tensor& out) {
 }
 
 // eps undefined: z = posterior mean. use_prior: z = prior mean (validation of what inference sees).
+// The decoder's output for latent z as a global trajectory (frame 0 at the window's start).
+// With target_heading (ego only) the heading slots are the target's, so that the steps are
+// integrated along the true heading.
+void DecodeToGlobal(TrajPredNet& net, const torch::Tensor& z, const torch::Tensor& ctx, const Batch& batch, bool target_heading,
+                    torch::Tensor* tr, torch::Tensor* R, torch::Tensor* dphi) {
+  const TrajPredConfig& c = net->config();
+  torch::Tensor out = net->Decode(z, ctx);
+  if (c.ego) out = FixEgoStart(out);
+  if (c.ego && target_heading) out = torch::cat({out.narrow(-1, 0, kEgoDphi), batch.target.narrow(-1, kEgoDphi, 2)}, -1);
+  OutputToGlobal(c, out, tr, R, dphi);
+}
+
 LossParts ComputeLoss(TrajPredNet& net, const Batch& batch, const torch::Tensor& eps, const TrajTrainOptions& o,
                       bool use_prior, torch::Tensor* trans_err_m = nullptr) {
   const TrajPredConfig& c = net->config();
@@ -220,10 +232,8 @@ LossParts ComputeLoss(TrajPredNet& net, const Batch& batch, const torch::Tensor&
   const TrajGaussian prior = net->Prior(ctx);
   torch::Tensor z = use_prior ? prior.mu : post.mu;
   if (!use_prior && eps.defined()) z = post.mu + torch::exp(0.5 * post.logvar) * eps;
-  torch::Tensor out = net->Decode(z, ctx);
-  if (c.ego) out = FixEgoStart(out);
   torch::Tensor tr, R, dphi;
-  OutputToGlobal(c, out, &tr, &R, &dphi);
+  DecodeToGlobal(net, z, ctx, batch, false, &tr, &R, &dphi);
   LossParts l;
   const torch::Tensor d = tr - batch.gt_trans;
   l.trans = (d * d).sum(-1).mean();
@@ -232,12 +242,8 @@ LossParts ComputeLoss(TrajPredNet& net, const Batch& batch, const torch::Tensor&
   l.dphi = c.ego ? (dphi.narrow(1, 1, dphi.size(1) - 1) * dphi.narrow(1, 1, dphi.size(1) - 1)).mean() : torch::zeros({});
   l.total = l.trans + l.rot + o.kl_weight * l.kl + o.dphi_weight * l.dphi;
   if (!use_prior && o.prior_recon_weight > 0) {
-    torch::Tensor out_p = net->Decode(prior.mu, ctx);
-    if (c.ego) out_p = FixEgoStart(out_p);
-    if (c.ego && o.prior_recon_true_heading)
-      out_p = torch::cat({out_p.narrow(-1, 0, kEgoDphi), batch.target.narrow(-1, kEgoDphi, 2)}, -1);
     torch::Tensor tr_p, R_p, dphi_p;
-    OutputToGlobal(c, out_p, &tr_p, &R_p, &dphi_p);
+    DecodeToGlobal(net, prior.mu, ctx, batch, o.prior_recon_true_heading, &tr_p, &R_p, &dphi_p);
     const torch::Tensor dp = tr_p - batch.gt_trans;
     l.total = l.total + o.prior_recon_weight * ((dp * dp).sum(-1).mean() + SquaredGeodesic(R_p, batch.gt_rot).mean());
   }
