@@ -122,6 +122,9 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
         io.temperature = o.temperature;
         io.bidirectional = o.bidirectional;
         io.blend = o.blend;
+        io.coarse = o.coarse.get();
+        io.coarse_step = o.coarse_step;
+        io.coarse_min_gap = o.coarse_min_gap;
         io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
         const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
         io.prior_mean = true;

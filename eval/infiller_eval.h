@@ -29,6 +29,10 @@ struct InfillerEvalOptions {
   double temperature = 1.0;  // of the samples (nn::InfillOptions::temperature)
   bool bidirectional = true;  // nn::InfillOptions::bidirectional, for the samples and the prior mean
   nn::InfillOptions::Blend blend = nn::InfillOptions::Blend::kBestMatch;  // how the two passes meet
+  // A coarse infiller for long gaps (nn::InfillOptions::coarse, coarse_step, coarse_min_gap), for
+  // the samples and the prior mean; null: off.
+  std::shared_ptr<const nn::Infiller> coarse;
+  int coarse_step = 4, coarse_min_gap = 60;
   uint64_t seed = 0;
   int max_windows = 0;  // 0: every window of every clip (counts window-occlusion pairs)
   // Each window is scored this many times, each with its own seeded occlusion (1: the

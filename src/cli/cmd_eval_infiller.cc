@@ -24,6 +24,7 @@ struct EvalInfillerArgs {
   std::string motions, split = "test", model = "models/infiller.pt", out = "eval_out/infiller";
   std::string fid_reference = "models/fid_reference.npz";
   std::string convae = "models/convae.pt";
+  std::string coarse;  // coarse infiller for long gaps, "" none
   bool sweep = false;
   int threads = 1;
   int latent_diagnosis = 0;  // windows of the latent diagnosis (0: the stress test)
@@ -47,6 +48,9 @@ int Run(EvalInfillerArgs& a) {
   if (a.threads > 0) nn::SetNumThreads(a.threads);
   a.o.fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr eval infiller");
   const nn::Infiller inf = nn::Infiller::Load(ResolveWeightsPath(a.model, "--model", "glamr eval infiller"));
+  if (!a.coarse.empty())
+    a.o.coarse = std::make_shared<const nn::Infiller>(
+        nn::Infiller::Load(ResolveWeightsPath(a.coarse, "--coarse-model", "glamr eval infiller")));
   std::shared_ptr<const nn::ConvAe> convae;
   if (a.convae != "none") {
     convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveWeightsPath(a.convae, "--convae", "glamr eval infiller")));
@@ -130,6 +134,12 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
       ->transform(CLI::CheckedTransformer(std::map<std::string, nn::InfillOptions::Blend>{
                       {"best-match", nn::InfillOptions::Blend::kBestMatch}, {"linear", nn::InfillOptions::Blend::kLinear}}))
       ->default_str("best-match");
+  c->add_option("--coarse-model", a->coarse,
+                "Coarse infiller for long gaps (`glamr train infiller --frame-step`): fills the sequence at one frame in "
+                "--coarse-step first, and its frames inside gaps of at least --coarse-min-gap frames become keyframes");
+  c->add_option("--coarse-step", a->o.coarse_step, "Frame step of --coarse-model")->capture_default_str()->check(AtLeast(2));
+  c->add_option("--coarse-min-gap", a->o.coarse_min_gap, "Shortest gap given keyframes by --coarse-model, frames")
+      ->capture_default_str()->check(AtLeast(1));
   c->add_option("--occlusions", a->o.occlusions_per_window,
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
       ->capture_default_str()->check(AtLeast(1));

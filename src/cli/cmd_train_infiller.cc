@@ -109,6 +109,9 @@ void RegisterTrainInfillerCommands(CLI::App& app) {
       ->capture_default_str()->check(FractionValidator());
   c->add_option("--time-warp-max", o.time_warp_max, "Largest speed factor of the time warp (rates in [1/max, max])")
       ->capture_default_str()->check(Between(1.0, 4.0));
+  c->add_option("--frame-step", o.frame_step,
+                "Source frames per window frame (4: a coarse infiller for long gaps, the clips at 7.5 fps)")
+      ->capture_default_str()->check(Between(1.0, 8.0));
   c->add_option("--reverse-prob", o.reverse_prob, "Probability of playing a window backwards (the two-pass inference does)")
       ->capture_default_str()->check(FractionValidator());
   c->add_option("--init-from", o.init_from, "Start from these infiller weights (same sizes) instead of random ones");

@@ -71,6 +71,7 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   if (!o.oracle_trajectory.empty()) config.oracle_trajectory = o.oracle_trajectory;
   if (!o.oracle_pose.empty()) config.oracle_pose = o.oracle_pose;
   ResolveModel(config.infiller_path, "infiller", who);
+  if (!config.infiller_coarse_path.empty()) ResolveModel(config.infiller_coarse_path, "infiller_coarse", who);
   if (config.use_trajpred) ResolveModel(config.trajpred_path, "trajpred", who);
   else config.trajpred_path.clear();
   return config;
@@ -93,7 +94,8 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   const BodyModel& body = DefaultBodyModel();
   const double body_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_body).count();
 
-  PipelineResult r = RunPipeline(body, obs, infiller, predictor, config);
+  const nn::Infiller* coarse = config.infiller_coarse_path.empty() ? nullptr : &CachedInfiller(config.infiller_coarse_path);
+  PipelineResult r = RunPipeline(body, obs, infiller, predictor, config, coarse);
   r.timings_s.insert(r.timings_s.begin(), {{"load", load_s}, {"body", body_s}});
   r.timings_s.emplace_back("total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
   fs::create_directories(out_dir);

@@ -59,16 +59,20 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   CheckYamlKeys(root,
                 {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "static_camera_candidate", "static_camera_max_step_rms", "static_camera_min_step_ratio",
                  "oracle_trajectory", "oracle_pose",
-                 "heading_from_estimates", "fixed_travel_heading", "cleanup", "stage4"},
+                 "heading_from_estimates", "fixed_travel_heading", "coarse_min_gap", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
-    CheckYamlKeys(m, {"infiller", "trajpred"}, path, "models");
+    CheckYamlKeys(m, {"infiller", "infiller_coarse", "trajpred"}, path, "models");
     c.infiller_path = YamlGet<std::string>(m, "infiller", c.infiller_path, path, "models");
+    c.infiller_coarse_path = YamlGet<std::string>(m, "infiller_coarse", c.infiller_coarse_path, path, "models");
     c.trajpred_path = YamlGet<std::string>(m, "trajpred", c.trajpred_path, path, "models");
   }
   c.num_samples = YamlGet<int>(root, "samples", c.num_samples, path, "");
   if (c.num_samples < 1 || c.num_samples > kMaxPipelineSamples)
     throw MakeError(YamlWhere(path, root["samples"], "samples"), ": ", c.num_samples, " is not in [1, ", kMaxPipelineSamples, "]");
+  c.coarse_min_gap = YamlGet<int>(root, "coarse_min_gap", c.coarse_min_gap, path, "");
+  if (c.coarse_min_gap < 1)
+    throw MakeError(YamlWhere(path, root["coarse_min_gap"], "coarse_min_gap"), ": ", c.coarse_min_gap, " must be at least 1 (frames)");
   c.seed = YamlGet<uint64_t>(root, "seed", c.seed, path, "");
   c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
   c.infill_sample = YamlGet<bool>(root, "infill_sample", c.infill_sample, path, "");
@@ -284,8 +288,19 @@ void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_tar
 }
 
 PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
-                           const nn::TrajPredictor& predictor, const PipelineConfig& config) {
+                           const nn::TrajPredictor& predictor, const PipelineConfig& config,
+                           const nn::Infiller* coarse_infiller) {
   CheckObservations(obs);  // the entry point: observations from any caller, checked once
+  if (!config.infiller_coarse_path.empty() && !coarse_infiller)
+    throw MakeError("RunPipeline: models.infiller_coarse is '", config.infiller_coarse_path, "' but no coarse infiller was given");
+  int coarse_step = 0;
+  if (coarse_infiller) {
+    const double s = nn::TrainedFrameStep(*coarse_infiller);
+    coarse_step = static_cast<int>(std::lround(s));
+    if (coarse_step < 2 || std::abs(s - coarse_step) > 1e-9)
+      throw MakeError("RunPipeline: the coarse infiller '", config.infiller_coarse_path, "' records frame step ", s,
+                      " (train it with `glamr train infiller --frame-step 4`)");
+  }
   const int P = obs.num_people, T = obs.num_frames;
   if (!obs.est_betas.empty() && obs.est_betas[0].cols() > body.num_betas())
     throw MakeError(obs.path, ": field 'est_betas' holds ", obs.est_betas[0].cols(), " shape coefficients a frame; the body model '",
@@ -311,6 +326,9 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     nn::InfillOptions io;
     io.seed = config.seed + 1000 * static_cast<uint64_t>(i);
     io.num_samples = config.num_samples;
+    io.coarse = coarse_infiller;
+    io.coarse_step = coarse_step > 0 ? coarse_step : io.coarse_step;
+    io.coarse_min_gap = config.coarse_min_gap;
     if (config.prior_mean && !config.infill_sample) {
       nn::InfillOptions mean = io;
       mean.prior_mean = true;

@@ -25,6 +25,11 @@ constexpr int kMaxTrajCandidates = 100;
 
 struct PipelineConfig {
   std::string infiller_path = "models/infiller.pt";
+  // Optional coarse infiller for long gaps (models.infiller_coarse; nn::InfillOptions::coarse,
+  // its frame step from its training metadata), given keyframes in every gap of at least
+  // coarse_min_gap frames. "": off.
+  std::string infiller_coarse_path;
+  int coarse_min_gap = 60;
   std::string trajpred_path = "models/trajpred_pipeline.pt";  // Stage III weights trained on infilled input (models/trajpred.md)
   int num_samples = 1;     // Stage II samples; sample 0 goes on through Stages III and IV
   uint64_t seed = 0;
@@ -133,8 +138,11 @@ struct PipelineResult {
 };
 
 // Runs every stage on `obs`. Throws glamr::Error when a person has no visible frame left.
+// coarse_infiller: the loaded config.infiller_coarse_path (null: none; required when that path
+// is set).
 PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
-                           const nn::TrajPredictor& predictor, const PipelineConfig& config);
+                           const nn::TrajPredictor& predictor, const PipelineConfig& config,
+                           const nn::Infiller* coarse_infiller = nullptr);
 
 // Camera initialisation: cam_from_world of every frame from the anchor person's world
 // trajectory and camera-frame estimates where it is visible; slerped (rotation) and lerped

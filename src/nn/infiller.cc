@@ -279,9 +279,56 @@ Eigen::MatrixXd BlendPasses(const Eigen::MatrixXd& fwd, const Eigen::MatrixXd& b
 
 }  // namespace
 
+double TrainedFrameStep(const Infiller& infiller) {
+  const nlohmann::json m = nlohmann::json::parse(infiller.metadata(), nullptr, false);
+  if (m.is_discarded() || !m.is_object() || !m.contains("frame_step") || !m["frame_step"].is_number()) return 0.0;
+  return m["frame_step"].get<double>();
+}
+
 InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
                     const InfillOptions& options) {
-  return InfillWith(infiller.impl().net, pose_body, visible, options);
+  if (!options.coarse) return InfillWith(infiller.impl().net, pose_body, visible, options);
+  const int T = static_cast<int>(pose_body.rows()), S = options.coarse_step;
+  if (S < 2) throw MakeError("Infill: coarse_step ", S, " must be at least 2");
+  const double trained = TrainedFrameStep(*options.coarse);
+  if (trained > 0 && trained != S)
+    throw MakeError("Infill: the coarse infiller was trained with frame step ", trained, ", not the coarse_step ", S);
+  if (options.coarse_min_gap < 1) throw MakeError("Infill: coarse_min_gap ", options.coarse_min_gap, " must be at least 1");
+  if (static_cast<int>(visible.size()) != T)
+    throw MakeError("Infill: visible has ", visible.size(), " entries for ", T, " frames");
+  InfillOptions fine = options;
+  fine.coarse = nullptr;
+  // The gaps long enough for keyframes; without any, the plain infill.
+  std::vector<std::pair<int, int>> gaps;
+  for (int t = 0; t < T;) {
+    if (visible[static_cast<size_t>(t)]) { ++t; continue; }
+    int e = t;
+    while (e < T && !visible[static_cast<size_t>(e)]) ++e;
+    if (e - t >= options.coarse_min_gap) gaps.emplace_back(t, e);
+    t = e;
+  }
+  if (gaps.empty()) return InfillWith(infiller.impl().net, pose_body, visible, fine);
+  const int Tc = (T - 1) / S + 1;
+  Eigen::MatrixXd pose_c(Tc, pose_body.cols());
+  std::vector<bool> vis_c(static_cast<size_t>(Tc));
+  for (int k = 0; k < Tc; ++k) pose_c.row(k) = pose_body.row(k * S), vis_c[static_cast<size_t>(k)] = visible[static_cast<size_t>(k * S)];
+  if (std::none_of(vis_c.begin(), vis_c.end(), [](bool b) { return b; })) return InfillWith(infiller.impl().net, pose_body, visible, fine);
+  InfillResult coarse = InfillWith(options.coarse->impl().net, pose_c, vis_c, fine);
+  InfillResult result;
+  result.windows_run = coarse.windows_run;
+  for (size_t n = 0; n < coarse.samples.size(); ++n) {
+    Eigen::MatrixXd p = pose_body;
+    std::vector<bool> v = visible;
+    for (const auto& g : gaps)
+      for (int k = (g.first + S - 1) / S; k * S < g.second; ++k) p.row(k * S) = coarse.samples[n].row(k), v[static_cast<size_t>(k * S)] = true;
+    InfillOptions one = fine;
+    one.num_samples = 1;
+    one.seed = options.seed + n;
+    InfillResult r = InfillWith(infiller.impl().net, p, v, one);
+    result.windows_run += r.windows_run;
+    result.samples.push_back(std::move(r.samples.at(0)));
+  }
+  return result;
 }
 
 InfillResult InfillWith(const InfillerBackend& net, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,

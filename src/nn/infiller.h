@@ -99,7 +99,21 @@ struct InfillOptions {
   enum class Blend { kLinear, kBestMatch };
   Blend blend = Blend::kBestMatch;
   int blend_frames = 10;
+  // Long gaps (InfillCoarseToFine): a coarse infiller, trained on the clips at one frame in
+  // coarse_step (`glamr train infiller --frame-step`), first fills the sequence subsampled that
+  // way, where one window spans coarse_step times as many frames and sees both ends of gaps that
+  // the sliding windows would chain across. Its frames inside every gap of at least
+  // coarse_min_gap frames become keyframes, and this infiller fills the frames between them.
+  // Sample i's keyframes come from the coarse infiller's sample i. Null: off.
+  const Infiller* coarse = nullptr;
+  int coarse_step = 4;
+  int coarse_min_gap = 60;
 };
+
+// The frame step an infiller was trained with (`glamr train infiller --frame-step`, the
+// "frame_step" of its training metadata); 0 when its metadata does not record one (weights
+// trained before the option, or built in memory).
+double TrainedFrameStep(const Infiller& infiller);
 
 inline constexpr uint64_t kReverseSeedOffset = 0x5DEECE66DULL;
 

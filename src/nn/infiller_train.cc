@@ -34,14 +34,18 @@ uint64_t Mix(uint64_t a, uint64_t b) {
 // 6D pose of every usable clip (and its mirror), with a sampler over window starts.
 class WindowSource {
  public:
-  WindowSource(const std::vector<MotionClip>& clips, int window, bool mirror) : window_(window) {
+  // frame_step: source frames per window frame (1: the clips' 30 fps; 4: a window of 50 frames
+  // spans 197 source frames, as the coarse infiller of long gaps sees them).
+  WindowSource(const std::vector<MotionClip>& clips, int window, bool mirror, double frame_step = 1.0)
+      : window_(window), step_(frame_step) {
+    const int span = static_cast<int>(std::ceil((window - 1) * frame_step)) + 1;
     for (const MotionClip& clip : clips) {
       if (clip.pose_body.cols() != 3 * kBodyJoints)
         throw MakeError("clip '", clip.name, "': pose_body has ", clip.pose_body.cols(), " columns, expected 69");
-      if (clip.num_frames() < window) continue;
+      if (clip.num_frames() < span) continue;
       poses_.push_back(ToTensor(AxisAngleRowsTo6D(clip.pose_body)));
       mirrored_.push_back(mirror ? ToTensor(AxisAngleRowsTo6D(MirrorPoseBody(clip.pose_body))) : torch::Tensor());
-      total_ += clip.num_frames() - window + 1;
+      total_ += clip.num_frames() - span + 1;
       cumulative_.push_back(total_);
     }
   }
@@ -56,6 +60,7 @@ class WindowSource {
   // `reverse`, mirrored with probability 1/2 when enabled. Clips too short for the request are
   // redrawn; throws when no clip is long enough.
   void Sample(NormalStream& rng, float* dst, int frames, double rate, bool reverse) const {
+    rate *= step_;
     const int64_t need = static_cast<int64_t>(std::ceil((frames - 1) * rate)) + 1;
     for (int attempt = 0; attempt < 1000; ++attempt) {
       const int64_t g = static_cast<int64_t>(rng.Uniform() * static_cast<double>(total_));
@@ -80,6 +85,7 @@ class WindowSource {
 
  private:
   int window_;
+  double step_;
   std::vector<torch::Tensor> poses_, mirrored_;
   std::vector<int64_t> cumulative_;
   int64_t total_ = 0;
@@ -104,6 +110,7 @@ nlohmann::json OcclusionKey(const InfillerTrainOptions& o, double extrapolate_pr
     k["inference_mask"] = {o.inference_mask_prob, o.inference_gap_min, o.inference_gap_max};
   if (o.time_warp_prob > 0) k["time_warp"] = {o.time_warp_prob, o.time_warp_max};
   if (o.reverse_prob > 0) k["reverse_prob"] = o.reverse_prob;
+  if (o.frame_step != 1.0) k["frame_step"] = o.frame_step;
   // The loss terms below change the validation loss too.
   if (o.free_bits > 0) k["free_bits"] = o.free_bits;
   if (o.prior_samples > 0) k["prior_samples"] = {o.prior_samples, o.prior_sample_weight};
@@ -534,9 +541,9 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     if (log) log(s);
   };
 
-  const WindowSource train_src(train, W, o.mirror);
+  const WindowSource train_src(train, W, o.mirror, o.frame_step);
   if (train_src.num_clips() == 0) throw MakeError("train infiller: no training clip has at least ", W, " frames");
-  const WindowSource val_src(val.empty() ? train : val, W, false);
+  const WindowSource val_src(val.empty() ? train : val, W, false, o.frame_step);
   if (val_src.num_clips() == 0) throw MakeError("train infiller: no validation clip has at least ", W, " frames");
   if (val.empty()) say("warning: no validation clips; validating on training windows");
   if (!(o.inference_mask_prob >= 0 && o.inference_mask_prob <= 1 && o.rollout_prob >= 0 && o.rollout_prob <= 1 &&
@@ -560,6 +567,8 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                     " (one sample of each mode), not ", o.prior_samples);
   if (o.train_only_prior && o.init_from.empty())
     throw MakeError("train infiller: train_only_prior needs init_from (the encoder and decoder it keeps)");
+  if (!(o.frame_step >= 1.0 && o.frame_step <= 8.0))
+    throw MakeError("train infiller: frame_step ", o.frame_step, " must lie in [1, 8]");
   if (!(o.time_warp_max >= 1.0 && o.time_warp_max <= 4.0))
     throw MakeError("train infiller: time_warp_max ", o.time_warp_max, " must lie in [1, 4]");
   std::vector<InferenceWindowPattern> patterns;
@@ -683,6 +692,7 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                         {"inference_gaps", {o.inference_gap_min, o.inference_gap_max}},
                         {"rollout_prob", o.rollout_prob},
                         {"time_warp", {o.time_warp_prob, o.time_warp_max}},
+                        {"frame_step", o.frame_step},
                         {"reverse_prob", o.reverse_prob},
                         {"init_from", o.init_from},
                         {"prior_modes", o.model.prior_modes},

@@ -91,6 +91,9 @@ struct InfillerTrainOptions {
   // [1 / time_warp_max, time_warp_max] (linear interpolation of the 6D features).
   double time_warp_prob = 0.0;
   double time_warp_max = 1.25;
+  // Source frames per window frame, in [1, 8]: 4 trains a coarse infiller that sees a 50-frame
+  // window as 197 frames of the clip at 7.5 fps (InfillOptions::coarse, for long gaps).
+  double frame_step = 1.0;
   // Probability of playing a window backwards (the two-pass inference feeds the network the
   // time-reversed sequence, InfillOptions::bidirectional).
   double reverse_prob = 0.0;

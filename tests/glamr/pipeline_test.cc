@@ -377,6 +377,40 @@ TEST(Pipeline, OraclePoseReplacesTheInfilledFrames) {
   EXPECT_NE(e.find("'pose_body'"), std::string::npos) << e;
 }
 
+// models.infiller_coarse: a coarse infiller whose training metadata records its frame step gives
+// keyframes inside gaps of at least coarse_min_gap frames; shorter gaps and visible frames are
+// as without it. One without a recorded step, or a path without the loaded weights, is refused.
+TEST(Pipeline, CoarseInfillerGivesKeyframesInLongGaps) {
+  test::SceneOptions so;
+  so.frames = 120;
+  const test::Scene s = test::MakeScene(so);
+  const std::string dir = test::TempDir("pipeline-coarse");
+  const Observations obs = ObsWithGap(s, dir, 0, 20, 100);
+  const UntrainedNetworks nets;
+  nn::Infiller(nn::InfillerConfig{}, 7).Save(dir + "/coarse.pt", "{\"frame_step\": 4.0}");
+  const nn::Infiller unrecorded(nn::InfillerConfig{}, 8);
+  const nn::Infiller coarse = nn::Infiller::Load(dir + "/coarse.pt");
+  PipelineConfig config;
+  config.stage4.max_iterations = 1;
+  const PipelineResult plain = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config);
+  config.infiller_coarse_path = dir + "/coarse.pt";
+  const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config, &coarse);
+  const Eigen::MatrixXd& a = plain.people[0].pose_body;
+  const Eigen::MatrixXd& b = r.people[0].pose_body;
+  for (int t = 0; t < s.T; ++t) {
+    if (r.people[0].visible_used[t]) {
+      EXPECT_EQ(a.row(t), b.row(t)) << "visible frame " << t;
+    }
+  }
+  EXPECT_GT((a.row(60) - b.row(60)).cwiseAbs().maxCoeff(), 1e-6);
+  config.coarse_min_gap = 81;  // longer than the gap: the plain infill
+  EXPECT_EQ(RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config, &coarse).people[0].pose_body, a);
+  std::string e = ErrorOf([&] { RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config); });
+  EXPECT_NE(e.find("no coarse infiller was given"), std::string::npos) << e;
+  e = ErrorOf([&] { RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config, &unrecorded); });
+  EXPECT_NE(e.find("records frame step 0"), std::string::npos) << e;
+}
+
 // Heading and the rest of the orientation are interpolated apart: the heading linearly (the
 // short way round through +-pi), the tilt by slerp; visible frames are kept.
 TEST(Pipeline, OrientationInterpolationSeparatesTheHeading) {
@@ -585,7 +619,9 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
            {"static_camera_candidate: 3\n", "static_camera_candidate"},
            {"stage4:\n  focal_scale_min: 5\n", "field 'stage4.focal_scale_min': focal_scale_min 5 and focal_scale_max 4"},
            {"stage4:\n  focal_scale_max: 200\n", "field 'stage4.focal_scale_max': focal_scale_min 0.5 and focal_scale_max 200"},
-           {"stage4:\n  weights:\n    focal_prior: -1\n", "stage4.weights.focal_prior"}}) {
+           {"stage4:\n  weights:\n    focal_prior: -1\n", "stage4.weights.focal_prior"},
+           {"coarse_min_gap: 0\n", "field 'coarse_min_gap': 0 must be at least 1 (frames)"},
+           {"models:\n  infiller_corse: a.pt\n", "infiller_corse"}}) {
     {
       std::ofstream f(dir + "/e.yaml");
       f << text;
@@ -596,6 +632,7 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   {
     std::ofstream f(dir + "/d.yaml");
     f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\nstatic_camera_candidate: true\nstatic_camera_max_step_rms: 0.3\n"
+      << "models:\n  infiller_coarse: c.pt\ncoarse_min_gap: 90\n"
       << "stage4:\n  optimize_focal: true\n  focal_scale_min: 1.5\n  focal_scale_max: 2.5\n  weights:\n    focal_prior: 3\n";
   }
   const PipelineConfig d = LoadPipelineConfig(dir + "/d.yaml");
@@ -607,6 +644,8 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   EXPECT_TRUE(d.static_camera_start);
   EXPECT_TRUE(d.static_camera_candidate);
   EXPECT_EQ(d.static_camera_max_step_rms, 0.3);
+  EXPECT_EQ(d.infiller_coarse_path, "c.pt");
+  EXPECT_EQ(d.coarse_min_gap, 90);
 }
 
 TEST(RunCommand, MissingWeightsAreNamed) {

@@ -283,6 +283,58 @@ TEST(Infiller, BestMatchBlendSwitchesPassesWhereTheyAgree) {
   EXPECT_THROW(Infill(inf, clip.pose_body, vis, o), Error);
 }
 
+// A coarse infiller gives keyframes every coarse_step frames inside long gaps only; the fine
+// infiller keeps them exactly and fills between them. Short gaps infill as without it.
+TEST(Infiller, CoarseKeyframesFillLongGaps) {
+  const Infiller fine(TinyConfig(), 1), coarse(TinyConfig(), 2);
+  const int T = 200, S = 4;
+  const MotionClip clip = SyntheticClip(T, 3);
+  std::vector<bool> vis = GapMask(T, 41, 99);  // long: frames 41..139
+  for (int t = 160; t < 180; ++t) vis[t] = false;  // short: 20 frames
+  InfillOptions plain;
+  plain.num_samples = 2;
+  plain.seed = 5;
+  InfillOptions opt = plain;
+  opt.coarse = &coarse;
+  opt.coarse_step = S;
+  opt.coarse_min_gap = 60;
+  const InfillResult r = Infill(fine, clip.pose_body, vis, opt);
+  ASSERT_EQ(r.samples.size(), 2u);
+  // What the coarse infiller makes of the subsampled sequence.
+  const int Tc = (T - 1) / S + 1;
+  Eigen::MatrixXd sub(Tc, 69);
+  std::vector<bool> sub_vis(Tc);
+  for (int k = 0; k < Tc; ++k) sub.row(k) = clip.pose_body.row(k * S), sub_vis[k] = vis[k * S];
+  const InfillResult c = Infill(coarse, sub, sub_vis, plain);
+  const InfillResult without = Infill(fine, clip.pose_body, vis, plain);
+  for (int n = 0; n < 2; ++n) {
+    const Eigen::MatrixXd& s = r.samples[n];
+    EXPECT_TRUE(s.allFinite());
+    for (int t = 0; t < T; ++t) {
+      if (vis[t]) {
+        EXPECT_EQ(s.row(t), clip.pose_body.row(t)) << "visible frame " << t;
+      }
+    }
+    for (int t = 44; t < 140; t += S) EXPECT_EQ(s.row(t), c.samples[n].row(t / S)) << "keyframe " << t << ", sample " << n;
+    EXPECT_NE(s.row(42), without.samples[n].row(42));
+    // Between keyframes the fine infiller moves on: not a copy of either keyframe.
+    EXPECT_GT((s.row(46) - s.row(44)).norm(), 1e-9);
+    EXPECT_GT((s.row(46) - s.row(48)).norm(), 1e-9);
+  }
+  EXPECT_NE(r.samples[0].row(100), r.samples[1].row(100));
+  const InfillResult again = Infill(fine, clip.pose_body, vis, opt);
+  for (int n = 0; n < 2; ++n) EXPECT_EQ(again.samples[n], r.samples[n]);
+  // No gap as long as coarse_min_gap: the plain infill, bit for bit.
+  opt.coarse_min_gap = 100;
+  const InfillResult none = Infill(fine, clip.pose_body, vis, opt);
+  for (int n = 0; n < 2; ++n) EXPECT_EQ(none.samples[n], without.samples[n]);
+  opt.coarse_step = 1;
+  EXPECT_THROW(Infill(fine, clip.pose_body, vis, opt), Error);
+  opt.coarse_step = S;
+  opt.coarse_min_gap = 0;
+  EXPECT_THROW(Infill(fine, clip.pose_body, vis, opt), Error);
+}
+
 TEST(Infiller, SaveLoadRoundTrip) {
   const std::string dir = test::TempDir("infiller_io");
   const Infiller inf(TinyConfig(), 4);
@@ -513,6 +565,24 @@ TEST(InfillerTrain, InferencePatternsRolloutWarpAndInitFrom) {
   bad.out = dir + "/bad.pt";
   bad.rollout_prob = 1.5;
   EXPECT_THROW(TrainInfiller(train, val, bad), Error);
+
+  // --frame-step: windows of every other frame train and are recorded; a step whose windows no
+  // clip is long enough for (4: 197 frames of these 160), or one out of range, is refused.
+  InfillerTrainOptions fs = o;
+  fs.frame_step = 2.0;
+  fs.time_warp_prob = fs.rollout_prob = fs.inference_mask_prob = 0.0;
+  fs.out = dir + "/step2.pt";
+  const InfillerTrainReport st = TrainInfiller(train, val, fs);
+  EXPECT_EQ(st.steps, 6);
+  EXPECT_TRUE(std::isfinite(st.best_val_loss));
+  EXPECT_NE(st.best_val_loss, a.best_val_loss);
+  EXPECT_NE(Infiller::Load(fs.out).metadata().find("\"frame_step\":2.0"), std::string::npos);
+  fs.frame_step = 4.0;
+  fs.out = dir + "/step4.pt";
+  EXPECT_THROW(TrainInfiller(train, val, fs), Error);
+  fs.frame_step = 9.0;
+  fs.out = dir + "/step9.pt";
+  EXPECT_THROW(TrainInfiller(train, val, fs), Error);
 }
 
 }  // namespace
