@@ -4,7 +4,9 @@
 # camera and root smoothness) are multiplied by fps, so the weights are per second.
 models:
   infiller: models/infiller.pt   # Stage II checkpoint (relative to the working directory)
+  # infiller_coarse: models/infiller_coarse.pt   # optional: keyframes for long gaps from a coarse infiller (docs/infiller.md)
   trajpred: models/trajpred_pipeline.pt   # Stage III checkpoint trained on infilled input (models/trajpred.md)
+coarse_min_gap: 60  # with models.infiller_coarse: gaps of at least this many frames get its keyframes
 samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
 seed: 0
 prior_mean: true    # the main result uses the priors' means

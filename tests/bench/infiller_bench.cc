@@ -1,7 +1,8 @@
 // Seconds to infill a 300-frame, one-person body-pose sequence with 5 samples (target < 0.5 s
 // on 2 cores), for a single long occlusion and for the worst case where every window runs,
-// plus the time of one training step at the default batch.
-//   build/bench/infiller_bench [models/infiller.pt] [threads]
+// plus the time of one training step at the default batch. With a coarse infiller (trained with
+// --frame-step), also the 200-frame occlusion with its keyframes (InfillOptions::coarse).
+//   build/bench/infiller_bench [models/infiller.pt] [threads] [coarse.pt]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -28,10 +29,13 @@ Eigen::MatrixXd Motion(int frames) {
   return p;
 }
 
-double TimeInfill(const Infiller& inf, const Eigen::MatrixXd& pose, const std::vector<bool>& vis, int* windows) {
+double TimeInfill(const Infiller& inf, const Eigen::MatrixXd& pose, const std::vector<bool>& vis, int* windows,
+                  const Infiller* coarse = nullptr) {
   glamr::nn::InfillOptions o;
   o.num_samples = 5;
   o.seed = 1;
+  o.coarse = coarse;
+  if (coarse) o.coarse_step = static_cast<int>(std::lround(glamr::nn::TrainedFrameStep(*coarse)));
   glamr::nn::Infill(inf, pose, vis, o);  // warm-up
   double best = 1e9;
   for (int rep = 0; rep < 5; ++rep) {
@@ -63,6 +67,13 @@ int main(int argc, char** argv) {
   const double s2 = TimeInfill(inf, pose, every, &w2);
   std::printf("300 frames, 5 samples, one 200-frame occlusion: %.3f s (%d windows)\n", s1, w1);
   std::printf("300 frames, 5 samples, every window occluded:   %.3f s (%d windows)\n", s2, w2);
+  if (argc > 3) {
+    const Infiller coarse = Infiller::Load(argv[3]);
+    int w3 = 0;
+    const double s3 = TimeInfill(inf, pose, gap, &w3, &coarse);
+    std::printf("300 frames, 5 samples, one 200-frame occlusion, coarse keyframes (%s, frame step %g): %.3f s (%d windows)\n",
+                argv[3], glamr::nn::TrainedFrameStep(coarse), s3, w3);
+  }
 
   // Training-step time at the default batch on synthetic clips (no checkpoint kept).
   std::vector<glamr::MotionClip> clips(4);
