@@ -40,6 +40,21 @@ Observations ObsWithGap(const test::Scene& s, const std::string& dir, int person
 }
 
 // Freshly initialised (untrained) networks, seeded.
+// A one-person scene of `frames` frames whose person is occluded on [from, to).
+struct SceneWithGap {
+  test::Scene s;
+  std::string dir;
+  Observations obs;
+  SceneWithGap(int frames, const std::string& name, int from, int to) : s(Make(frames)), dir(test::TempDir(name)) {
+    obs = ObsWithGap(s, dir, 0, from, to);
+  }
+  static test::Scene Make(int frames) {
+    test::SceneOptions so;
+    so.frames = frames;
+    return test::MakeScene(so);
+  }
+};
+
 struct UntrainedNetworks {
   nn::Infiller infiller{nn::InfillerConfig{}, 3};
   nn::TrajPredictor predictor{nn::TrajPredConfig{}, 4};
@@ -338,11 +353,10 @@ TEST(Pipeline, OracleTrajectoryReplacesTheUntrainedPredictor) {
 
 // The oracle pose replaces exactly the frames Stage II fills, in the result and its samples.
 TEST(Pipeline, OraclePoseReplacesTheInfilledFrames) {
-  test::SceneOptions so;
-  so.frames = 60;
-  const test::Scene s = test::MakeScene(so);
-  const std::string dir = test::TempDir("pipeline-oracle-pose");
-  const Observations obs = ObsWithGap(s, dir, 0, 25, 45);
+  const SceneWithGap g(60, "pipeline-oracle-pose", 25, 45);
+  const test::Scene& s = g.s;
+  const std::string& dir = g.dir;
+  const Observations& obs = g.obs;
   const UntrainedNetworks nets;
   NpzMap gt;
   gt["pose_body"] = NdArray::FromMatrix<double>(s.truth[0].pose_body);
@@ -381,11 +395,10 @@ TEST(Pipeline, OraclePoseReplacesTheInfilledFrames) {
 // keyframes inside gaps of at least coarse_min_gap frames; shorter gaps and visible frames are
 // as without it. One without a recorded step, or a path without the loaded weights, is refused.
 TEST(Pipeline, CoarseInfillerGivesKeyframesInLongGaps) {
-  test::SceneOptions so;
-  so.frames = 120;
-  const test::Scene s = test::MakeScene(so);
-  const std::string dir = test::TempDir("pipeline-coarse");
-  const Observations obs = ObsWithGap(s, dir, 0, 20, 100);
+  const SceneWithGap g(120, "pipeline-coarse", 20, 100);
+  const test::Scene& s = g.s;
+  const std::string& dir = g.dir;
+  const Observations& obs = g.obs;
   const UntrainedNetworks nets;
   nn::Infiller(nn::InfillerConfig{}, 7).Save(dir + "/coarse.pt", "{\"frame_step\": 4.0}");
   const nn::Infiller unrecorded(nn::InfillerConfig{}, 8);
