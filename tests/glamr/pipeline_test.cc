@@ -396,21 +396,19 @@ TEST(Pipeline, OraclePoseReplacesTheInfilledFrames) {
 // as without it. One without a recorded step, or a path without the loaded weights, is refused.
 TEST(Pipeline, CoarseInfillerGivesKeyframesInLongGaps) {
   const SceneWithGap g(120, "pipeline-coarse", 20, 100);
-  const test::Scene& s = g.s;
-  const std::string& dir = g.dir;
   const Observations& obs = g.obs;
   const UntrainedNetworks nets;
-  nn::Infiller(nn::InfillerConfig{}, 7).Save(dir + "/coarse.pt", "{\"frame_step\": 4.0}");
+  nn::Infiller(nn::InfillerConfig{}, 7).Save(g.dir + "/coarse.pt", "{\"frame_step\": 4.0}");
   const nn::Infiller unrecorded(nn::InfillerConfig{}, 8);
-  const nn::Infiller coarse = nn::Infiller::Load(dir + "/coarse.pt");
+  const nn::Infiller coarse = nn::Infiller::Load(g.dir + "/coarse.pt");
   PipelineConfig config;
   config.stage4.max_iterations = 1;
   const PipelineResult plain = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config);
-  config.infiller_coarse_path = dir + "/coarse.pt";
+  config.infiller_coarse_path = g.dir + "/coarse.pt";
   const PipelineResult r = RunPipeline(DefaultBodyModel(), obs, nets.infiller, nets.predictor, config, &coarse);
   const Eigen::MatrixXd& a = plain.people[0].pose_body;
   const Eigen::MatrixXd& b = r.people[0].pose_body;
-  for (int t = 0; t < s.T; ++t) {
+  for (int t = 0; t < g.s.T; ++t) {
     if (r.people[0].visible_used[t]) {
       EXPECT_EQ(a.row(t), b.row(t)) << "visible frame " << t;
     }
