@@ -32,7 +32,7 @@ struct InfillerEvalOptions {
   // A coarse infiller for long gaps (nn::InfillOptions::coarse, coarse_step, coarse_min_gap), for
   // the samples and the prior mean; null: off.
   std::shared_ptr<const nn::Infiller> coarse;
-  int coarse_step = 4, coarse_min_gap = 60;
+  int coarse_step = 0, coarse_min_gap = 60;  // 0: the step the coarse weights record
   uint64_t seed = 0;
   int max_windows = 0;  // 0: every window of every clip (counts window-occlusion pairs)
   // Each window is scored this many times, each with its own seeded occlusion (1: the

@@ -156,9 +156,7 @@ void RunBench(const BenchArgs& a) {
                {"sequences", std::to_string(seqs.size()) + " x " + std::to_string(spec.frames) + " frames at " + Fixed(spec.fps, 0) + " fps"},
                {"seed", std::to_string(a.seed >= 0 ? static_cast<uint64_t>(a.seed) : spec.seed)},
                {"motion", a.mocap.empty() ? "procedural (or as the spec says)" : "motion library " + a.mocap},
-               {"infiller", config.infiller_path.empty() ? "" : config.infiller_path +
-                                (config.infiller_coarse_path.empty() ? "" : ", keyframes in gaps of " + std::to_string(config.coarse_min_gap) +
-                                                                               "+ frames from " + config.infiller_coarse_path)},
+               {"infiller", config.infiller_path},
                {"trajectory predictor", config.trajpred_path},
                {"FID reference", fid_reference->path + " (" + std::to_string(fid_reference->num_windows) + " windows of " +
                                      std::to_string(fid_reference->window) + " frames, " + std::to_string(fid_reference->num_clips) +
@@ -168,6 +166,9 @@ void RunBench(const BenchArgs& a) {
   std::string tline;
   for (const auto& [k, s] : timings) tline += (tline.empty() ? "" : ", ") + k + " " + Fixed(s, 1) + " s";
   rep.facts.emplace_back("timings", tline);
+  if (!config.infiller_coarse_path.empty())
+    rep.facts.emplace_back("coarse infiller", config.infiller_coarse_path + " (keyframes in gaps of " +
+                                                  std::to_string(config.coarse_min_gap) + " frames or more)");
 
   eval::ReportSection overall;
   overall.heading = "Overall";

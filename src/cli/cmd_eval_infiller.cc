@@ -26,7 +26,6 @@ struct EvalInfillerArgs {
   std::string fid_reference = "models/fid_reference.npz";
   std::string convae = "models/convae.pt";
   std::string coarse;  // coarse infiller for long gaps, "" none
-  bool coarse_step_given = false;
   bool sweep = false;
   int threads = 1;
   int latent_diagnosis = 0;  // windows of the latent diagnosis (0: the stress test)
@@ -50,13 +49,9 @@ int Run(EvalInfillerArgs& a) {
   if (a.threads > 0) nn::SetNumThreads(a.threads);
   a.o.fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr eval infiller");
   const nn::Infiller inf = nn::Infiller::Load(ResolveWeightsPath(a.model, "--model", "glamr eval infiller"));
-  if (!a.coarse.empty()) {
+  if (!a.coarse.empty())
     a.o.coarse = std::make_shared<const nn::Infiller>(
         nn::Infiller::Load(ResolveWeightsPath(a.coarse, "--coarse-model", "glamr eval infiller")));
-    // Without --coarse-step, the step the weights were trained with.
-    const double trained = nn::TrainedFrameStep(*a.o.coarse);
-    if (!a.coarse_step_given && trained >= 2) a.o.coarse_step = static_cast<int>(std::lround(trained));
-  }
   std::shared_ptr<const nn::ConvAe> convae;
   if (a.convae != "none") {
     convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveWeightsPath(a.convae, "--convae", "glamr eval infiller")));
@@ -143,8 +138,8 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
   c->add_option("--coarse-model", a->coarse,
                 "Coarse infiller for long gaps (`glamr train infiller --frame-step`): fills the sequence at one frame in "
                 "--coarse-step first, and its frames inside gaps of at least --coarse-min-gap frames become keyframes");
-  c->add_option("--coarse-step", a->o.coarse_step, "Frame step of --coarse-model (default: the one its training recorded, else 4)")
-      ->capture_default_str()->check(AtLeast(2))->each([a](const std::string&) { a->coarse_step_given = true; });
+  c->add_option("--coarse-step", a->o.coarse_step, "Frame step of --coarse-model (0: the one its training recorded)")
+      ->capture_default_str()->check(AtLeast(0));
   c->add_option("--coarse-min-gap", a->o.coarse_min_gap, "Shortest gap given keyframes by --coarse-model, frames")
       ->capture_default_str()->check(AtLeast(1));
   c->add_option("--occlusions", a->o.occlusions_per_window,

@@ -293,14 +293,9 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   CheckObservations(obs);  // the entry point: observations from any caller, checked once
   if (!config.infiller_coarse_path.empty() && !coarse_infiller)
     throw MakeError("RunPipeline: models.infiller_coarse is '", config.infiller_coarse_path, "' but no coarse infiller was given");
-  int coarse_step = 0;
-  if (coarse_infiller) {
-    const double s = nn::TrainedFrameStep(*coarse_infiller);
-    coarse_step = static_cast<int>(std::lround(s));
-    if (coarse_step < 2 || std::abs(s - coarse_step) > 1e-9)
-      throw MakeError("RunPipeline: the coarse infiller '", config.infiller_coarse_path, "' records frame step ", s,
-                      " (train it with `glamr train infiller --frame-step 4`)");
-  }
+  if (coarse_infiller && nn::TrainedFrameStep(*coarse_infiller) < 2)  // Stage II takes the step it records
+    throw MakeError("RunPipeline: the coarse infiller '", config.infiller_coarse_path, "' records frame step ",
+                    nn::TrainedFrameStep(*coarse_infiller), " (train it with `glamr train infiller --frame-step 4`)");
   const int P = obs.num_people, T = obs.num_frames;
   if (!obs.est_betas.empty() && obs.est_betas[0].cols() > body.num_betas())
     throw MakeError(obs.path, ": field 'est_betas' holds ", obs.est_betas[0].cols(), " shape coefficients a frame; the body model '",
@@ -327,7 +322,6 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     io.seed = config.seed + 1000 * static_cast<uint64_t>(i);
     io.num_samples = config.num_samples;
     io.coarse = coarse_infiller;
-    io.coarse_step = coarse_step > 0 ? coarse_step : io.coarse_step;
     io.coarse_min_gap = config.coarse_min_gap;
     if (config.prior_mean && !config.infill_sample) {
       nn::InfillOptions mean = io;

@@ -288,9 +288,13 @@ double TrainedFrameStep(const Infiller& infiller) {
 InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
                     const InfillOptions& options) {
   if (!options.coarse) return InfillWith(infiller.impl().net, pose_body, visible, options);
-  const int T = static_cast<int>(pose_body.rows()), S = options.coarse_step;
-  if (S < 2) throw MakeError("Infill: coarse_step ", S, " must be at least 2");
   const double trained = TrainedFrameStep(*options.coarse);
+  const int T = static_cast<int>(pose_body.rows());
+  const int S = options.coarse_step != 0 ? options.coarse_step : static_cast<int>(std::lround(trained));
+  if (options.coarse_step == 0 && (S < 2 || trained != S))
+    throw MakeError("Infill: the coarse infiller records frame step ", trained,
+                    "; train it with `glamr train infiller --frame-step 4` or give coarse_step");
+  if (S < 2) throw MakeError("Infill: coarse_step ", S, " must be at least 2");
   if (trained > 0 && trained != S)
     throw MakeError("Infill: the coarse infiller was trained with frame step ", trained, ", not the coarse_step ", S);
   if (options.coarse_min_gap < 1) throw MakeError("Infill: coarse_min_gap ", options.coarse_min_gap, " must be at least 1");

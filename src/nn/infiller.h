@@ -99,14 +99,16 @@ struct InfillOptions {
   enum class Blend { kLinear, kBestMatch };
   Blend blend = Blend::kBestMatch;
   int blend_frames = 10;
-  // Long gaps (InfillCoarseToFine): a coarse infiller, trained on the clips at one frame in
-  // coarse_step (`glamr train infiller --frame-step`), first fills the sequence subsampled that
-  // way, where one window spans coarse_step times as many frames and sees both ends of gaps that
-  // the sliding windows would chain across. Its frames inside every gap of at least
-  // coarse_min_gap frames become keyframes, and this infiller fills the frames between them.
-  // Sample i's keyframes come from the coarse infiller's sample i. Null: off.
+  // Long gaps: a coarse infiller, trained on the clips at one frame in coarse_step (`glamr train
+  // infiller --frame-step`), first fills the sequence subsampled that way, where one window
+  // spans coarse_step times as many frames and sees both ends of gaps that the sliding windows
+  // would chain across. Its frames inside every gap of at least coarse_min_gap frames become
+  // keyframes, and this infiller fills the frames between them. Sample i's keyframes come from
+  // the coarse infiller's sample i. Null: off. coarse_step 0: the step its training metadata
+  // records (TrainedFrameStep); a given step must match a recorded one. Infill throws when
+  // neither gives a step of at least 2, whether or not a gap is long enough.
   const Infiller* coarse = nullptr;
-  int coarse_step = 4;
+  int coarse_step = 0;
   int coarse_min_gap = 60;
 };
 

@@ -38,7 +38,7 @@ class WindowSource {
   // spans 197 source frames, as the coarse infiller of long gaps sees them).
   WindowSource(const std::vector<MotionClip>& clips, int window, bool mirror, double frame_step = 1.0)
       : window_(window), step_(frame_step) {
-    const int span = static_cast<int>(std::ceil((window - 1) * frame_step)) + 1;
+    const int span = this->span();
     for (const MotionClip& clip : clips) {
       if (clip.pose_body.cols() != 3 * kBodyJoints)
         throw MakeError("clip '", clip.name, "': pose_body has ", clip.pose_body.cols(), " columns, expected 69");
@@ -50,6 +50,7 @@ class WindowSource {
     }
   }
   int64_t num_starts() const { return total_; }
+  int span() const { return static_cast<int>(std::ceil((window_ - 1) * step_)) + 1; }  // clip frames a window needs
   size_t num_clips() const { return poses_.size(); }
 
   // Copies a random window into dst (W, 138); mirrored with probability 1/2 when enabled.
@@ -541,10 +542,12 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
     if (log) log(s);
   };
 
+  if (!(o.frame_step >= 1.0 && o.frame_step <= 8.0))
+    throw MakeError("train infiller: frame_step ", o.frame_step, " must lie in [1, 8]");
   const WindowSource train_src(train, W, o.mirror, o.frame_step);
-  if (train_src.num_clips() == 0) throw MakeError("train infiller: no training clip has at least ", W, " frames");
+  if (train_src.num_clips() == 0) throw MakeError("train infiller: no training clip has at least ", train_src.span(), " frames");
   const WindowSource val_src(val.empty() ? train : val, W, false, o.frame_step);
-  if (val_src.num_clips() == 0) throw MakeError("train infiller: no validation clip has at least ", W, " frames");
+  if (val_src.num_clips() == 0) throw MakeError("train infiller: no validation clip has at least ", val_src.span(), " frames");
   if (val.empty()) say("warning: no validation clips; validating on training windows");
   if (!(o.inference_mask_prob >= 0 && o.inference_mask_prob <= 1 && o.rollout_prob >= 0 && o.rollout_prob <= 1 &&
         o.time_warp_prob >= 0 && o.time_warp_prob <= 1 && o.reverse_prob >= 0 && o.reverse_prob <= 1))
@@ -567,8 +570,6 @@ InfillerTrainReport TrainInfiller(const std::vector<MotionClip>& train, const st
                     " (one sample of each mode), not ", o.prior_samples);
   if (o.train_only_prior && o.init_from.empty())
     throw MakeError("train infiller: train_only_prior needs init_from (the encoder and decoder it keeps)");
-  if (!(o.frame_step >= 1.0 && o.frame_step <= 8.0))
-    throw MakeError("train infiller: frame_step ", o.frame_step, " must lie in [1, 8]");
   if (!(o.time_warp_max >= 1.0 && o.time_warp_max <= 4.0))
     throw MakeError("train infiller: time_warp_max ", o.time_warp_max, " must lie in [1, 4]");
   std::vector<InferenceWindowPattern> patterns;

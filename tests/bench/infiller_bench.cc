@@ -34,8 +34,7 @@ double TimeInfill(const Infiller& inf, const Eigen::MatrixXd& pose, const std::v
   glamr::nn::InfillOptions o;
   o.num_samples = 5;
   o.seed = 1;
-  o.coarse = coarse;
-  if (coarse) o.coarse_step = static_cast<int>(std::lround(glamr::nn::TrainedFrameStep(*coarse)));
+  o.coarse = coarse;  // at the step its training recorded
   glamr::nn::Infill(inf, pose, vis, o);  // warm-up
   double best = 1e9;
   for (int rep = 0; rep < 5; ++rep) {

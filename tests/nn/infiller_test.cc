@@ -333,6 +333,21 @@ TEST(Infiller, CoarseKeyframesFillLongGaps) {
   opt.coarse_step = S;
   opt.coarse_min_gap = 0;
   EXPECT_THROW(Infill(fine, clip.pose_body, vis, opt), Error);
+  // coarse_step 0 takes the step the weights record; none recorded, or another one given, is
+  // refused, even when no gap is long enough.
+  opt.coarse_min_gap = 60;
+  opt.coarse_step = 0;
+  EXPECT_NE(test::ErrorOf([&] { Infill(fine, clip.pose_body, vis, opt); }).find("records frame step 0"), std::string::npos);
+  const std::string path = test::TempDir("infiller-coarse") + "/coarse.pt";
+  coarse.Save(path, "{\"frame_step\": 4.0}");
+  const Infiller recorded = Infiller::Load(path);
+  opt.coarse = &recorded;
+  const InfillResult by_record = Infill(fine, clip.pose_body, vis, opt);
+  for (int n = 0; n < 2; ++n) EXPECT_EQ(by_record.samples[n], r.samples[n]);
+  opt.coarse_step = 2;
+  opt.coarse_min_gap = 1000;
+  EXPECT_NE(test::ErrorOf([&] { Infill(fine, clip.pose_body, vis, opt); }).find("trained with frame step 4, not the coarse_step 2"),
+            std::string::npos);
 }
 
 TEST(Infiller, SaveLoadRoundTrip) {
@@ -569,20 +584,25 @@ TEST(InfillerTrain, InferencePatternsRolloutWarpAndInitFrom) {
   // --frame-step: windows of every other frame train and are recorded; a step whose windows no
   // clip is long enough for (4: 197 frames of these 160), or one out of range, is refused.
   InfillerTrainOptions fs = o;
-  fs.frame_step = 2.0;
   fs.time_warp_prob = fs.rollout_prob = fs.inference_mask_prob = 0.0;
+  fs.out = dir + "/step1.pt";
+  const InfillerTrainReport st1 = TrainInfiller(train, val, fs);
+  fs.frame_step = 2.0;
   fs.out = dir + "/step2.pt";
   const InfillerTrainReport st = TrainInfiller(train, val, fs);
   EXPECT_EQ(st.steps, 6);
   EXPECT_TRUE(std::isfinite(st.best_val_loss));
-  EXPECT_NE(st.best_val_loss, a.best_val_loss);
-  EXPECT_NE(Infiller::Load(fs.out).metadata().find("\"frame_step\":2.0"), std::string::npos);
+  EXPECT_NE(st.best_val_loss, st1.best_val_loss);  // other windows, everything else the same
+  EXPECT_EQ(TrainedFrameStep(Infiller::Load(fs.out)), 2.0);
+  EXPECT_EQ(TrainedFrameStep(Infiller::Load(dir + "/step1.pt")), 1.0);
   fs.frame_step = 4.0;
   fs.out = dir + "/step4.pt";
-  EXPECT_THROW(TrainInfiller(train, val, fs), Error);
+  std::string e = test::ErrorOf([&] { TrainInfiller(train, val, fs); });
+  EXPECT_NE(e.find("no training clip has at least 197 frames"), std::string::npos) << e;
   fs.frame_step = 9.0;
   fs.out = dir + "/step9.pt";
-  EXPECT_THROW(TrainInfiller(train, val, fs), Error);
+  e = test::ErrorOf([&] { TrainInfiller(train, val, fs); });
+  EXPECT_NE(e.find("frame_step 9 must lie in [1, 8]"), std::string::npos) << e;
 }
 
 }  // namespace
