@@ -20,6 +20,13 @@ if(GLAMR_SANITIZE)
   # sanitized build, and it keeps the reports' stack traces close to the source.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g1 -O1)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen hands out its own aligned blocks under ASan (__SANITIZE_ADDRESS__) but plain malloc
+  # blocks elsewhere; Debian's libceres.a, linked into the same binaries unsanitized, brings
+  # out-of-line copies of Eigen's allocator of the second kind, and the linker may keep those
+  # for our code too, whose inlined frees then expect the first (a heap-buffer-overflow report
+  # in Eigen's handmade_aligned_free). One kind everywhere: malloc's, 16-byte aligned on glibc
+  # x86-64 (and under ASan), which is all Eigen asks for without AVX.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Warnings for our own code only; dependencies come in as SYSTEM includes.
