@@ -73,6 +73,8 @@ struct Accumulator {
   double apd = 0, apd_long = 0;
   int64_t apd_n = 0, apd_long_n = 0;
   double slide_sum = 0, slide_n = 0;  // per-frame foot sliding (mm) and frames, sample-weighted
+  // PA-MPJPE of every sample (not the best), summed over infilled frames: all gaps, long gaps.
+  double each_sum = 0, each_n = 0, each_long_sum = 0, each_long_n = 0;
 };
 
 double Ratio(double num, double den) { return den > 0 ? num / den : std::numeric_limits<double>::quiet_NaN(); }
@@ -125,6 +127,9 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
         io.coarse = o.coarse.get();
         io.coarse_step = o.coarse_step;
         io.coarse_min_gap = o.coarse_min_gap;
+        io.match = o.match.get();
+        io.match_samples = o.match_samples;
+        io.match_options = o.match_options;
         io.seed = o.seed + static_cast<uint64_t>(res.windows) * 1000;
         const nn::InfillResult samples = nn::Infill(infiller, gt_pose, vis, io);
         io.prior_mean = true;
@@ -200,6 +205,14 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
           const PaMpjpeResult pa = PaMpjpe(preds[m], gt, vis, best_of ? sample_joints : std::vector<PointSeq>{});
           acc[m].pa_sum += pa.invisible * pa.num_invisible;
           acc[m].pa_n += pa.num_invisible;
+          // Each sample's error (PaMpjpe scored them all to find the best); the method's own otherwise.
+          const std::vector<double> each = best_of ? pa.sample_invisible : std::vector<double>{pa.invisible};
+          for (double e : each) {
+            const double w = pa.num_invisible / static_cast<double>(each.size());
+            acc[m].each_sum += w * e;
+            acc[m].each_n += w;
+            if (long_gap) acc[m].each_long_sum += w * e, acc[m].each_long_n += w;
+          }
           const PointSeq& scored = best_of ? sample_joints[std::max(0, pa.best_sample)] : preds[m];
           const FrameErrors ae = AccelError(scored, gt);
           for (size_t k = 0; k < ae.frames.size(); ++k)
@@ -225,6 +238,10 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
     throw MakeError("eval infiller: no clip has ", window, " frames (", clips.size(), " clips given)");
   const Eigen::MatrixXd gtf = StackFeatures(gt_features);
   std::vector<std::string> names = InfillerEvalMethods(o.num_samples);
+  if (o.match && o.match_samples > 0)
+    names[0] = o.match_samples == o.num_samples ? "motion matching (best of " + std::to_string(o.num_samples) + ")"
+                                                : "GLAMR infiller + motion matching (best of " + std::to_string(o.num_samples) + ", " +
+                                                      std::to_string(o.match_samples) + " matched)";
   for (const auto& extra : o.extra_methods) names.push_back(extra.first);
   for (int m = 0; m < M; ++m) {
     InfillerMethodScore s;
@@ -234,6 +251,8 @@ InfillerEvalResult EvaluateInfiller(const nn::Infiller& infiller, const std::vec
     s.fid = s.fid_raw = std::numeric_limits<double>::quiet_NaN();
     s.speed_ratio = Ratio(acc[m].path, acc[m].gt_path);
     s.speed_ratio_long = Ratio(acc[m].path_long, acc[m].gt_path_long);
+    s.sample_pa_mm = Ratio(acc[m].each_sum, acc[m].each_n);
+    s.sample_pa_long_mm = Ratio(acc[m].each_long_sum, acc[m].each_long_n);
     s.apd_mm = acc[m].apd_n ? 1000.0 * acc[m].apd / static_cast<double>(acc[m].apd_n) : std::numeric_limits<double>::quiet_NaN();
     s.apd_long_mm =
         acc[m].apd_long_n ? 1000.0 * acc[m].apd_long / static_cast<double>(acc[m].apd_long_n) : std::numeric_limits<double>::quiet_NaN();
@@ -261,6 +280,7 @@ MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerE
                {"fid_raw", "FID raw units", "", 3, true},
                {"speed_ratio", "joint speed / truth", "", 2, false, false},
                {"speed_ratio_long", "joint speed / truth (gaps >= " + std::to_string(kLongGap) + ")", "", 2, false, false},
+               {"sample_pa_mpjpe_long", "PA-MPJPE of each sample (gaps >= " + std::to_string(kLongGap) + ")", "mm", 1, true},
                {"apd", "APD of samples", "mm", 1, false},
                {"apd_long", "APD (gaps >= " + std::to_string(kLongGap) + ")", "mm", 1, false},
                {"foot_sliding", "foot sliding (infilled)", "mm/frame", 2, true},
@@ -272,7 +292,7 @@ MetricTable InfillerEvalTable(const std::vector<std::pair<std::string, InfillerE
                       std::to_string(reference->num_windows) + " windows of " + std::to_string(reference->window) + " frames)");
   for (const auto& [label, r] : labelled)
     for (const InfillerMethodScore& m : r.methods) {
-      t.rows.push_back({label, m.method, {m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, m.speed_ratio, m.speed_ratio_long, m.apd_mm,
+      t.rows.push_back({label, m.method, {m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, m.speed_ratio, m.speed_ratio_long, m.sample_pa_long_mm, m.apd_mm,
                                           m.apd_long_mm, m.foot_sliding_mm, static_cast<double>(r.windows),
                                           static_cast<double>(r.infilled_frames)}});
       if (!m.fid_note.empty()) {

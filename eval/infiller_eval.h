@@ -33,6 +33,11 @@ struct InfillerEvalOptions {
   // the samples and the prior mean; null: off.
   std::shared_ptr<const nn::Infiller> coarse;
   int coarse_step = 0, coarse_min_gap = 60;  // 0: the step the coarse weights record
+  // Motion matching (nn::InfillOptions::match, match_samples): the last match_samples of the
+  // samples are library motion; null or 0: off.
+  std::shared_ptr<const MotionMatchDatabase> match;
+  int match_samples = 0;
+  MotionMatchOptions match_options;
   uint64_t seed = 0;
   int max_windows = 0;  // 0: every window of every clip (counts window-occlusion pairs)
   // Each window is scored this many times, each with its own seeded occlusion (1: the
@@ -66,6 +71,11 @@ struct InfillerMethodScore {
   // between the N samples, mean over infilled frames and joints of ||a - b||, mm; all gaps
   // and gaps of at least kLongGap frames.
   double apd_mm = 0, apd_long_mm = 0;
+  // PA-MPJPE of every sample rather than the best one (its mean over the samples; the method's
+  // own for the deterministic ones), all gaps and gaps of at least kLongGap frames. For
+  // samples drawn like the truth, APD and this error are about equal: the truth is one more
+  // draw (docs/infiller.md).
+  double sample_pa_mm = 0, sample_pa_long_mm = 0;
   // Foot sliding of the infilled frames, mm a frame: the world joints (true root orientation and
   // translation, infilled body pose) at the foot points the truth holds still (FootSliding);
   // for the sampled method, the mean over the samples.

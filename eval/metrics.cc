@@ -212,13 +212,11 @@ PaMpjpeResult PaMpjpe(const PointSeq& pred, const PointSeq& gt, const std::vecto
         errors[n][k] = PaMpjpeFrame(invisible_samples[n][hidden[k]], gt[hidden[k]], options.root_joint);
       }
     }
+    for (const std::vector<double>& e : errors) out.sample_invisible.push_back(MeanOf(e));
     if (options.best_of == BestOfMode::kPerSequence) {
       size_t best = 0;
-      double best_mean = MeanOf(errors[0]);
-      for (size_t n = 1; n < errors.size(); ++n) {
-        const double m = MeanOf(errors[n]);
-        if (m < best_mean) best_mean = m, best = n;
-      }
+      for (size_t n = 1; n < errors.size(); ++n)
+        if (out.sample_invisible[n] < out.sample_invisible[best]) best = n;
       out.best_sample = static_cast<int>(best);
       for (size_t k = 0; k < hidden.size(); ++k) out.per_frame[hidden[k]] = errors[best][k];
     } else {

@@ -101,6 +101,7 @@ struct PaMpjpeResult {
   int num_visible = 0;
   int num_invisible = 0;
   int best_sample = -1;  // kPerSequence with samples: the chosen sample's index; -1 otherwise
+  std::vector<double> sample_invisible;  // with samples: each one's mean over the invisible frames
 };
 
 // PA-MPJPE aggregated over visible, invisible and all frames. visible[t] marks frames the

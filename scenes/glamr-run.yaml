@@ -7,6 +7,15 @@ models:
   # infiller_coarse: models/infiller_coarse.pt   # optional: keyframes for long gaps from a coarse infiller (docs/infiller.md)
   trajpred: models/trajpred_pipeline.pt   # Stage III checkpoint trained on infilled input (models/trajpred.md)
 coarse_min_gap: 60  # with models.infiller_coarse: gaps of at least this many frames get its keyframes
+# infill_match:       # optional: the last `samples` Stage II samples are library motion (motion matching, docs/infiller.md)
+#   motions: /tmp/glamr-motionlib   # a motion library folder (`glamr motion import`)
+#   split: train
+#   samples: 1
+# trajectory_match:   # optional: Stage III's steps from library motion that moves like the body (docs/pipeline.md)
+#   motions: /tmp/glamr-motionlib
+#   split: train
+#   weight: 1.0       # steps between visible frames; occluded_weight: the others (default: weight)
+# (scenes/glamr-run-matched.yaml: both blocks, as measured)
 samples: 1          # Stage II samples saved in pose_body_samples; sample 0 goes on to Stage IV
 seed: 0
 prior_mean: true    # the main result uses the priors' means

@@ -16,8 +16,9 @@
 #   ow     scenes/occluded-walk.yaml      crowd  scenes/crowd.yaml
 # Missing inputs are built under DIR (default /tmp/glamr-benchmarks): the motion library from
 # ../shared/mocap and each benchmark by `glamr synth`; they are reused by later calls. Results go
-# to DIR/runs/NAME/BENCHMARK (NAME defaults to the config's file name). Run from the repository
-# root after the build (build/glamr).
+# to DIR/runs/NAME/BENCHMARK (NAME defaults to the config's file name). A config's motion
+# library paths (`motions:`) are replaced by DIR's library. Run from the repository root after
+# the build (build/glamr).
 set -euo pipefail
 
 cfg=scenes/glamr-run.yaml
@@ -31,7 +32,7 @@ while [ $# -gt 0 ]; do
     --name) name="$2"; shift 2 ;;
     --work) work="$2"; shift 2 ;;
     --baselines) baselines=1; shift ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     -*) echo "pipeline-benchmarks.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
     *) benches+=("$1"); shift ;;
   esac
@@ -79,6 +80,17 @@ build_bench() {
   "$glamr" synth "$spec" --out "$dir" --mocap "$lib" $args > "$work/bench/$b.log" 2>&1
   touch "$dir/.complete"
 }
+
+# A config that matches against a motion library (infill_match, trajectory_match) gets this
+# script's own library in their place, the one the benchmarks were built from, so that its
+# train split never holds a benchmark's clips.
+if grep -Eq '^[[:space:]]+motions:' "$cfg"; then
+  need_lib
+  mkdir -p "$work/configs"
+  sed -E "s|^([[:space:]]+motions:).*|\1 $lib|" "$cfg" > "$work/configs/$name.yaml"
+  echo "config $cfg with motions: $lib -> $work/configs/$name.yaml"
+  cfg="$work/configs/$name.yaml"
+fi
 
 rows=()
 for b in "${benches[@]}"; do

@@ -2,6 +2,7 @@
 // eval/infiller_eval.h); markdown, CSV and JSON tables, and with --sweep a PNG of error
 // against occlusion length.
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <cmath>
 #include <memory>
@@ -14,6 +15,7 @@
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/motion/library.h"
+#include "src/motion/motion_match.h"
 #include "src/nn/convae.h"
 #include "src/nn/infiller_train.h"
 #include "src/nn/nn_common.h"
@@ -21,11 +23,15 @@
 namespace glamr::cli {
 namespace {
 
+namespace fs = std::filesystem;
+
 struct EvalInfillerArgs {
   std::string motions, split = "test", model = "models/infiller.pt", out = "eval_out/infiller";
   std::string fid_reference = "models/fid_reference.npz";
   std::string convae = "models/convae.pt";
   std::string coarse;  // coarse infiller for long gaps, "" none
+  std::string match_motions, match_split = "train";  // motion-matching library, "" none
+  MotionMatchBuildOptions match_build;
   bool sweep = false;
   int threads = 1;
   int latent_diagnosis = 0;  // windows of the latent diagnosis (0: the stress test)
@@ -37,9 +43,9 @@ void Print(const eval::InfillerEvalResult& r, const std::string& label, int occl
               occlusions > 1 ? (" (" + std::to_string(occlusions) + " occlusions each)").c_str() : "", r.clips_used,
               r.infilled_frames, r.infill_seconds);
   for (const eval::InfillerMethodScore& m : r.methods)
-    std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f  (raw units %8.3f)  speed/truth %5.2f (long %5.2f)  APD %6.1f mm (long %6.1f)  foot sliding %5.2f mm\n",
-                m.method.c_str(), m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, m.speed_ratio, m.speed_ratio_long, m.apd_mm,
-                m.apd_long_mm, m.foot_sliding_mm);
+    std::printf("  %-34s PA-MPJPE %7.1f mm  Accel %6.2f  FID %8.2f  (raw units %8.3f)  speed/truth %5.2f (long %5.2f)  each sample %6.1f mm (long %6.1f)  APD %6.1f mm (long %6.1f)  foot sliding %5.2f mm\n",
+                m.method.c_str(), m.pa_mpjpe_mm, m.accel_mm, m.fid, m.fid_raw, m.speed_ratio, m.speed_ratio_long, m.sample_pa_mm,
+                m.sample_pa_long_mm, m.apd_mm, m.apd_long_mm, m.foot_sliding_mm);
   for (const eval::InfillerMethodScore& m : r.methods)
     if (!m.fid_note.empty()) std::printf("  %s: %s\n", m.method.c_str(), m.fid_note.c_str());
 }
@@ -52,6 +58,20 @@ int Run(EvalInfillerArgs& a) {
   if (!a.coarse.empty())
     a.o.coarse = std::make_shared<const nn::Infiller>(
         nn::Infiller::Load(ResolveWeightsPath(a.coarse, "--coarse-model", "glamr eval infiller")));
+  if (a.o.match_samples > a.o.num_samples)
+    throw MakeError("eval infiller: --match-samples ", a.o.match_samples, " is more than --samples ", a.o.num_samples);
+  if (!a.match_motions.empty()) {
+    const bool same_library = fs::weakly_canonical(a.match_motions) == fs::weakly_canonical(a.motions);
+    if (same_library && (a.match_split == a.split || a.match_split == "all" || a.split == "all"))
+      throw MakeError("eval infiller: --match-split ", a.match_split, " of ", a.match_motions, " holds the clips of --split ", a.split,
+                      " evaluated; match against another split");
+    a.match_build.body_parts = a.o.match_options.body_parts;
+    a.o.match = std::make_shared<const MotionMatchDatabase>(MotionMatchDatabase::Build(LoadLibrarySplit(a.match_motions, a.match_split), a.match_build));
+    std::printf("motion matching: %d frames of %s (%s split%s)\n", a.o.match->num_frames(), a.match_motions.c_str(),
+                a.match_split.c_str(), a.match_build.mirror ? ", with mirrors" : "");
+  } else if (a.o.match_samples > 0) {
+    throw Error("eval infiller: --match-samples needs --match-motions DIR");
+  }
   std::shared_ptr<const nn::ConvAe> convae;
   if (a.convae != "none") {
     convae = std::make_shared<const nn::ConvAe>(nn::ConvAe::Load(ResolveWeightsPath(a.convae, "--convae", "glamr eval infiller")));
@@ -142,6 +162,43 @@ void RegisterEvalInfillerCommands(CLI::App& app) {
       ->capture_default_str()->check(AtLeast(0));
   c->add_option("--coarse-min-gap", a->o.coarse_min_gap, "Shortest gap given keyframes by --coarse-model, frames")
       ->capture_default_str()->check(AtLeast(1));
+  c->add_option("--match-motions", a->match_motions,
+                "Motion library to match gaps against (src/motion/motion_match.h): the last --match-samples samples fill "
+                "each gap with the library motion whose poses best match its visible ends");
+  c->add_option("--match-split", a->match_split, "Split of --match-motions matched against")->capture_default_str();
+  c->add_option("--match-samples", a->o.match_samples, "Samples taken from motion matching (of --samples)")
+      ->capture_default_str()->check(AtLeast(0));
+  c->add_option("--match-feature", a->match_build.feature, "Pose feature matched: joints (positions) or rotations")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, MotionMatchBuildOptions::Feature>{
+                      {"joints", MotionMatchBuildOptions::Feature::kJoints}, {"rotations", MotionMatchBuildOptions::Feature::kRotations}}))
+      ->default_str("joints");
+  c->add_option("--match-dims", a->match_build.feature_dims, "Principal components of the matched feature")
+      ->capture_default_str()->check(AtLeast(1));
+  c->add_option("--match-warps", a->o.match_options.warps, "Speed factors of the library motion tried")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  c->add_option("--match-context", a->o.match_options.context_offsets,
+                "Context frames matched on each side of a gap, as offsets from the frame next to it")
+      ->capture_default_str()->check(AtLeast(0));
+  c->add_flag("--match-body-parts", a->o.match_options.body_parts,
+              "Match the legs and the rest of the body each on their own (a walk may carry arms from another clip)");
+  c->add_option("--match-pool", a->o.match_options.pool,
+                "0: the best matches; more: the k-medoids of this many best matches (one sample per kind of motion)")
+      ->capture_default_str()->check(AtLeast(0));
+  c->add_option("--match-split-min-gap", a->o.match_options.split_min_gap,
+                "Gaps of at least this many frames may also be filled in two parts, a continuation of the frames before "
+                "and a lead-in to those after, switching where they agree (0: never)")
+      ->capture_default_str()->check(AtLeast(0));
+  c->add_option("--match-split-candidates", a->o.match_options.split_candidates, "Candidates of each part of a two-part fill")
+      ->capture_default_str()->check(AtLeast(1));
+  c->add_option("--match-split-weight", a->o.match_options.split_weight,
+                "Weight of the squared pose distance at a two-part fill's switch, in context terms")
+      ->capture_default_str()->check(NonNegativeValue());
+  c->add_option("--match-relative", a->o.match_options.relative_context,
+                "More than 0: re-rank matches on the context's motion relative to the frame next to the gap, plus this "
+                "weight times the distance there")
+      ->capture_default_str()->check(NonNegativeValue());
+  c->add_option("--match-separation", a->o.match_options.min_separation,
+                "Frames between two matches of one library sequence")->capture_default_str()->check(AtLeast(1));
   c->add_option("--occlusions", a->o.occlusions_per_window,
                 "Occlusions per window, each seeded and scored separately (1: the protocol)")
       ->capture_default_str()->check(AtLeast(1));

@@ -13,6 +13,7 @@
 #include "src/body/default_body.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
+#include "src/motion/library.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
 
@@ -51,6 +52,22 @@ const nn::TrajPredictor& CachedPredictor(const std::string& path) {
   return *slot;
 }
 
+namespace {
+const MotionMatchDatabase* CachedDatabase(const std::string& motions, const std::string& split) {
+  static std::map<std::pair<std::string, std::string>, std::unique_ptr<MotionMatchDatabase>> cache;
+  auto& slot = cache[{motions, split}];
+  if (!slot) slot = std::make_unique<MotionMatchDatabase>(MotionMatchDatabase::Build(LoadLibrarySplit(motions, split)));
+  return slot.get();
+}
+}  // namespace
+
+const MotionMatchDatabase* CachedMatchDatabase(const PipelineConfig& config) {
+  return config.match_samples > 0 ? CachedDatabase(config.match_motions, config.match_split) : nullptr;
+}
+const MotionMatchDatabase* CachedTrajMatchDatabase(const PipelineConfig& config) {
+  return config.TrajMatchOn() ? CachedDatabase(config.traj_match_motions, config.traj_match_split) : nullptr;
+}
+
 std::string ResolveWeightsPath(const std::string& path, const std::string& what, const std::string& who) {
   const std::string p = InTree(path);
   if (!fs::exists(p))
@@ -72,6 +89,15 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   if (!o.oracle_pose.empty()) config.oracle_pose = o.oracle_pose;
   ResolveModel(config.infiller_path, "infiller", who);
   if (!config.infiller_coarse_path.empty()) ResolveModel(config.infiller_coarse_path, "infiller_coarse", who);
+  if (config.match_samples > config.num_samples)
+    throw MakeError(who, ": infill_match.samples ", config.match_samples, " is more than the ", config.num_samples,
+                    " Stage II samples (--samples or samples)");
+  auto require_library = [&](bool used, const std::string& dir, const char* field) {
+    if (used && !fs::exists(fs::path(dir) / "index.json"))
+      throw MakeError(who, ": ", field, " '", dir, "' is not a motion library (no index.json; build one with `glamr motion import`)");
+  };
+  require_library(config.match_samples > 0, config.match_motions, "infill_match.motions");
+  require_library(config.TrajMatchOn(), config.traj_match_motions, "trajectory_match.motions");
   if (config.use_trajpred) ResolveModel(config.trajpred_path, "trajpred", who);
   else config.trajpred_path.clear();
   return config;
@@ -95,7 +121,8 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   const double body_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_body).count();
 
   const nn::Infiller* coarse = config.infiller_coarse_path.empty() ? nullptr : &CachedInfiller(config.infiller_coarse_path);
-  PipelineResult r = RunPipeline(body, obs, infiller, predictor, config, coarse);
+  PipelineResult r = RunPipeline(body, obs, infiller, predictor, config, coarse, CachedMatchDatabase(config),
+                                 CachedTrajMatchDatabase(config));
   r.timings_s.insert(r.timings_s.begin(), {{"load", load_s}, {"body", body_s}});
   r.timings_s.emplace_back("total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
   fs::create_directories(out_dir);

@@ -36,6 +36,12 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who);
 // (torch-free: src/nn's glamr_nn_infer). CachedPredictor("") is TrajPredictor::None().
 const nn::Infiller& CachedInfiller(const std::string& path);
 const nn::TrajPredictor& CachedPredictor(const std::string& path);
+// The motion-matching database of config.match_motions / match_split (built once per process),
+// or null when config.match_samples is 0.
+const MotionMatchDatabase* CachedMatchDatabase(const PipelineConfig& config);
+// The same for Stage III's config.traj_match_motions / traj_match_split (null unless
+// config.TrajMatchOn()); one database when both name the same library and split.
+const MotionMatchDatabase* CachedTrajMatchDatabase(const PipelineConfig& config);
 
 // A weights file as every command finds it: a relative path is looked up in the working
 // directory, then in the source tree (models/infiller.pt works from any folder). Throws naming

@@ -186,7 +186,8 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
       const PipelineResult r =
           RunPipeline(body, truth.obs, CachedInfiller(config.infiller_path),
                       CachedPredictor(config.use_trajpred ? config.trajpred_path : ""), config,
-                      config.infiller_coarse_path.empty() ? nullptr : &CachedInfiller(config.infiller_coarse_path));
+                      config.infiller_coarse_path.empty() ? nullptr : &CachedInfiller(config.infiller_coarse_path),
+                      CachedMatchDatabase(config), CachedTrajMatchDatabase(config));
       std::vector<eval::WorldMotion> m(r.people.size());
       for (size_t i = 0; i < r.people.size(); ++i) {
         m[i].root_world = r.people[i].root_world;

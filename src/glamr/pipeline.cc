@@ -12,6 +12,7 @@
 #include "src/core/rotation.h"
 #include "src/core/validate.h"
 #include "src/motion/ego_trajectory.h"
+#include "src/motion/motion_match.h"
 #include "src/motion/resample.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
@@ -59,7 +60,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   CheckYamlKeys(root,
                 {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "static_camera_candidate", "static_camera_max_step_rms", "static_camera_min_step_ratio",
                  "oracle_trajectory", "oracle_pose",
-                 "heading_from_estimates", "fixed_travel_heading", "coarse_min_gap", "cleanup", "stage4"},
+                 "heading_from_estimates", "fixed_travel_heading", "coarse_min_gap", "infill_match", "trajectory_match", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "infiller_coarse", "trajpred"}, path, "models");
@@ -73,6 +74,43 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.coarse_min_gap = YamlGet<int>(root, "coarse_min_gap", c.coarse_min_gap, path, "");
   if (c.coarse_min_gap < 1)
     throw MakeError(YamlWhere(path, root["coarse_min_gap"], "coarse_min_gap"), ": ", c.coarse_min_gap, " must be at least 1 (frames)");
+  // A motion library split named in a matching block.
+  auto check_split = [&](const YAML::Node& block, const std::string& name, const std::string& split) {
+    if (split != "train" && split != "val" && split != "test" && split != "all")
+      throw MakeError(YamlWhere(path, block["split"], name + ".split"), ": '", split, "' is not train, val, test or all");
+  };
+  if (const YAML::Node m = root["infill_match"]) {
+    CheckYamlKeys(m, {"motions", "split", "samples"}, path, "infill_match");
+    c.match_motions = YamlGet<std::string>(m, "motions", c.match_motions, path, "infill_match");
+    c.match_split = YamlGet<std::string>(m, "split", c.match_split, path, "infill_match");
+    c.match_samples = YamlGet<int>(m, "samples", 1, path, "infill_match");
+    if (c.match_samples < 0 || c.match_samples > c.num_samples)
+      throw MakeError(YamlWhere(path, m["samples"], "infill_match.samples"), ": ", c.match_samples, " is not in [0, samples = ", c.num_samples, "]");
+    if (c.match_samples > 0 && c.match_motions.empty())
+      throw MakeError(YamlWhere(path, m, "infill_match"), ": give infill_match.motions (a motion library folder)");
+    check_split(m, "infill_match", c.match_split);
+  }
+  if (const YAML::Node m = root["trajectory_match"]) {
+    CheckYamlKeys(m, {"motions", "split", "window", "matches", "weight", "occluded_weight"}, path, "trajectory_match");
+    c.traj_match_motions = YamlGet<std::string>(m, "motions", c.traj_match_motions, path, "trajectory_match");
+    c.traj_match_split = YamlGet<std::string>(m, "split", c.traj_match_split, path, "trajectory_match");
+    c.traj_match_window = YamlGet<int>(m, "window", c.traj_match_window, path, "trajectory_match");
+    c.traj_match_matches = YamlGet<int>(m, "matches", c.traj_match_matches, path, "trajectory_match");
+    c.traj_match_weight = YamlGet<double>(m, "weight", 1.0, path, "trajectory_match");
+    if (!(c.traj_match_weight >= 0 && c.traj_match_weight <= 1))
+      throw MakeError(YamlWhere(path, m["weight"], "trajectory_match.weight"), ": ", c.traj_match_weight, " is not in [0, 1]");
+    c.traj_match_occluded_weight = YamlGet<double>(m, "occluded_weight", c.traj_match_weight, path, "trajectory_match");
+    if (!(c.traj_match_occluded_weight >= 0 && c.traj_match_occluded_weight <= 1))
+      throw MakeError(YamlWhere(path, m["occluded_weight"], "trajectory_match.occluded_weight"), ": ", c.traj_match_occluded_weight,
+                      " is not in [0, 1]");
+    if (c.traj_match_window < 2 || c.traj_match_window > 1000)
+      throw MakeError(YamlWhere(path, m["window"], "trajectory_match.window"), ": ", c.traj_match_window, " is not in [2, 1000] (frames)");
+    if (c.traj_match_matches < 1 || c.traj_match_matches > 100)
+      throw MakeError(YamlWhere(path, m["matches"], "trajectory_match.matches"), ": ", c.traj_match_matches, " is not in [1, 100]");
+    if (c.TrajMatchOn() && c.traj_match_motions.empty())
+      throw MakeError(YamlWhere(path, m, "trajectory_match"), ": give trajectory_match.motions (a motion library folder)");
+    check_split(m, "trajectory_match", c.traj_match_split);
+  }
   c.seed = YamlGet<uint64_t>(root, "seed", c.seed, path, "");
   c.prior_mean = YamlGet<bool>(root, "prior_mean", c.prior_mean, path, "");
   c.infill_sample = YamlGet<bool>(root, "infill_sample", c.infill_sample, path, "");
@@ -289,8 +327,14 @@ void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_tar
 
 PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
                            const nn::TrajPredictor& predictor, const PipelineConfig& config,
-                           const nn::Infiller* coarse_infiller) {
+                           const nn::Infiller* coarse_infiller, const MotionMatchDatabase* match,
+                           const MotionMatchDatabase* traj_match) {
   CheckObservations(obs);  // the entry point: observations from any caller, checked once
+  if (config.match_samples > 0 && !match)
+    throw MakeError("RunPipeline: infill_match.samples is ", config.match_samples, " but no motion-matching database was given");
+  if (config.TrajMatchOn() && !traj_match)
+    throw MakeError("RunPipeline: trajectory_match is on (weight ", config.traj_match_weight, ", occluded_weight ",
+                    config.traj_match_occluded_weight, ") but no motion-matching database was given");
   if (!config.infiller_coarse_path.empty() && !coarse_infiller)
     throw MakeError("RunPipeline: models.infiller_coarse is '", config.infiller_coarse_path, "' but no coarse infiller was given");
   if (coarse_infiller && nn::TrainedFrameStep(*coarse_infiller) < 2)  // Stage II takes the step it records
@@ -323,6 +367,8 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     io.num_samples = config.num_samples;
     io.coarse = coarse_infiller;
     io.coarse_min_gap = config.coarse_min_gap;
+    io.match = config.match_samples > 0 ? match : nullptr;
+    io.match_samples = config.match_samples;
     if (config.prior_mean && !config.infill_sample) {
       nn::InfillOptions mean = io;
       mean.prior_mean = true;
@@ -426,6 +472,25 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
       ts.ego = GlobalToEgo(ts.trans, ts.root_orient);
     }
     static_cams = config.fixed_cam_from_world;
+  }
+  if (config.use_trajpred && config.oracle_trajectory.empty() && config.TrajMatchOn()) {
+    // Stage III's steps moved towards those of the library motion that moves like each person.
+    MotionMatchTrajectoryOptions mo;
+    mo.window = config.traj_match_window;
+    mo.match.num_samples = config.traj_match_matches;
+    const double w_vis = config.traj_match_weight, w_occ = config.traj_match_occluded_weight;
+    for (int i = 0; i < P; ++i) {
+      const Eigen::MatrixXd steps = MotionMatchTrajectory(*traj_match, res.people[i].pose_body, mo);
+      const std::vector<bool>& vis = res.people[i].visible_used;
+      for (auto& c : cand) {
+        nn::TrajSample& ts = c[i];
+        for (int t = 1; t < ts.ego.rows(); ++t) {
+          const double w = vis[static_cast<size_t>(t)] && vis[static_cast<size_t>(t) - 1] ? w_vis : w_occ;
+          ts.ego.block<1, 2>(t, kEgoDxy) = (1 - w) * ts.ego.block<1, 2>(t, kEgoDxy) + w * steps.block<1, 2>(t, 0);
+        }
+        EgoToGlobal(ts.ego, &ts.trans, &ts.root_orient);
+      }
+    }
   }
   if (config.use_trajpred && config.oracle_trajectory.empty() &&
       !(config.trajpred_speed_scales.size() == 1 && config.trajpred_speed_scales[0] == 1.0)) {

@@ -14,6 +14,7 @@
 #include "src/glamr/observations.h"
 
 namespace glamr {
+class MotionMatchDatabase;
 namespace nn {
 class Infiller;
 class TrajPredictor;
@@ -30,6 +31,22 @@ struct PipelineConfig {
   // coarse_min_gap frames. "": off.
   std::string infiller_coarse_path;
   int coarse_min_gap = 60;
+  // Optional motion matching in Stage II (infill_match; nn::InfillOptions::match): the last
+  // match_samples of the samples fill each gap with real motion of the library match_motions
+  // (a folder with index.json, `glamr motion import`), split match_split. "" or 0: off.
+  std::string match_motions, match_split = "train";
+  int match_samples = 0;
+  // Optional motion matching in Stage III (trajectory_match; MotionMatchTrajectory): the root
+  // steps (dx, dy) of every Stage III candidate become (1 - w) times the network's plus w times
+  // those of the library stretches whose body motion best matches each window of
+  // traj_match_window frames (traj_match_matches averaged), w = traj_match_weight; the
+  // library traj_match_motions, split traj_match_split. Steps into a frame that is not
+  // visible, or whose previous frame is not, take w = traj_match_occluded_weight instead (their
+  // body motion is Stage II's; the config file's default: traj_match_weight). Both 0: off.
+  std::string traj_match_motions, traj_match_split = "train";
+  int traj_match_window = 30, traj_match_matches = 5;
+  double traj_match_weight = 0.0, traj_match_occluded_weight = 0.0;
+  bool TrajMatchOn() const { return traj_match_weight > 0 || traj_match_occluded_weight > 0; }
   std::string trajpred_path = "models/trajpred_pipeline.pt";  // Stage III weights trained on infilled input (models/trajpred.md)
   int num_samples = 1;     // Stage II samples; sample 0 goes on through Stages III and IV
   uint64_t seed = 0;
@@ -139,10 +156,12 @@ struct PipelineResult {
 
 // Runs every stage on `obs`. Throws glamr::Error when a person has no visible frame left.
 // coarse_infiller: the loaded config.infiller_coarse_path (null: none; required when that path
-// is set).
+// is set); match: the database of config.match_motions (required when match_samples > 0);
+// traj_match: that of config.traj_match_motions (required when config.TrajMatchOn()).
 PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
                            const nn::TrajPredictor& predictor, const PipelineConfig& config,
-                           const nn::Infiller* coarse_infiller = nullptr);
+                           const nn::Infiller* coarse_infiller = nullptr, const MotionMatchDatabase* match = nullptr,
+                           const MotionMatchDatabase* traj_match = nullptr);
 
 // Camera initialisation: cam_from_world of every frame from the anchor person's world
 // trajectory and camera-frame estimates where it is visible; slerped (rotation) and lerped

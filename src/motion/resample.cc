@@ -140,4 +140,33 @@ Eigen::MatrixXd LastPoseInfill(const Eigen::MatrixXd& pose_body, const std::vect
   return out;
 }
 
+Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible) {
+  const int T = static_cast<int>(visible.size());
+  if (net.rows() != T || kept.rows() != T || net.cols() != kept.cols() || net.cols() % 3 != 0)
+    throw MakeError("CorrectGapBoundaries: net ", net.rows(), " x ", net.cols(), ", kept ", kept.rows(), " x ", kept.cols(), ", ", T,
+                    " visibility flags");
+  const int J = static_cast<int>(net.cols() / 3);
+  Eigen::MatrixXd out = net;
+  auto delta = [&](int t, int j) {
+    const Eigen::Matrix3d Rk = rot::AxisAngleToMatrix<double>(kept.block<1, 3>(t, 3 * j).transpose());
+    const Eigen::Matrix3d Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
+    return rot::MatrixToQuat<double>(Eigen::Matrix3d(Rk * Rn.transpose()));
+  };
+  for (const auto& [a, b] : FalseRuns(visible)) {
+    const int L = a - 1, R = b < T ? b : -1;
+    if (L < 0 && R < 0) continue;
+    for (int j = 0; j < J; ++j) {
+      const Quat qL = L >= 0 ? delta(L, j) : delta(R, j);
+      const Quat qR = R >= 0 ? delta(R, j) : qL;
+      for (int t = a; t < b; ++t) {
+        const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : 0.0;
+        const Eigen::Matrix3d D = rot::QuatToMatrix<double>(rot::Slerp<double>(qL, qR, u));
+        const Eigen::Matrix3d Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
+        out.block<1, 3>(t, 3 * j) = rot::MatrixToAxisAngle<double>(Eigen::Matrix3d(D * Rn)).transpose();
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace glamr

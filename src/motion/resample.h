@@ -33,4 +33,11 @@ MotionClip ResampleClip(const MotionClip& clip, double fps_out = 30.0);
 Eigen::MatrixXd SlerpInfill(const Eigen::MatrixXd& aa_rows, const std::vector<bool>& visible);
 Eigen::MatrixXd LastPoseInfill(const Eigen::MatrixXd& rows, const std::vector<bool>& visible);
 
+// For every run of invisible frames, the per-joint correction D = R_kept * R_net^T at the visible
+// frame on each side (net: an infiller's output there) is slerped across the run and applied
+// to the infilled rows: R(t) = D(t) R_net(t). A run with a visible frame on one side only gets
+// that side's correction; one with none is left as it is. T x 3k axis-angle in and out; rows of
+// `net` at visible frames that are not next to a run are not read. Throws on mismatched sizes.
+Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible);
+
 }  // namespace glamr

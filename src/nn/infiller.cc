@@ -192,34 +192,6 @@ MatF InfillerEigenNet::Decode(const MatF& z, const InfillerMemory& m) const {
 // ---------------------------------------------------------------------------------------------
 // Inference.
 
-Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible) {
-  const int T = static_cast<int>(visible.size());
-  if (net.rows() != T || kept.rows() != T || net.cols() != kept.cols() || net.cols() % 3 != 0)
-    throw MakeError("CorrectGapBoundaries: net ", net.rows(), " x ", net.cols(), ", kept ", kept.rows(), " x ", kept.cols(), ", ", T,
-                    " visibility flags");
-  const int J = static_cast<int>(net.cols() / 3);
-  Eigen::MatrixXd out = net;
-  auto delta = [&](int t, int j) {
-    const Mat3 Rk = rot::AxisAngleToMatrix<double>(kept.block<1, 3>(t, 3 * j).transpose());
-    const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
-    return rot::MatrixToQuat<double>(Mat3(Rk * Rn.transpose()));
-  };
-  for (const auto& [a, b] : FalseRuns(visible)) {
-    const int L = a - 1, R = b < T ? b : -1;
-    if (L < 0 && R < 0) continue;
-    for (int j = 0; j < J; ++j) {
-      const Quat qL = L >= 0 ? delta(L, j) : delta(R, j);
-      const Quat qR = R >= 0 ? delta(R, j) : qL;
-      for (int t = a; t < b; ++t) {
-        const double u = L >= 0 && R >= 0 ? static_cast<double>(t - L) / (R - L) : 0.0;
-        const Mat3 D = rot::QuatToMatrix<double>(rot::Slerp<double>(qL, qR, u));
-        const Mat3 Rn = rot::AxisAngleToMatrix<double>(net.block<1, 3>(t, 3 * j).transpose());
-        out.block<1, 3>(t, 3 * j) = rot::MatrixToAxisAngle<double>(Mat3(D * Rn)).transpose();
-      }
-    }
-  }
-  return out;
-}
 
 namespace {
 
@@ -285,8 +257,10 @@ double TrainedFrameStep(const Infiller& infiller) {
   return m["frame_step"].get<double>();
 }
 
-InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
-                    const InfillOptions& options) {
+namespace {
+
+InfillResult InfillNetwork(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
+                           const InfillOptions& options) {
   if (!options.coarse) return InfillWith(infiller.impl().net, pose_body, visible, options);
   const double trained = TrainedFrameStep(*options.coarse);
   const int T = static_cast<int>(pose_body.rows());
@@ -332,6 +306,27 @@ InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, 
     result.windows_run += r.windows_run;
     result.samples.push_back(std::move(r.samples.at(0)));
   }
+  return result;
+}
+
+}  // namespace
+
+InfillResult Infill(const Infiller& infiller, const Eigen::MatrixXd& pose_body, const std::vector<bool>& visible,
+                    const InfillOptions& options) {
+  if (!options.match || options.match_samples == 0 || options.prior_mean) return InfillNetwork(infiller, pose_body, visible, options);
+  if (options.match_samples < 0 || options.match_samples > options.num_samples)
+    throw MakeError("Infill: match_samples ", options.match_samples, " must be in [0, num_samples = ", options.num_samples, "]");
+  if (static_cast<int>(visible.size()) != pose_body.rows())
+    throw MakeError("Infill: visible has ", visible.size(), " entries for ", pose_body.rows(), " frames");
+  InfillResult result;
+  if (options.match_samples < options.num_samples) {
+    InfillOptions net = options;
+    net.num_samples = options.num_samples - options.match_samples;
+    result = InfillNetwork(infiller, pose_body, visible, net);
+  }
+  MotionMatchOptions mo = options.match_options;
+  mo.num_samples = options.match_samples;
+  for (Eigen::MatrixXd& s : MotionMatchInfill(*options.match, pose_body, visible, mo)) result.samples.push_back(std::move(s));
   return result;
 }
 

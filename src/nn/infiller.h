@@ -14,6 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "src/motion/motion_match.h"
+#include "src/motion/resample.h"
+
 namespace glamr::nn {
 
 // Network sizes and window layout. The defaults are sized to train on 2 CPU cores in about
@@ -110,6 +113,14 @@ struct InfillOptions {
   const Infiller* coarse = nullptr;
   int coarse_step = 0;
   int coarse_min_gap = 60;
+  // Motion matching (src/motion/motion_match.h): the last match_samples of the num_samples
+  // samples fill every gap with real library motion (MotionMatchInfill, its best matches in
+  // turn) instead of the network's; the network draws the others, with the seeds it would
+  // draw num_samples - match_samples samples with (the same up to float rounding: the batch
+  // is smaller). Null or 0: off. Not used for the prior mean.
+  const MotionMatchDatabase* match = nullptr;
+  int match_samples = 0;
+  MotionMatchOptions match_options;
 };
 
 // The frame step an infiller was trained with (`glamr train infiller --frame-step`, the
@@ -119,12 +130,8 @@ double TrainedFrameStep(const Infiller& infiller);
 
 inline constexpr uint64_t kReverseSeedOffset = 0x5DEECE66DULL;
 
-// For every run of invisible frames, the per-joint correction D = R_kept * R_net^T at the visible
-// frame on each side (net: the network's output there) is slerped across the run and applied
-// to the network's infilled rows: R(t) = D(t) R_net(t). A run with a visible frame on one side
-// only gets that side's correction; one with none is left as it is. T x 69 axis-angle in and
-// out; rows of `net` at visible frames that are not next to a run are not read.
-Eigen::MatrixXd CorrectGapBoundaries(const Eigen::MatrixXd& net, const Eigen::MatrixXd& kept, const std::vector<bool>& visible);
+// CorrectGapBoundaries (src/motion/resample.h), which infilling applies to every gap.
+using glamr::CorrectGapBoundaries;
 
 struct InfillResult {
   std::vector<Eigen::MatrixXd> samples;  // each T x 69 axis-angle body pose

@@ -1,8 +1,10 @@
 // Seconds to infill a 300-frame, one-person body-pose sequence with 5 samples (target < 0.5 s
 // on 2 cores), for a single long occlusion and for the worst case where every window runs,
 // plus the time of one training step at the default batch. With a coarse infiller (trained with
-// --frame-step), also the 200-frame occlusion with its keyframes (InfillOptions::coarse).
-//   build/bench/infiller_bench [models/infiller.pt] [threads] [coarse.pt]
+// --frame-step), also the 200-frame occlusion with its keyframes (InfillOptions::coarse). With a
+// motion library, the time to build its motion-matching database (train split) and both cases
+// with 5 matched samples (InfillOptions::match; "-" for no coarse infiller).
+//   build/bench/infiller_bench [models/infiller.pt] [threads] [coarse.pt|-] [MOTION_LIBRARY]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +12,8 @@
 #include <filesystem>
 #include <string>
 
+#include "src/motion/library.h"
+#include "src/motion/motion_match.h"
 #include "src/nn/infiller.h"
 #include "src/nn/infiller_train.h"
 #include "src/nn/nn_common.h"
@@ -30,11 +34,13 @@ Eigen::MatrixXd Motion(int frames) {
 }
 
 double TimeInfill(const Infiller& inf, const Eigen::MatrixXd& pose, const std::vector<bool>& vis, int* windows,
-                  const Infiller* coarse = nullptr) {
+                  const Infiller* coarse = nullptr, const glamr::MotionMatchDatabase* match = nullptr) {
   glamr::nn::InfillOptions o;
   o.num_samples = 5;
   o.seed = 1;
   o.coarse = coarse;  // at the step its training recorded
+  o.match = match;
+  o.match_samples = match ? 5 : 0;
   glamr::nn::Infill(inf, pose, vis, o);  // warm-up
   double best = 1e9;
   for (int rep = 0; rep < 5; ++rep) {
@@ -66,12 +72,23 @@ int main(int argc, char** argv) {
   const double s2 = TimeInfill(inf, pose, every, &w2);
   std::printf("300 frames, 5 samples, one 200-frame occlusion: %.3f s (%d windows)\n", s1, w1);
   std::printf("300 frames, 5 samples, every window occluded:   %.3f s (%d windows)\n", s2, w2);
-  if (argc > 3) {
+  if (argc > 3 && std::string(argv[3]) != "-") {
     const Infiller coarse = Infiller::Load(argv[3]);
     int w3 = 0;
     const double s3 = TimeInfill(inf, pose, gap, &w3, &coarse);
     std::printf("300 frames, 5 samples, one 200-frame occlusion, coarse keyframes (%s, frame step %g): %.3f s (%d windows)\n",
                 argv[3], glamr::nn::TrainedFrameStep(coarse), s3, w3);
+  }
+  if (argc > 4) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const glamr::MotionMatchDatabase db = glamr::MotionMatchDatabase::Build(glamr::LoadLibrarySplit(argv[4], "train"));
+    std::printf("motion matching: database of %d frames (train split of %s, with mirrors) built in %.2f s\n", db.num_frames(), argv[4],
+                Seconds(t0));
+    int w = 0;
+    const double m1 = TimeInfill(inf, pose, gap, &w, nullptr, &db);
+    const double m2 = TimeInfill(inf, pose, every, &w, nullptr, &db);
+    std::printf("300 frames, 5 matched samples, one 200-frame occlusion: %.3f s\n", m1);
+    std::printf("300 frames, 5 matched samples, every window occluded (10 gaps): %.3f s\n", m2);
   }
 
   // Training-step time at the default batch on synthetic clips (no checkpoint kept).

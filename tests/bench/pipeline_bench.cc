@@ -5,7 +5,11 @@
 // result's pelvis from the truth), with the default weights and with the camera-rotation
 // smoothness off (the truth is then the exact optimum).
 //
-//   build/bench/pipeline_bench [frames=300] [threads=1] [stage IV max iterations=30]
+// With a motion library (`glamr motion import`), the whole pipeline again with motion matching
+// in Stages II and III (scenes/glamr-run-matched.yaml: infill_match and trajectory_match on its
+// train split), the database build timed apart (once per process).
+//
+//   build/bench/pipeline_bench [frames=300] [threads=1] [stage IV max iterations=30] [library]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -15,6 +19,8 @@
 #include "src/glamr/global_opt.h"
 #include "src/glamr/observations.h"
 #include "src/glamr/pipeline.h"
+#include "src/motion/library.h"
+#include "src/motion/motion_match.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
 #include "tests/glamr/scene_fixture.h"
@@ -54,6 +60,20 @@ int main(int argc, char** argv) {
     std::printf("  load %.3f s\n", load_s);
     for (const auto& [name, s] : r.timings_s) std::printf("  %s %.3f s\n", name.c_str(), s);
     std::printf("  stage IV iterations %d\n", r.stage4_iterations);
+    if (argc > 4) {
+      auto tb = Clock::now();
+      const MotionMatchDatabase db = MotionMatchDatabase::Build(LoadLibrarySplit(argv[4], "train"));
+      std::printf("motion-matching database of %s (train split, %d frames): %.3f s\n", argv[4], db.num_frames(),
+                  std::chrono::duration<double>(Clock::now() - tb).count());
+      PipelineConfig mc = LoadPipelineConfig(root + "/scenes/glamr-run-matched.yaml");
+      mc.match_motions = mc.traj_match_motions = argv[4];
+      mc.stage4.num_threads = threads;
+      tb = Clock::now();
+      const PipelineResult rm = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, mc, nullptr, &db, &db);
+      std::printf("whole pipeline with motion matching in Stages II and III (occluded_weight %.2f): %.3f s\n",
+                  mc.traj_match_occluded_weight, std::chrono::duration<double>(Clock::now() - tb).count());
+      for (const auto& [name, s] : rm.timings_s) std::printf("  %s %.3f s\n", name.c_str(), s);
+    }
   }
   // Stage IV alone on exact estimates and an exact ego prediction.
   const GlobalOptInput in = test::MakeOptInput(scene);

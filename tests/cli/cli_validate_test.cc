@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "src/core/fs.h"
 #include "src/core/npy.h"
@@ -47,6 +49,12 @@ TEST(CliValidate, OptionRangesAreChecked) {
       {"eval infiller --motions " + dir + " --temperature -1", "--temperature: must be >= 0, got -1"},
       {"run " + dir + " --out " + dir + "/r --threads 0", "--threads: must be at least 1, got 0"},
       {"run " + dir + " --out " + dir + "/r --samples 5000", "--samples: must be in [1, 1000], got 5000"},
+      {"run " + dir + " --out " + dir + "/r --config " + dir + "/match.yaml",
+       "infill_match.motions '" + dir + "/nolib' is not a motion library (no index.json"},
+      {"run " + dir + " --out " + dir + "/r --samples 1 --config " + dir + "/match3.yaml",
+       "infill_match.samples 3 is more than the 1 Stage II samples"},
+      {"run " + dir + " --out " + dir + "/r --config " + dir + "/tmatch.yaml",
+       "trajectory_match.motions '" + dir + "/nolib' is not a motion library (no index.json"},
       {"motion import " + dir + "/empty-src --out " + dir + "/lib2", "no motion files (.bvh, .amc, AMASS .npz) under '" + dir + "/empty-src'"},
       {"synth " + spec + " --out " + dir + "/afile --sequences 1", dir + "/afile: Not a directory (a file stands where a folder is needed)"},
       {"eval " + dir + " --gt " + dir + " --window-s 0", "--window-s: must be positive, got 0"},
@@ -57,6 +65,9 @@ TEST(CliValidate, OptionRangesAreChecked) {
   };
   std::filesystem::create_directories(dir + "/empty-src");
   AtomicWriteFile(dir + "/afile", std::string("not a folder\n"));
+  AtomicWriteFile(dir + "/match.yaml", "infill_match:\n  motions: " + dir + "/nolib\n  samples: 1\n");
+  AtomicWriteFile(dir + "/tmatch.yaml", "trajectory_match:\n  motions: " + dir + "/nolib\n");
+  AtomicWriteFile(dir + "/match3.yaml", "samples: 5\ninfill_match:\n  motions: " + dir + "/nolib\n  samples: 3\n");
   for (const Case& c : cases) {
     int code = 0;
     const std::string out = Glamr(c.args, &code);
@@ -104,6 +115,43 @@ TEST(CliValidate, EvalInfillerFindsTheCommittedWeightsFromAnyFolder) {
   EXPECT_EQ(rc, 0) << out;
   EXPECT_EQ(out.find("cannot open"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(dir + "/inf.md")) << out;
+}
+
+TEST(CliValidate, EvalInfillerWithMotionMatching) {
+  const std::string dir = test::TempDir("cli-validate-match");
+  const std::string lib = std::string(GLAMR_SOURCE_DIR) + "/scenes/motion";
+  // A copy of the embedded library whose clips form a train split to match against.
+  fs::copy(lib, dir + "/train", fs::copy_options::recursive);
+  {
+    std::ifstream in(dir + "/train/index.json");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    for (size_t p = text.find("\"test\""); p != std::string::npos; p = text.find("\"test\"", p)) text.replace(p, 6, "\"train\"");
+    std::ofstream(dir + "/train/index.json") << text;
+  }
+  const std::string base = "eval infiller --motions " + lib + " --split test --convae none --max-windows 2 --out " + dir + "/inf";
+  for (const auto& [args, expect] : std::vector<std::pair<std::string, std::string>>{
+           {" --match-samples 2", "--match-samples needs --match-motions DIR"},
+           {" --match-motions " + dir + "/train --match-samples 6", "--match-samples 6 is more than --samples 5"},
+           {" --match-motions " + lib + " --match-split test --match-samples 5", "holds the clips of --split test"},
+           {" --match-motions " + lib + " --match-split all --match-samples 5", "holds the clips of --split test"},
+           {" --match-motions " + dir + "/none --match-samples 5", "not a motion library"}}) {
+    int rc = 0;
+    const std::string out = Glamr(base + args, &rc);
+    EXPECT_NE(rc, 0) << args << out;
+    EXPECT_NE(out.find(expect), std::string::npos) << args << out;
+  }
+  int rc = 0;
+  const std::string out = Glamr(base + " --match-motions " + dir + "/train --match-samples 5", &rc);
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("motion matching (best of 5)"), std::string::npos) << out;
+  EXPECT_NE(out.find("train split, with mirrors"), std::string::npos) << out;
+  std::ifstream md(dir + "/inf.md");
+  std::stringstream ss;
+  ss << md.rdbuf();
+  EXPECT_NE(ss.str().find("motion matching (best of 5)"), std::string::npos);
+  EXPECT_NE(ss.str().find("PA-MPJPE of each sample"), std::string::npos);
 }
 
 TEST(CliValidate, ModelChecksumOfTheCommittedWeights) {

@@ -225,6 +225,10 @@ TEST(Metrics, PaMpjpeVisibleInvisibleAndBestOfN) {
   const PointSeq b = {LiftedCircle(0.9), LiftedCircle(0.9), CircleJoints(), LiftedCircle(0.5)};
   const PaMpjpeResult seq = PaMpjpe(pred, gt, visible, {b, a});
   EXPECT_EQ(seq.best_sample, 1);  // a has the lower invisible mean
+  ASSERT_EQ(seq.sample_invisible.size(), 2u);
+  EXPECT_NEAR(seq.sample_invisible[0], LiftedError(0.5) / 2, 1e-9);  // b
+  EXPECT_NEAR(seq.sample_invisible[1], LiftedError(0.1) / 2, 1e-9);  // a
+  EXPECT_TRUE(plain.sample_invisible.empty());
   EXPECT_NEAR(seq.invisible, LiftedError(0.1) / 2, 1e-9);
   EXPECT_NEAR(seq.visible, plain.visible, 1e-12);  // visible frames stay on pred
   EXPECT_NEAR(seq.per_frame[2], LiftedError(0.1), 1e-9);

@@ -1,4 +1,5 @@
 #include "src/glamr/pipeline.h"
+#include "src/motion/motion_match.h"
 
 #include <gtest/gtest.h>
 
@@ -267,6 +268,50 @@ TEST(Pipeline, RunsEndToEndWithUntrainedNetworks) {
   EXPECT_GT((rs.people[1].pose_body.row(25) - rm.people[1].pose_body.row(25)).norm(), 1e-6);
   EXPECT_EQ(rs.people[1].pose_body, rs2.people[1].pose_body);
   EXPECT_EQ(rs.people[1].pose_body, rs.people[1].pose_body_samples.at(0));
+
+  // infill_match: the last sample is library motion (MotionMatchInfill of the estimates), the
+  // others the network's; without the database the run is refused.
+  PipelineConfig match_cfg = config;
+  match_cfg.match_motions = "lib";
+  match_cfg.match_samples = 1;
+  EXPECT_THROW(RunPipeline(DefaultBodyModel(), obs, infiller, predictor, match_cfg), Error);
+  MotionClip lib;
+  lib.name = "library";
+  lib.pose_body = obs.est_pose_body[1];
+  lib.trans = lib.root_orient = Eigen::MatrixXd::Zero(lib.pose_body.rows(), 3);
+  const MotionMatchDatabase db = MotionMatchDatabase::Build({lib});
+  const PipelineResult rmm = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, match_cfg, nullptr, &db);
+  MotionMatchOptions mo;
+  mo.num_samples = 1;
+  ASSERT_EQ(rmm.people[1].pose_body_samples.size(), rs.people[1].pose_body_samples.size());
+  EXPECT_EQ(rmm.people[1].pose_body_samples.back(), MotionMatchInfill(db, obs.est_pose_body[1], rmm.people[1].visible_used, mo).at(0));
+  ASSERT_EQ(config.num_samples, 2);
+  EXPECT_LT((rmm.people[1].pose_body - rs.people[1].pose_body).cwiseAbs().maxCoeff(), 1e-4);  // sample 0: the network's (a smaller batch: float rounding)
+  EXPECT_EQ(rmm.people[1].visible_used, rs.people[1].visible_used);
+  // ... and it is not the network's sample 1 it replaces: the gaps hold other motion.
+  EXPECT_GT((rmm.people[1].pose_body_samples.back() - rs.people[1].pose_body_samples.back()).cwiseAbs().maxCoeff(), 1e-3);
+
+  // trajectory_match: Stage III's steps replaced by those of the library motion that moves like
+  // each person; the library here is person 1's own body motion walking straight at 0.9 m/s,
+  // so person 1's initial trajectory steps 0.03 m a frame.
+  PipelineConfig tm_cfg = config;
+  tm_cfg.traj_match_motions = "lib";
+  tm_cfg.traj_match_weight = tm_cfg.traj_match_occluded_weight = 1.0;
+  tm_cfg.traj_match_matches = 1;  // the exact match alone
+  EXPECT_THROW(RunPipeline(DefaultBodyModel(), obs, infiller, predictor, tm_cfg), Error);
+  MotionClip walk = lib;
+  for (int t = 0; t < walk.trans.rows(); ++t) walk.trans.row(t) << 0.03 * t, 0.0, 0.9;
+  walk.root_orient = rot::QuatToAxisAngle<double>(BaseOrientation()).transpose().replicate(walk.trans.rows(), 1);  // facing +x
+  const MotionMatchDatabase walk_db = MotionMatchDatabase::Build({walk});
+  const PipelineResult rtm = RunPipeline(DefaultBodyModel(), obs, infiller, predictor, tm_cfg, nullptr, nullptr, &walk_db);
+  auto median_step = [](const Eigen::MatrixXd& root) {
+    std::vector<double> steps;
+    for (int t = 1; t < root.rows(); ++t) steps.push_back((root.row(t) - root.row(t - 1)).head<2>().norm());
+    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+    return steps[steps.size() / 2];
+  };
+  EXPECT_NEAR(median_step(rtm.people[1].init_root_world), 0.03, 0.003);
+  EXPECT_GT(std::abs(median_step(r.people[1].init_root_world) - 0.03), 0.003);  // the untrained predictor's steps are others
 
   WriteResultNpz(dir + "/res/result.npz", r);
   const NpzMap m = ReadNpz(dir + "/res/result.npz");
@@ -557,6 +602,34 @@ TEST(Pipeline, StepsInTheBodysHeadingFollowAPanningCamera) {
   EXPECT_GT(e_path, 5 * e_body);
 }
 
+TEST(PipelineConfig, MatchedConfigIsTheShippedOnePlusMotionMatching) {
+  const std::string scenes = std::string(GLAMR_SOURCE_DIR) + "/scenes/";
+  const PipelineConfig m = LoadPipelineConfig(scenes + "glamr-run-matched.yaml"), c = LoadPipelineConfig(scenes + "glamr-run.yaml");
+  EXPECT_EQ(c.match_samples, 0);  // the shipped defaults need no library
+  EXPECT_FALSE(c.TrajMatchOn());
+  EXPECT_EQ(m.match_motions, "/tmp/glamr-motionlib");
+  EXPECT_EQ(m.match_split, "train");
+  EXPECT_EQ(m.match_samples, 1);
+  EXPECT_EQ(m.traj_match_motions, m.match_motions);  // one database serves both
+  EXPECT_EQ(m.traj_match_split, m.match_split);
+  EXPECT_EQ(m.traj_match_window, 30);
+  EXPECT_EQ(m.traj_match_matches, 5);
+  EXPECT_EQ(m.traj_match_weight, 1.0);
+  EXPECT_EQ(m.traj_match_occluded_weight, 0.5);
+  // Everything else as shipped.
+  EXPECT_EQ(m.infiller_path, c.infiller_path);
+  EXPECT_EQ(m.trajpred_path, c.trajpred_path);
+  EXPECT_EQ(m.num_samples, c.num_samples);
+  EXPECT_EQ(m.static_camera_candidate, c.static_camera_candidate);
+  EXPECT_EQ(m.heading_from_estimates, c.heading_from_estimates);
+  const GlobalOptWeights &a = m.stage4.weights, &b = c.stage4.weights;
+  for (auto [x, y] : {std::pair{a.reg_dxy, b.reg_dxy}, {a.reg_z, b.reg_z}, {a.reg_eta, b.reg_eta}, {a.cam_rot_smooth, b.cam_rot_smooth},
+                      {a.cam_centre_smooth, b.cam_centre_smooth}, {a.kp2d, b.kp2d}, {a.traj_orient, b.traj_orient},
+                      {a.traj_trans, b.traj_trans}, {a.root_smooth, b.root_smooth}})
+    EXPECT_EQ(x, y);
+  EXPECT_EQ(m.stage4.max_iterations, c.stage4.max_iterations);
+}
+
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   const PipelineConfig c = LoadPipelineConfig(std::string(GLAMR_SOURCE_DIR) + "/scenes/glamr-run.yaml");
   // The shipped file and the built-in defaults agree, and both hold the paper's numbers (camera centre
@@ -632,7 +705,17 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
            {"stage4:\n  focal_scale_max: 200\n", "field 'stage4.focal_scale_max': focal_scale_min 0.5 and focal_scale_max 200"},
            {"stage4:\n  weights:\n    focal_prior: -1\n", "stage4.weights.focal_prior"},
            {"coarse_min_gap: 0\n", "field 'coarse_min_gap': 0 must be at least 1 (frames)"},
-           {"models:\n  infiller_corse: a.pt\n", "infiller_corse"}}) {
+           {"models:\n  infiller_corse: a.pt\n", "infiller_corse"},
+           {"infill_match:\n  motions: lib\n  samples: 2\n", "field 'infill_match.samples': 2 is not in [0, samples = 1]"},
+           {"infill_match:\n  samples: 1\n", "give infill_match.motions"},
+           {"infill_match:\n  motions: lib\n  split: dev\n", "field 'infill_match.split': 'dev' is not train, val, test or all"},
+           {"infill_match:\n  motion: lib\n", "motion"},
+           {"trajectory_match:\n  weight: 1\n", "give trajectory_match.motions"},
+           {"trajectory_match:\n  motions: lib\n  weight: 1.5\n", "field 'trajectory_match.weight': 1.5 is not in [0, 1]"},
+           {"trajectory_match:\n  motions: lib\n  window: 1\n", "field 'trajectory_match.window': 1 is not in [2, 1000]"},
+           {"trajectory_match:\n  motions: lib\n  matches: 0\n", "field 'trajectory_match.matches': 0 is not in [1, 100]"},
+           {"trajectory_match:\n  motions: lib\n  split: dev\n", "field 'trajectory_match.split': 'dev' is not train, val, test or all"},
+           {"trajectory_match:\n  motions: lib\n  weigth: 1\n", "weigth"}}) {
     {
       std::ofstream f(dir + "/e.yaml");
       f << text;
@@ -643,7 +726,8 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   {
     std::ofstream f(dir + "/d.yaml");
     f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\nstatic_camera_candidate: true\nstatic_camera_max_step_rms: 0.3\n"
-      << "models:\n  infiller_coarse: c.pt\ncoarse_min_gap: 90\n"
+      << "models:\n  infiller_coarse: c.pt\ncoarse_min_gap: 90\nsamples: 3\ninfill_match:\n  motions: lib\n  split: all\n  samples: 2\n"
+      << "trajectory_match:\n  motions: lib2\n  split: val\n  window: 40\n  matches: 3\n"
       << "stage4:\n  optimize_focal: true\n  focal_scale_min: 1.5\n  focal_scale_max: 2.5\n  weights:\n    focal_prior: 3\n";
   }
   const PipelineConfig d = LoadPipelineConfig(dir + "/d.yaml");
@@ -657,6 +741,16 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   EXPECT_EQ(d.static_camera_max_step_rms, 0.3);
   EXPECT_EQ(d.infiller_coarse_path, "c.pt");
   EXPECT_EQ(d.coarse_min_gap, 90);
+  EXPECT_EQ(d.match_motions, "lib");
+  EXPECT_EQ(d.match_split, "all");
+  EXPECT_EQ(d.match_samples, 2);
+  EXPECT_EQ(PipelineConfig{}.match_samples, 0);  // off unless asked for
+  EXPECT_EQ(d.traj_match_motions, "lib2");
+  EXPECT_EQ(d.traj_match_split, "val");
+  EXPECT_EQ(d.traj_match_window, 40);
+  EXPECT_EQ(d.traj_match_matches, 3);
+  EXPECT_EQ(d.traj_match_weight, 1.0);  // the block's weight defaults to 1
+  EXPECT_EQ(PipelineConfig{}.traj_match_weight, 0.0);
 }
 
 TEST(RunCommand, MissingWeightsAreNamed) {

@@ -285,6 +285,43 @@ TEST(Infiller, BestMatchBlendSwitchesPassesWhereTheyAgree) {
 
 // A coarse infiller gives keyframes every coarse_step frames inside long gaps only; the fine
 // infiller keeps them exactly and fills between them. Short gaps infill as without it.
+TEST(Infiller, MatchedSamplesComeAfterTheNetworksOwn) {
+  const Infiller inf(TinyConfig(), 1);
+  std::vector<MotionClip> library = {SyntheticClip(300, 7), SyntheticClip(250, 8)};
+  const MotionMatchDatabase db = MotionMatchDatabase::Build(library);
+  const int T = 120;
+  const MotionClip clip = SyntheticClip(T, 3);
+  std::vector<bool> vis = GapMask(T, 30, 50);
+  InfillOptions plain;
+  plain.num_samples = 3;
+  plain.seed = 9;
+  InfillOptions opt = plain;
+  opt.num_samples = 5;
+  opt.match = &db;
+  opt.match_samples = 2;
+  const InfillResult r = Infill(inf, clip.pose_body, vis, opt);
+  ASSERT_EQ(r.samples.size(), 5u);
+  const InfillResult net = Infill(inf, clip.pose_body, vis, plain);
+  MotionMatchOptions mo;
+  mo.num_samples = 2;
+  const std::vector<Eigen::MatrixXd> matched = MotionMatchInfill(db, clip.pose_body, vis, mo);
+  for (int n = 0; n < 3; ++n) EXPECT_EQ(r.samples[n], net.samples[n]) << "network sample " << n;
+  for (int n = 0; n < 2; ++n) EXPECT_EQ(r.samples[3 + n], matched[n]) << "matched sample " << n;
+  // All matched; the prior mean never is; bad counts are refused.
+  opt.match_samples = 5;
+  const InfillResult all = Infill(inf, clip.pose_body, vis, opt);
+  ASSERT_EQ(all.samples.size(), 5u);
+  EXPECT_EQ(all.samples[0], matched[0]);
+  InfillOptions mean = opt;
+  mean.prior_mean = true;
+  plain.prior_mean = true;
+  EXPECT_EQ(Infill(inf, clip.pose_body, vis, mean).samples.at(0), Infill(inf, clip.pose_body, vis, plain).samples.at(0));
+  opt.match_samples = 6;
+  EXPECT_THROW(Infill(inf, clip.pose_body, vis, opt), Error);
+  opt.match_samples = -1;
+  EXPECT_THROW(Infill(inf, clip.pose_body, vis, opt), Error);
+}
+
 TEST(Infiller, CoarseKeyframesFillLongGaps) {
   const Infiller fine(TinyConfig(), 1), coarse(TinyConfig(), 2);
   const int T = 200, S = 4;
