@@ -62,7 +62,7 @@ int Run(EvalInfillerArgs& a) {
     throw MakeError("eval infiller: --match-samples ", a.o.match_samples, " is more than --samples ", a.o.num_samples);
   if (!a.match_motions.empty()) {
     const bool same_library = fs::weakly_canonical(a.match_motions) == fs::weakly_canonical(a.motions);
-    if (same_library && (a.match_split == a.split || a.match_split == "all" || a.split == "all"))
+    if (same_library && LibrarySplitsOverlap(a.match_split, a.split))
       throw MakeError("eval infiller: --match-split ", a.match_split, " of ", a.match_motions, " holds the clips of --split ", a.split,
                       " evaluated; match against another split");
     a.match_build.body_parts = a.o.match_options.body_parts;

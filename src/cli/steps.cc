@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "src/body/default_body.h"
+#include "src/core/config.h"
 #include "src/core/error.h"
 #include "src/core/fs.h"
 #include "src/motion/library.h"
@@ -68,6 +69,35 @@ const MotionMatchDatabase* CachedTrajMatchDatabase(const PipelineConfig& config)
   return config.TrajMatchOn() ? CachedDatabase(config.traj_match_motions, config.traj_match_split) : nullptr;
 }
 
+void CheckMatchLibraryLeavesOutSequence(const std::string& seq_dir, const PipelineConfig& config, const std::string& who) {
+  const fs::path meta_path = fs::path(seq_dir) / "meta.json";
+  if (!fs::is_directory(seq_dir) || !fs::exists(meta_path)) return;
+  std::vector<std::pair<int, std::string>> keys;  // (person, source key)
+  const nlohmann::json meta = ReadJsonFile(meta_path.string());
+  if (meta.contains("people") && meta["people"].is_array())
+    for (size_t p = 0; p < meta["people"].size(); ++p) {
+      const nlohmann::json& person = meta["people"][p];
+      if (person.contains("source") && person["source"].is_string())
+        for (const std::string& k : LibrarySourceKeys(person["source"].get<std::string>())) keys.emplace_back(static_cast<int>(p), k);
+    }
+  if (keys.empty()) return;
+  auto check = [&](bool used, const std::string& motions, const std::string& split, const char* field) {
+    if (!used) return;
+    const std::vector<std::string> wanted = LibrarySplitSet(split);
+    for (const LibraryEntry& e : ReadLibraryIndex(motions)) {
+      if (std::find(wanted.begin(), wanted.end(), e.split) == wanted.end()) continue;
+      for (const std::string& k : LibrarySourceKeys(e.source))
+        for (const auto& [person, key] : keys)
+          if (k == key)
+            throw MakeError(who, ": ", meta_path.string(), ": person ", person, " was made from ", key, ", which the ", e.split,
+                            " split of the motion library ", motions, " holds (clip ", e.name, "); ", field, " '", split,
+                            "' would match the sequence against its own motion: name a split without it");
+    }
+  };
+  check(config.match_samples > 0, config.match_motions, config.match_split, "infill_match.split");
+  check(config.TrajMatchOn(), config.traj_match_motions, config.traj_match_split, "trajectory_match.split");
+}
+
 std::string ResolveWeightsPath(const std::string& path, const std::string& what, const std::string& who) {
   const std::string p = InTree(path);
   if (!fs::exists(p))
@@ -109,6 +139,7 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   std::string obs_path = seq_dir;
   if (fs::is_directory(obs_path)) obs_path = (fs::path(seq_dir) / "obs.npz").string();
   if (!fs::exists(obs_path)) throw MakeError("glamr run: '", obs_path, "' does not exist (expected SEQ_DIR/obs.npz)");
+  CheckMatchLibraryLeavesOutSequence(seq_dir, config, "glamr run");
   const auto t_load = std::chrono::steady_clock::now();
   const Observations obs = LoadObservations(obs_path);
   const nn::Infiller& infiller = CachedInfiller(config.infiller_path);

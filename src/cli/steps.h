@@ -42,6 +42,11 @@ const MotionMatchDatabase* CachedMatchDatabase(const PipelineConfig& config);
 // The same for Stage III's config.traj_match_motions / traj_match_split (null unless
 // config.TrajMatchOn()); one database when both name the same library and split.
 const MotionMatchDatabase* CachedTrajMatchDatabase(const PipelineConfig& config);
+// Refuses (throws, naming the clip, the library, the split and the config field) to match a
+// benchmark sequence against a motion library split that holds a clip it was made from:
+// SEQ_DIR/meta.json's people[].source against the library's index (LibrarySourceKeys). A
+// sequence without meta.json (imported estimates) is not checked.
+void CheckMatchLibraryLeavesOutSequence(const std::string& seq_dir, const PipelineConfig& config, const std::string& who);
 
 // A weights file as every command finds it: a relative path is looked up in the working
 // directory, then in the source tree (models/infiller.pt works from any folder). Throws naming

@@ -174,6 +174,10 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
       if (!fs::exists(p)) throw MakeError("glamr eval: '", p, "' does not exist: method '", name, "' has no result for ", s);
     }
   }
+  for (const std::string& s : seqs) {
+    if (want) CheckMatchLibraryLeavesOutSequence(s, no_traj, "glamr eval (baselines that run the pipeline)");
+    if (want_no_ego) CheckMatchLibraryLeavesOutSequence(s, no_ego, "glamr eval (baseline 'no-ego')");
+  }
   const BodyModel& body = DefaultBodyModel();
   eval::BenchEvaluator ev(body, req.options);
   Progress progress("eval", static_cast<int64_t>(seqs.size()), req.quiet);

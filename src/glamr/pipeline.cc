@@ -12,6 +12,7 @@
 #include "src/core/rotation.h"
 #include "src/core/validate.h"
 #include "src/motion/ego_trajectory.h"
+#include "src/motion/library.h"
 #include "src/motion/motion_match.h"
 #include "src/motion/resample.h"
 #include "src/nn/infiller.h"
@@ -76,8 +77,11 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
     throw MakeError(YamlWhere(path, root["coarse_min_gap"], "coarse_min_gap"), ": ", c.coarse_min_gap, " must be at least 1 (frames)");
   // A motion library split named in a matching block.
   auto check_split = [&](const YAML::Node& block, const std::string& name, const std::string& split) {
-    if (split != "train" && split != "val" && split != "test" && split != "all")
-      throw MakeError(YamlWhere(path, block["split"], name + ".split"), ": '", split, "' is not train, val, test or all");
+    try {
+      LibrarySplitSet(split);
+    } catch (const Error& e) {
+      throw MakeError(YamlWhere(path, block["split"], name + ".split"), ": ", e.what());
+    }
   };
   if (const YAML::Node m = root["infill_match"]) {
     CheckYamlKeys(m, {"motions", "split", "samples"}, path, "infill_match");

@@ -1,6 +1,9 @@
 #include "src/motion/library.h"
 
+#include <algorithm>
+
 #include <filesystem>
+#include <string>
 #include <nlohmann/json.hpp>
 
 #include "src/core/config.h"
@@ -118,12 +121,68 @@ std::vector<LibraryEntry> ReadLibraryIndex(const std::string& dir) {
   return out;
 }
 
+std::vector<std::string> LibrarySplitSet(const std::string& selector) {
+  if (selector == "all") return {"train", "val", "test"};
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (true) {
+    const size_t plus = selector.find('+', start);
+    const std::string name = selector.substr(start, plus == std::string::npos ? std::string::npos : plus - start);
+    if (name != "train" && name != "val" && name != "test")
+      throw MakeError("unknown split '", selector, "' (train, val, test, a '+'-joined list of them such as train+val, or all)");
+    if (std::find(out.begin(), out.end(), name) != out.end()) throw MakeError("split '", selector, "' names ", name, " twice");
+    out.push_back(name);
+    if (plus == std::string::npos) break;
+    start = plus + 1;
+  }
+  return out;
+}
+
+bool LibrarySplitsOverlap(const std::string& a, const std::string& b) {
+  const std::vector<std::string> sa = LibrarySplitSet(a), sb = LibrarySplitSet(b);
+  for (const std::string& s : sa)
+    if (std::find(sb.begin(), sb.end(), s) != sb.end()) return true;
+  return false;
+}
+
+std::vector<std::string> LibrarySourceKeys(const std::string& source) {
+  std::vector<std::string> keys;
+  size_t start = 0;
+  while (start <= source.size()) {
+    size_t end = source.find(" + ", start);
+    if (end == std::string::npos) end = source.size();
+    std::string part = source.substr(start, end - start);
+    const size_t first = part.find_first_not_of(" \t");
+    part = first == std::string::npos ? "" : part.substr(first);
+    part = part.substr(0, part.find_first_of(" \t"));  // the path, not the notes after it
+    if (part.rfind("mocap/", 0) == 0) part.erase(0, 6);
+    // Drop the extensions of the capture formats (and their compression), in any order.
+    for (bool cut = true; cut;) {
+      cut = false;
+      for (const char* ext : {".gz", ".bvh", ".amc", ".asf", ".npz", ".c3d", ".fbx"}) {
+        const size_t n = std::char_traits<char>::length(ext);
+        if (part.size() > n && part.compare(part.size() - n, n, ext) == 0) {
+          part.resize(part.size() - n);
+          cut = true;
+        }
+      }
+    }
+    if (!part.empty() && std::find(keys.begin(), keys.end(), part) == keys.end()) keys.push_back(part);
+    start = end + 3;
+  }
+  return keys;
+}
+
 std::vector<MotionClip> LoadLibrarySplit(const std::string& dir, const std::string& split) {
-  if (split != "train" && split != "val" && split != "test" && split != "all")
-    throw MakeError("motion library ", dir, ": unknown split '", split, "' (train, val, test or all)");
+  std::vector<std::string> wanted;
+  try {
+    wanted = LibrarySplitSet(split);
+  } catch (const Error& e) {
+    throw MakeError("motion library ", dir, ": ", e.what());
+  }
   std::vector<MotionClip> clips;
   for (const LibraryEntry& e : ReadLibraryIndex(dir)) {
-    if (split != "all" && e.split != split) continue;
+    if (std::find(wanted.begin(), wanted.end(), e.split) == wanted.end()) continue;
     MotionClip c = ReadClipNpz((std::filesystem::path(dir) / e.file).string());
     if (c.num_frames() != e.frames)
       throw MakeError(dir, "/", e.file, ": has ", c.num_frames(), " frames but index.json says ", e.frames);

@@ -20,7 +20,17 @@ struct LibraryEntry {
 
 // Reads DIR/index.json; throws naming the file and field when it is malformed.
 std::vector<LibraryEntry> ReadLibraryIndex(const std::string& dir);
-// Every clip of one split ("train", "val", "test" or "all"), in index order.
+// The splits a split selector names: "train", "val", "test", a '+'-joined list of them
+// ("train+val") or "all" (every split). Throws on anything else (an empty name, a repeat).
+std::vector<std::string> LibrarySplitSet(const std::string& selector);
+// Whether two selectors share a split.
+bool LibrarySplitsOverlap(const std::string& a, const std::string& b);
+// The capture files a clip's `source` names, each as a key that two spellings of one file
+// share: "mocap/cmu/bvh/06/06_02.bvh.gz" and "cmu/bvh/06/06_02.bvh" both give
+// "cmu/bvh/06/06_02". A stitched clip's source lists its parts joined by " + "; words after a
+// part's path (a note such as "(test split)") are dropped.
+std::vector<std::string> LibrarySourceKeys(const std::string& source);
+// Every clip of the splits a selector names (LibrarySplitSet), in index order.
 std::vector<MotionClip> LoadLibrarySplit(const std::string& dir, const std::string& split);
 
 // The writer side (used by `glamr motion import`).

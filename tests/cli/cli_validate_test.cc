@@ -154,6 +154,35 @@ TEST(CliValidate, EvalInfillerWithMotionMatching) {
   EXPECT_NE(ss.str().find("PA-MPJPE of each sample"), std::string::npos);
 }
 
+TEST(CliValidate, RunRefusesToMatchASequenceAgainstItsOwnMotion) {
+  const std::string dir = test::TempDir("cli-validate-ownclip");
+  const std::string lib = std::string(GLAMR_SOURCE_DIR) + "/scenes/motion";  // one split: test
+  // A benchmark sequence made from a take that the embedded library's stitched clips hold; the
+  // check comes before the observations are read, so obs.npz need not be a real one.
+  fs::create_directories(dir + "/seq");
+  AtomicWriteFile(dir + "/seq/obs.npz", "not read");
+  AtomicWriteFile(dir + "/seq/meta.json", R"({"people": [{"motion": "x", "source": "mocap/other/a.bvh"},
+                                             {"motion": "mocap/cmu/bvh/06/06_02", "source": "mocap/cmu/bvh/06/06_02.bvh.gz"}]})");
+  for (const auto& [block, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"trajectory_match:\n  motions: " + lib + "\n  split: test\n",
+            "person 1 was made from cmu/bvh/06/06_02, which the test split of the motion library " + lib +
+                " holds (clip embedded/cmu-start-walk-turns-b); trajectory_match.split 'test' would match the sequence against its own motion"},
+           {"infill_match:\n  motions: " + lib + "\n  split: val+test\n  samples: 1\n", "infill_match.split 'val+test' would match"}}) {
+    AtomicWriteFile(dir + "/c.yaml", block);
+    int rc = 0;
+    const std::string out = Glamr("run " + dir + "/seq --out " + dir + "/out --config " + dir + "/c.yaml", &rc);
+    EXPECT_NE(rc, 0) << out;
+    EXPECT_NE(out.find(expect), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir + "/out/result.npz"));
+  }
+  // Another split passes the check (and then fails on the fake observations, not on it).
+  AtomicWriteFile(dir + "/c.yaml", "trajectory_match:\n  motions: " + lib + "\n  split: train\n");
+  int rc = 0;
+  const std::string out = Glamr("run " + dir + "/seq --out " + dir + "/out --config " + dir + "/c.yaml", &rc);
+  EXPECT_NE(rc, 0) << out;
+  EXPECT_EQ(out.find("would match the sequence"), std::string::npos) << out;
+}
+
 TEST(CliValidate, ModelChecksumOfTheCommittedWeights) {
   int rc = 0;
   const std::string models = std::string(GLAMR_SOURCE_DIR) + "/models/";

@@ -708,13 +708,14 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
            {"models:\n  infiller_corse: a.pt\n", "infiller_corse"},
            {"infill_match:\n  motions: lib\n  samples: 2\n", "field 'infill_match.samples': 2 is not in [0, samples = 1]"},
            {"infill_match:\n  samples: 1\n", "give infill_match.motions"},
-           {"infill_match:\n  motions: lib\n  split: dev\n", "field 'infill_match.split': 'dev' is not train, val, test or all"},
+           {"infill_match:\n  motions: lib\n  split: dev\n", "field 'infill_match.split': unknown split 'dev' (train, val, test, a '+'-joined list"},
            {"infill_match:\n  motion: lib\n", "motion"},
            {"trajectory_match:\n  weight: 1\n", "give trajectory_match.motions"},
            {"trajectory_match:\n  motions: lib\n  weight: 1.5\n", "field 'trajectory_match.weight': 1.5 is not in [0, 1]"},
            {"trajectory_match:\n  motions: lib\n  window: 1\n", "field 'trajectory_match.window': 1 is not in [2, 1000]"},
            {"trajectory_match:\n  motions: lib\n  matches: 0\n", "field 'trajectory_match.matches': 0 is not in [1, 100]"},
-           {"trajectory_match:\n  motions: lib\n  split: dev\n", "field 'trajectory_match.split': 'dev' is not train, val, test or all"},
+           {"trajectory_match:\n  motions: lib\n  split: dev\n", "field 'trajectory_match.split': unknown split 'dev' (train, val, test, a '+'-joined list"},
+           {"trajectory_match:\n  motions: lib\n  split: train+train\n", "field 'trajectory_match.split': split 'train+train' names train twice"},
            {"trajectory_match:\n  motions: lib\n  weigth: 1\n", "weigth"}}) {
     {
       std::ofstream f(dir + "/e.yaml");
@@ -727,7 +728,7 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
     std::ofstream f(dir + "/d.yaml");
     f << "trajpred_speed_scales: [0.8, 1.25]\nstatic_camera_start: true\nstatic_camera_candidate: true\nstatic_camera_max_step_rms: 0.3\n"
       << "models:\n  infiller_coarse: c.pt\ncoarse_min_gap: 90\nsamples: 3\ninfill_match:\n  motions: lib\n  split: all\n  samples: 2\n"
-      << "trajectory_match:\n  motions: lib2\n  split: val\n  window: 40\n  matches: 3\n"
+      << "trajectory_match:\n  motions: lib2\n  split: train+val\n  window: 40\n  matches: 3\n"
       << "stage4:\n  optimize_focal: true\n  focal_scale_min: 1.5\n  focal_scale_max: 2.5\n  weights:\n    focal_prior: 3\n";
   }
   const PipelineConfig d = LoadPipelineConfig(dir + "/d.yaml");
@@ -746,7 +747,7 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
   EXPECT_EQ(d.match_samples, 2);
   EXPECT_EQ(PipelineConfig{}.match_samples, 0);  // off unless asked for
   EXPECT_EQ(d.traj_match_motions, "lib2");
-  EXPECT_EQ(d.traj_match_split, "val");
+  EXPECT_EQ(d.traj_match_split, "train+val");
   EXPECT_EQ(d.traj_match_window, 40);
   EXPECT_EQ(d.traj_match_matches, 3);
   EXPECT_EQ(d.traj_match_weight, 1.0);  // the block's weight defaults to 1

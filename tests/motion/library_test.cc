@@ -73,6 +73,43 @@ TEST(Library, WriteReadRoundTrip) {
   for (const char* s : {"train", "val", "test"}) n += LoadLibrarySplit(dir, s).size();
   EXPECT_EQ(n, 4u);
   EXPECT_THROW(LoadLibrarySplit(dir, "bogus"), Error);
+  // A '+'-joined selector is the union of its splits, in index order.
+  const size_t n_train = LoadLibrarySplit(dir, "train").size(), n_val = LoadLibrarySplit(dir, "val").size();
+  const std::vector<MotionClip> tv = LoadLibrarySplit(dir, "train+val"), vt = LoadLibrarySplit(dir, "val+train");
+  EXPECT_EQ(tv.size(), n_train + n_val);
+  ASSERT_EQ(vt.size(), tv.size());
+  for (size_t i = 0; i < tv.size(); ++i) EXPECT_EQ(vt[i].name, tv[i].name);
+  EXPECT_EQ(LoadLibrarySplit(dir, "train+val+test").size(), 4u);
+  for (const char* bad : {"train+", "+val", "train+train", "train+bogus", "", "all+train"}) {
+    try {
+      LoadLibrarySplit(dir, bad);
+      ADD_FAILURE() << "split '" << bad << "' was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(dir), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Library, SourceKeysNameTheCaptureFiles) {
+  EXPECT_EQ(LibrarySourceKeys("mocap/cmu/bvh/06/06_02.bvh.gz"), std::vector<std::string>{"cmu/bvh/06/06_02"});
+  EXPECT_EQ(LibrarySourceKeys("cmu/bvh/06/06_02.bvh"), std::vector<std::string>{"cmu/bvh/06/06_02"});
+  EXPECT_EQ(LibrarySourceKeys("mocap/cmu/asf-amc/49/49_01.amc"), std::vector<std::string>{"cmu/asf-amc/49/49_01"});
+  EXPECT_EQ(LibrarySourceKeys("cmu/bvh/06/06_03.bvh + cmu/asf-amc/49/49_01.amc + cmu/bvh/06/06_03.bvh (test split)"),
+            (std::vector<std::string>{"cmu/bvh/06/06_03", "cmu/asf-amc/49/49_01"}));
+  EXPECT_EQ(LibrarySourceKeys("amass/ACCAD/s1/walk_poses.npz"), std::vector<std::string>{"amass/ACCAD/s1/walk_poses"});
+  EXPECT_TRUE(LibrarySourceKeys("").empty());
+  // Folders that merely share a file name stay apart.
+  EXPECT_NE(LibrarySourceKeys("mocap/cmu/daz/indian/04.bvh"), LibrarySourceKeys("mocap/cmu/daz/martial/04.bvh"));
+}
+
+TEST(Library, SplitSelectorsOverlap) {
+  EXPECT_TRUE(LibrarySplitsOverlap("train+val", "val"));
+  EXPECT_TRUE(LibrarySplitsOverlap("all", "test"));
+  EXPECT_TRUE(LibrarySplitsOverlap("test", "val+test"));
+  EXPECT_FALSE(LibrarySplitsOverlap("train+val", "test"));
+  EXPECT_FALSE(LibrarySplitsOverlap("train", "val"));
+  EXPECT_EQ(LibrarySplitSet("all").size(), 3u);
+  EXPECT_THROW(LibrarySplitSet("train,val"), Error);
 }
 
 TEST(Library, MalformedIndexNamesFileAndField) {
