@@ -1,6 +1,7 @@
 # glamr run with motion matching in Stages II and III (docs/pipeline.md, "Motion matching in
 # Stages II and III"): the shipped defaults of scenes/glamr-run.yaml plus the two blocks
-# below, which need a motion library at run time:
+# below, which need a motion library at run time, and a focal-length scale in Stage IV
+# (stage4.optimize_focal):
 #   build/glamr motion import ../shared/mocap --out /tmp/glamr-motionlib
 #   build/glamr run SEQ --out OUT --config scenes/glamr-run-matched.yaml
 # (scripts/pipeline-benchmarks.sh puts its own library in place of the path.) Match against a
@@ -41,7 +42,7 @@ stage4:
   num_threads: 1
   linear_solver: sparse_normal_cholesky   # or sparse_schur, iterative_schur, dense_qr
   optimize_cameras: true
-  optimize_focal: false   # true: one focal-length scale is optimised too (ours; for approximate intrinsics, docs/pipeline.md)
+  optimize_focal: true    # one focal-length scale optimised too (ours; the shipped defaults: false); with matching, chosen on the val split (docs/pipeline.md)
   focal_scale_min: 0.5    # its bounds (equal: a known scale)
   focal_scale_max: 4.0
   weights:

@@ -616,6 +616,8 @@ TEST(PipelineConfig, MatchedConfigIsTheShippedOnePlusMotionMatching) {
   EXPECT_EQ(m.traj_match_matches, 5);
   EXPECT_EQ(m.traj_match_weight, 1.0);
   EXPECT_EQ(m.traj_match_occluded_weight, 0.5);
+  EXPECT_FALSE(c.stage4.optimize_focal);  // the focal-length scale: on with matching only
+  EXPECT_TRUE(m.stage4.optimize_focal);
   // Everything else as shipped.
   EXPECT_EQ(m.infiller_path, c.infiller_path);
   EXPECT_EQ(m.trajpred_path, c.trajpred_path);
@@ -625,9 +627,11 @@ TEST(PipelineConfig, MatchedConfigIsTheShippedOnePlusMotionMatching) {
   const GlobalOptWeights &a = m.stage4.weights, &b = c.stage4.weights;
   for (auto [x, y] : {std::pair{a.reg_dxy, b.reg_dxy}, {a.reg_z, b.reg_z}, {a.reg_eta, b.reg_eta}, {a.cam_rot_smooth, b.cam_rot_smooth},
                       {a.cam_centre_smooth, b.cam_centre_smooth}, {a.kp2d, b.kp2d}, {a.traj_orient, b.traj_orient},
-                      {a.traj_trans, b.traj_trans}, {a.root_smooth, b.root_smooth}})
+                      {a.traj_trans, b.traj_trans}, {a.root_smooth, b.root_smooth}, {a.focal_prior, b.focal_prior}})
     EXPECT_EQ(x, y);
   EXPECT_EQ(m.stage4.max_iterations, c.stage4.max_iterations);
+  EXPECT_EQ(m.stage4.focal_scale_min, c.stage4.focal_scale_min);
+  EXPECT_EQ(m.stage4.focal_scale_max, c.stage4.focal_scale_max);
 }
 
 TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
