@@ -16,9 +16,10 @@
 #   ow     scenes/occluded-walk.yaml      crowd  scenes/crowd.yaml
 # Missing inputs are built under DIR (default /tmp/glamr-benchmarks): the motion library from
 # ../shared/mocap and each benchmark by `glamr synth`; they are reused by later calls. Results go
-# to DIR/runs/NAME/BENCHMARK (NAME defaults to the config's file name). A config's motion
-# library paths (`motions:`) are replaced by DIR's library. Run from the repository root after
-# the build (build/glamr).
+# to DIR/runs/NAME/BENCHMARK (NAME defaults to the config's file name). A config that matches
+# against a motion library (`motions:`) gets DIR's library instead (--match-motions); the
+# ablations of --baselines run with the same config. Run from the repository root after the
+# build (build/glamr).
 set -euo pipefail
 
 cfg=scenes/glamr-run.yaml
@@ -32,7 +33,7 @@ while [ $# -gt 0 ]; do
     --name) name="$2"; shift 2 ;;
     --work) work="$2"; shift 2 ;;
     --baselines) baselines=1; shift ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     -*) echo "pipeline-benchmarks.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
     *) benches+=("$1"); shift ;;
   esac
@@ -82,14 +83,14 @@ build_bench() {
 }
 
 # A config that matches against a motion library (infill_match, trajectory_match) gets this
-# script's own library in their place, the one the benchmarks were built from, so that its
-# train split never holds a benchmark's clips.
+# script's own library in their place (--match-motions), the one the benchmarks were built
+# from, so that its train split never holds a benchmark's clips (glamr run refuses a split that
+# does).
+match=()
 if grep -Eq '^[[:space:]]+motions:' "$cfg"; then
   need_lib
-  mkdir -p "$work/configs"
-  sed -E "s|^([[:space:]]+motions:).*|\1 $lib|" "$cfg" > "$work/configs/$name.yaml"
-  echo "config $cfg with motions: $lib -> $work/configs/$name.yaml"
-  cfg="$work/configs/$name.yaml"
+  match=(--match-motions "$lib")
+  echo "config $cfg with --match-motions $lib"
 fi
 
 rows=()
@@ -101,12 +102,13 @@ for b in "${benches[@]}"; do
   mkdir -p "$out"
   for s in "$gt"/seq_*; do
     [ -d "$s" ] || continue
-    "$glamr" run "$s" --out "$out/$(basename "$s")" --threads 1 --config "$cfg" > "$out/$(basename "$s").log" 2>&1 ||
+    "$glamr" run "$s" --out "$out/$(basename "$s")" --threads 1 --config "$cfg" "${match[@]}" > "$out/$(basename "$s").log" 2>&1 ||
       { echo "pipeline-benchmarks.sh: glamr run failed on $s (log: $out/$(basename "$s").log)" >&2; exit 1; }
   done
   bl=(--baselines none)
   [ $baselines = 1 ] && bl=()
-  "$glamr" eval "$out" --gt "$gt" "${bl[@]}" --out "$out.eval" > "$out.eval.log" 2>&1 ||
+  # The ablations that run the pipeline (w/o trajectory predictor, w/o opt. ego) take the config too.
+  "$glamr" eval "$out" --gt "$gt" "${bl[@]}" --config "$cfg" "${match[@]}" --out "$out.eval" > "$out.eval.log" 2>&1 ||
     { echo "pipeline-benchmarks.sh: glamr eval failed on $b (log: $out.eval.log)" >&2; exit 1; }
   # glamr eval names the result's method after its folder ($b).
   rows+=("$(python3 - "$out.eval/table1.json" "$b" <<'EOF'

@@ -10,6 +10,7 @@
 
 #include "eval/compare.h"
 #include "eval/html_report.h"
+#include "src/cli/match_options.h"
 #include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
@@ -31,6 +32,7 @@ struct BenchArgs {
   long long seed = -1;
   double tolerance_pct = 5.0;
   bool no_render = false, quiet = false, force = false;
+  RunOverrides match;  // --match-motions, --match-split
 };
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -68,6 +70,8 @@ void RunBench(const BenchArgs& a) {
   }
   RunOverrides run_overrides;
   run_overrides.config = a.config;
+  run_overrides.match_motions = a.match.match_motions;
+  run_overrides.match_split = a.match.match_split;
   const PipelineConfig config = ResolveRunConfig(run_overrides, "glamr bench");
   const auto fid_reference = LoadFidReferenceFile(a.fid_reference, "glamr bench");
 
@@ -107,6 +111,8 @@ void RunBench(const BenchArgs& a) {
   req.results = {{"GLAMR", res_root}};
   req.bench_dir = bench_dir;
   req.no_trajpred_run.config = a.config;
+  req.no_trajpred_run.match_motions = a.match.match_motions;
+  req.no_trajpred_run.match_split = a.match.match_split;
   req.options.fid_reference = fid_reference;
   req.quiet = a.quiet;
   const eval::BenchEvaluation ev = EvaluateBenchmark(req);
@@ -247,6 +253,7 @@ void RegisterBenchCommands(CLI::App& app) {
   c->add_option("--frames", a->frames, "Frames per sequence (default: the spec's)")->check(AtLeast(1));
   c->add_option("--seed", a->seed, "Override the spec's seed");
   c->add_option("--config", a->config, "Pipeline config YAML (default: built-in, as scenes/glamr-run.yaml)");
+  AddMatchOverrides(c, &a->match);
   c->add_option("--fid-reference", a->fid_reference,
                 "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
       ->capture_default_str();

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "src/cli/cli_groups.h"
+#include "src/cli/match_options.h"
 #include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
@@ -22,6 +23,7 @@ struct EvalArgs {
   std::string config, fid_reference = "models/fid_reference.npz";
   double window_s = 10.0;
   bool quiet = false;
+  RunOverrides match;  // --match-motions, --match-split
 };
 
 void RunEval(const EvalArgs& a) {
@@ -36,6 +38,8 @@ void RunEval(const EvalArgs& a) {
   }
   req.baselines = a.baselines == std::vector<std::string>{"none"} ? std::vector<std::string>{} : a.baselines;
   req.no_trajpred_run.config = a.config;
+  req.no_trajpred_run.match_motions = a.match.match_motions;
+  req.no_trajpred_run.match_split = a.match.match_split;
   req.convae = a.convae;
   req.sfm = a.sfm;
   req.sfm_cache = a.sfm_cache;
@@ -84,6 +88,7 @@ void RegisterEvalCommands(CLI::App& app) {
       ->capture_default_str()
       ->check(AtLeast(1));
   ev->add_option("--config", a->config, "Pipeline config of the no-trajpred and no-ego baselines (default: built-in)");
+  AddMatchOverrides(ev, &a->match);
   ev->add_option("--fid-reference", a->fid_reference,
                  "FID reference statistics (`glamr eval fid-reference`); relative paths are also looked up in the source tree")
       ->capture_default_str();

@@ -1,5 +1,6 @@
 // `glamr run SEQ_DIR --out RES_DIR [--samples N] [--config cfg.yaml]`: the GLAMR pipeline on
 // one sequence (its obs.npz), writing RES_DIR/result.npz.
+#include "src/cli/match_options.h"
 #include "src/cli/options.h"
 #include "src/cli/registry.h"
 #include "src/cli/steps.h"
@@ -36,6 +37,7 @@ void RegisterRunCommands(CLI::App& app) {
   run->add_option("--oracle-pose", a->o.oracle_pose,
                   "Diagnostic: a glamr synth gt.npz whose true body poses replace Stage II's infilled frames (an upper bound)")
       ->check(CLI::ExistingFile);
+  AddMatchOverrides(run, &a->o);
   run->callback([a] { RunSequence(a->seq_dir, a->out_dir, ResolveRunConfig(a->o, "glamr run"), true); });
 }
 

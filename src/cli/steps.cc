@@ -117,6 +117,26 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   if (o.no_ego) config.stage4.world_trajectory_reg = true;
   if (!o.oracle_trajectory.empty()) config.oracle_trajectory = o.oracle_trajectory;
   if (!o.oracle_pose.empty()) config.oracle_pose = o.oracle_pose;
+  if (!o.match_motions.empty() || !o.match_split.empty()) {
+    if (config.match_samples == 0 && !config.TrajMatchOn())
+      throw MakeError(who, ": --match-motions / --match-split: the config (", o.config.empty() ? "the built-in defaults" : o.config,
+                      ") matches nothing; use one with infill_match or trajectory_match, such as scenes/glamr-run-matched.yaml");
+    if (!o.match_split.empty()) {
+      try {
+        LibrarySplitSet(o.match_split);
+      } catch (const Error& e) {
+        throw MakeError(who, ": --match-split: ", e.what());
+      }
+    }
+    if (config.match_samples > 0) {
+      if (!o.match_motions.empty()) config.match_motions = o.match_motions;
+      if (!o.match_split.empty()) config.match_split = o.match_split;
+    }
+    if (config.TrajMatchOn()) {
+      if (!o.match_motions.empty()) config.traj_match_motions = o.match_motions;
+      if (!o.match_split.empty()) config.traj_match_split = o.match_split;
+    }
+  }
   ResolveModel(config.infiller_path, "infiller", who);
   if (!config.infiller_coarse_path.empty()) ResolveModel(config.infiller_coarse_path, "infiller_coarse", who);
   if (config.match_samples > config.num_samples)

@@ -24,6 +24,10 @@ struct RunOverrides {
   bool no_ego = false;  // GlobalOptOptions::world_trajectory_reg
   std::string oracle_trajectory;  // diagnostic: true trajectories (gt.npz) instead of Stage III
   std::string oracle_pose;        // diagnostic: true body poses (gt.npz) instead of Stage II's infilled frames
+  // The motion library (and split) of the config's matching blocks (infill_match,
+  // trajectory_match) in place of the ones it names; "" keeps the config's. An error when the
+  // config matches nothing.
+  std::string match_motions, match_split;
 };
 
 // The config with overrides applied and model paths resolved: a relative path is looked up in

@@ -175,6 +175,18 @@ TEST(CliValidate, RunRefusesToMatchASequenceAgainstItsOwnMotion) {
     EXPECT_NE(out.find(expect), std::string::npos) << out;
     EXPECT_FALSE(fs::exists(dir + "/out/result.npz"));
   }
+  // The same through the command line's library, with the shipped matched config.
+  const std::string matched = std::string(GLAMR_SOURCE_DIR) + "/scenes/glamr-run-matched.yaml";
+  for (const auto& [args, expect] : std::vector<std::pair<std::string, std::string>>{
+           {" --config " + matched + " --match-motions " + lib + " --match-split test", "infill_match.split 'test' would match"},
+           {" --config " + matched + " --match-motions " + lib + " --match-split tset", "--match-split: unknown split 'tset'"},
+           {" --config " + matched + " --match-motions " + dir + "/nolib", "infill_match.motions '" + dir + "/nolib' is not a motion library"},
+           {" --match-motions " + lib, "--match-motions / --match-split: the config (the built-in defaults) matches nothing"}}) {
+    int rc = 0;
+    const std::string out = Glamr("run " + dir + "/seq --out " + dir + "/out" + args, &rc);
+    EXPECT_NE(rc, 0) << args << out;
+    EXPECT_NE(out.find(expect), std::string::npos) << args << out;
+  }
   // Another split passes the check (and then fails on the fake observations, not on it).
   AtomicWriteFile(dir + "/c.yaml", "trajectory_match:\n  motions: " + lib + "\n  split: train\n");
   int rc = 0;
