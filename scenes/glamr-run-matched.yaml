@@ -3,9 +3,11 @@
 # below, which need a motion library at run time, and a focal-length scale in Stage IV
 # (stage4.optimize_focal):
 #   build/glamr motion import ../shared/mocap --out /tmp/glamr-motionlib
-#   build/glamr run SEQ --out OUT --config scenes/glamr-run-matched.yaml
-# (scripts/pipeline-benchmarks.sh puts its own library in place of the path.) Match against a
-# split that holds none of the clips you evaluate on: the benchmarks use the val and test splits.
+#   build/glamr run SEQ --out OUT --config scenes/glamr-run-matched.yaml [--match-motions DIR]
+# (--match-motions / --match-split replace both blocks' library and split.) Match against a
+# split that holds none of the clips you evaluate on (glamr run refuses one that holds a clip a
+# benchmark sequence was made from): the benchmarks use the val and test splits; `all` suits
+# motion in none of the library's splits.
 infill_match:          # Stage II's sample 0 is the library motion whose poses fit each gap's ends
   motions: /tmp/glamr-motionlib
   split: train
