@@ -66,7 +66,7 @@ const MotionMatchDatabase* CachedMatchDatabase(const PipelineConfig& config) {
   return config.match_samples > 0 ? CachedDatabase(config.match_motions, config.match_split) : nullptr;
 }
 const MotionMatchDatabase* CachedTrajMatchDatabase(const PipelineConfig& config) {
-  return config.TrajMatchOn() ? CachedDatabase(config.traj_match_motions, config.traj_match_split) : nullptr;
+  return config.TrajMatchUsed() ? CachedDatabase(config.traj_match_motions, config.traj_match_split) : nullptr;
 }
 
 void CheckMatchLibraryLeavesOutSequence(const std::string& seq_dir, const PipelineConfig& config, const std::string& who) {
@@ -95,7 +95,10 @@ void CheckMatchLibraryLeavesOutSequence(const std::string& seq_dir, const Pipeli
     }
   };
   check(config.match_samples > 0, config.match_motions, config.match_split, "infill_match.split");
-  check(config.TrajMatchOn(), config.traj_match_motions, config.traj_match_split, "trajectory_match.split");
+  // The same library and split again would read the same index again.
+  const bool same = config.match_samples > 0 && config.traj_match_motions == config.match_motions &&
+                    config.traj_match_split == config.match_split;
+  check(config.TrajMatchUsed() && !same, config.traj_match_motions, config.traj_match_split, "trajectory_match.split");
 }
 
 std::string ResolveWeightsPath(const std::string& path, const std::string& what, const std::string& who) {

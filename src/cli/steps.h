@@ -44,7 +44,8 @@ const nn::TrajPredictor& CachedPredictor(const std::string& path);
 // or null when config.match_samples is 0.
 const MotionMatchDatabase* CachedMatchDatabase(const PipelineConfig& config);
 // The same for Stage III's config.traj_match_motions / traj_match_split (null unless
-// config.TrajMatchOn()); one database when both name the same library and split.
+// config.TrajMatchUsed(): not for a run without Stage III); one database when both name the
+// same library and split.
 const MotionMatchDatabase* CachedTrajMatchDatabase(const PipelineConfig& config);
 // Refuses (throws, naming the clip, the library, the split and the config field) to match a
 // benchmark sequence against a motion library split that holds a clip it was made from:

@@ -336,7 +336,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   CheckObservations(obs);  // the entry point: observations from any caller, checked once
   if (config.match_samples > 0 && !match)
     throw MakeError("RunPipeline: infill_match.samples is ", config.match_samples, " but no motion-matching database was given");
-  if (config.TrajMatchOn() && !traj_match)
+  if (config.TrajMatchUsed() && !traj_match)
     throw MakeError("RunPipeline: trajectory_match is on (weight ", config.traj_match_weight, ", occluded_weight ",
                     config.traj_match_occluded_weight, ") but no motion-matching database was given");
   if (!config.infiller_coarse_path.empty() && !coarse_infiller)
@@ -477,7 +477,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     }
     static_cams = config.fixed_cam_from_world;
   }
-  if (config.use_trajpred && config.oracle_trajectory.empty() && config.TrajMatchOn()) {
+  if (config.TrajMatchUsed()) {
     // Stage III's steps moved towards those of the library motion that moves like each person.
     MotionMatchTrajectoryOptions mo;
     mo.window = config.traj_match_window;

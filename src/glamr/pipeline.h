@@ -47,6 +47,9 @@ struct PipelineConfig {
   int traj_match_window = 30, traj_match_matches = 5;
   double traj_match_weight = 0.0, traj_match_occluded_weight = 0.0;
   bool TrajMatchOn() const { return traj_match_weight > 0 || traj_match_occluded_weight > 0; }
+  // Whether Stage III's steps are matched in a run: the block on, and a Stage III that runs
+  // (not the ablation without it, nor an oracle trajectory). Only then is the database needed.
+  bool TrajMatchUsed() const { return TrajMatchOn() && use_trajpred && oracle_trajectory.empty(); }
   std::string trajpred_path = "models/trajpred_pipeline.pt";  // Stage III weights trained on infilled input (models/trajpred.md)
   int num_samples = 1;     // Stage II samples; sample 0 goes on through Stages III and IV
   uint64_t seed = 0;

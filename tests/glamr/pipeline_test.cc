@@ -616,6 +616,15 @@ TEST(PipelineConfig, MatchedConfigIsTheShippedOnePlusMotionMatching) {
   EXPECT_EQ(m.traj_match_matches, 5);
   EXPECT_EQ(m.traj_match_weight, 1.0);
   EXPECT_EQ(m.traj_match_occluded_weight, 0.5);
+  // Stage III's matching (and its database) only where Stage III runs.
+  EXPECT_TRUE(m.TrajMatchUsed());
+  PipelineConfig no_traj = m, oracle = m;
+  no_traj.use_trajpred = false;
+  oracle.oracle_trajectory = "gt.npz";
+  EXPECT_TRUE(no_traj.TrajMatchOn());
+  EXPECT_FALSE(no_traj.TrajMatchUsed());
+  EXPECT_FALSE(oracle.TrajMatchUsed());
+  EXPECT_FALSE(c.TrajMatchUsed());
   EXPECT_FALSE(c.stage4.optimize_focal);  // the focal-length scale: on with matching only
   EXPECT_TRUE(m.stage4.optimize_focal);
   // Everything else as shipped.
