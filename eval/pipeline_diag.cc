@@ -1,5 +1,6 @@
 #include "eval/pipeline_diag.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -36,18 +37,25 @@ double HeadingError(const std::vector<double>& h, const std::vector<double>& g) 
   return h.empty() ? 0.0 : e / h.size() * 180.0 / M_PI;
 }
 
-// Pelvis error with frame 0's xy and heading of the result moved onto the truth's.
-double AlignedRootError(const Eigen::MatrixXd& p, const std::vector<double>& h, const Eigen::MatrixXd& gp,
-                        const std::vector<double>& g) {
-  const double yaw = g[0] - h[0];
-  const Eigen::Matrix2d R = Eigen::Rotation2Dd(yaw).toRotationMatrix();
-  double e = 0;
+// Per frame, the pelvis error (mm) with frame 0's xy and heading of the result moved onto the
+// truth's.
+std::vector<double> AlignedRootErrors(const Eigen::MatrixXd& p, const std::vector<double>& h, const Eigen::MatrixXd& gp,
+                                      const std::vector<double>& g) {
+  std::vector<double> e(static_cast<size_t>(p.rows()));
+  if (p.rows() == 0) return e;
+  const Eigen::Matrix2d R = Eigen::Rotation2Dd(g[0] - h[0]).toRotationMatrix();
   for (Eigen::Index t = 0; t < p.rows(); ++t) {
     Eigen::Vector3d q = p.row(t).transpose();
     q.head<2>() = R * (q.head<2>() - p.row(0).head<2>().transpose()) + gp.row(0).head<2>().transpose();
-    e += (q - gp.row(t).transpose()).norm();
+    e[static_cast<size_t>(t)] = 1000.0 * (q - gp.row(t).transpose()).norm();
   }
-  return p.rows() ? 1000.0 * e / p.rows() : 0.0;
+  return e;
+}
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? std::nan("") : s / static_cast<double>(v.size());
 }
 
 }  // namespace
@@ -94,8 +102,22 @@ std::vector<TrajectoryDiagnostic> DiagnoseTrajectories(const SequenceTruth& trut
       d.init_occluded_speed_m_s = MeanOccludedSpeed(ir[i], truth.visible[i], truth.fps);
       d.final_occluded_speed_m_s = MeanOccludedSpeed(fr[i], truth.visible[i], truth.fps);
     }
-    d.init_root_err_mm = AlignedRootError(ir[i], hi, gp, g);
-    d.final_root_err_mm = AlignedRootError(fr[i], hf, gp, g);
+    const std::vector<double> ei = AlignedRootErrors(ir[i], hi, gp, g), ef = AlignedRootErrors(fr[i], hf, gp, g);
+    d.init_root_err_mm = ei.empty() ? 0.0 : Mean(ei);
+    d.final_root_err_mm = ef.empty() ? 0.0 : Mean(ef);
+    // Seen, gap and end frames (every frame seen without visibility).
+    std::vector<bool> seen(ef.size(), true);
+    if (i < static_cast<int>(truth.visible.size()) && truth.visible[i].size() == ef.size()) seen = truth.visible[i];
+    const auto first = std::find(seen.begin(), seen.end(), true);
+    const long t_first = first - seen.begin(), t_last = seen.rend() - std::find(seen.rbegin(), seen.rend(), true) - 1;
+    std::vector<double> on_seen, on_gap, on_end;
+    for (size_t t = 0; t < ef.size(); ++t) {
+      const long lt = static_cast<long>(t);
+      (seen[t] ? on_seen : lt > t_first && lt < t_last ? on_gap : on_end).push_back(ef[t]);
+    }
+    d.final_root_err_seen_mm = Mean(on_seen);
+    d.final_root_err_gap_mm = Mean(on_gap);
+    d.final_root_err_end_mm = Mean(on_end);
     out.push_back(d);
   }
   return out;
@@ -114,20 +136,25 @@ MetricTable DiagnosticTable(const std::vector<TrajectoryDiagnostic>& rows) {
                {"init_occluded_speed", "speed, initial, occluded steps", "m/s", 2, false, false},
                {"final_occluded_speed", "speed, final, occluded steps", "m/s", 2, false, false},
                {"init_root_err", "root error, initial", "mm", 0, true},
-               {"final_root_err", "root error, final", "mm", 0, true}};
+               {"final_root_err", "root error, final", "mm", 0, true},
+               {"final_root_err_seen", "root error, final, seen frames", "mm", 0, true},
+               {"final_root_err_gap", "root error, final, gaps between seen frames", "mm", 0, true},
+               {"final_root_err_end", "root error, final, unseen ends", "mm", 0, true}};
   auto values = [](const std::vector<const TrajectoryDiagnostic*>& v) {
     // Column order as above; each a mean over the people that have it (the occluded speeds are
     // NaN for a person never unseen).
-    std::vector<double> sum(11, 0.0), count(11, 0.0);
+    constexpr int K = 14;
+    std::vector<double> sum(K, 0.0), count(K, 0.0);
     for (const TrajectoryDiagnostic* d : v) {
-      const double x[11] = {d->init_heading_err_deg, d->final_heading_err_deg, d->true_speed_m_s, d->init_speed_m_s,
-                            d->final_speed_m_s, 0.0, d->true_occluded_speed_m_s, d->init_occluded_speed_m_s,
-                            d->final_occluded_speed_m_s, d->init_root_err_mm, d->final_root_err_mm};
-      for (int k = 0; k < 11; ++k)
+      const double x[K] = {d->init_heading_err_deg, d->final_heading_err_deg, d->true_speed_m_s, d->init_speed_m_s,
+                           d->final_speed_m_s, 0.0, d->true_occluded_speed_m_s, d->init_occluded_speed_m_s,
+                           d->final_occluded_speed_m_s, d->init_root_err_mm, d->final_root_err_mm, d->final_root_err_seen_mm,
+                           d->final_root_err_gap_mm, d->final_root_err_end_mm};
+      for (int k = 0; k < K; ++k)
         if (std::isfinite(x[k])) sum[k] += x[k], count[k] += 1;
     }
-    std::vector<double> x(11);
-    for (int k = 0; k < 11; ++k) x[k] = count[k] > 0 ? sum[k] / count[k] : std::nan("");
+    std::vector<double> x(K);
+    for (int k = 0; k < K; ++k) x[k] = count[k] > 0 ? sum[k] / count[k] : std::nan("");
     x[5] = x[2] > 1e-9 ? x[3] / x[2] : std::nan("");
     return x;
   };

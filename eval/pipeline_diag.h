@@ -26,6 +26,12 @@ struct TrajectoryDiagnostic {
   // Root (pelvis) error after aligning frame 0's xy and heading with the truth (the G-MPJPE
   // alignment of one window spanning the sequence), mm; init and final.
   double init_root_err_mm = 0, final_root_err_mm = 0;
+  // The final root error (the same alignment) over three sets of frames by the benchmark's
+  // visibility: seen; unseen between two seen frames (a gap); unseen before the first or after
+  // the last seen frame (an end). NaN for a set without frames; without visibility every frame
+  // counts as seen. Seen frames placed no better than gaps mean that the cameras, not the
+  // evidence, absorb the trajectory's error.
+  double final_root_err_seen_mm = NAN, final_root_err_gap_mm = NAN, final_root_err_end_mm = NAN;
 };
 
 // Diagnostics of one result.npz against a sequence's truth; throws glamr::Error naming the file

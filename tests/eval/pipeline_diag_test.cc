@@ -115,5 +115,42 @@ TEST(PipelineDiag, ExactAndKnownErrors) {
   }
 }
 
+// The final root error split by where the frames are: seen, in a gap between seen frames, or in
+// an unseen end. Seen 0-29 and 60-79, a gap 30-59, an end 80-89; the result is the truth but for
+// 0.2 m off on frames 40-49 (in the gap) and 0.5 m off on 80-89.
+TEST(PipelineDiag, RootErrorOfSeenFramesGapsAndEnds) {
+  const int T = 90;
+  SequenceTruth truth = Truth(T);
+  truth.visible.assign(1, std::vector<bool>(T, true));
+  for (int t = 30; t < 60; ++t) truth.visible[0][t] = false;
+  for (int t = 80; t < T; ++t) truth.visible[0][t] = false;
+  Eigen::MatrixXd p = truth.people[0].root_world;
+  const Eigen::MatrixXd& o = truth.people[0].root_orient;
+  for (int t = 40; t < 50; ++t) p(t, 0) += 0.2;
+  for (int t = 80; t < T; ++t) p(t, 1) -= 0.5;
+  const std::string dir = test::TempDir("diag_parts");
+  WriteResult(dir + "/result.npz", p, o, p, o);
+  const TrajectoryDiagnostic d = DiagnoseTrajectories(truth, dir + "/result.npz", "GLAMR").at(0);
+  EXPECT_NEAR(d.final_root_err_seen_mm, 0.0, 1e-6);
+  EXPECT_NEAR(d.final_root_err_gap_mm, 10 * 200.0 / 30, 1e-6);
+  EXPECT_NEAR(d.final_root_err_end_mm, 500.0, 1e-6);
+  EXPECT_NEAR(d.final_root_err_mm, (10 * 200.0 + 10 * 500.0) / T, 1e-6);
+  // The columns of the table, ranked; without visibility every frame is a seen one.
+  const MetricTable table = DiagnosticTable({d});
+  EXPECT_NEAR(table.rows[0].values[table.ColumnIndex("final_root_err_end")], 500.0, 1e-6);
+  EXPECT_TRUE(table.columns[table.ColumnIndex("final_root_err_gap")].ranked);
+  truth.visible.clear();
+  const TrajectoryDiagnostic all = DiagnoseTrajectories(truth, dir + "/result.npz", "GLAMR").at(0);
+  EXPECT_NEAR(all.final_root_err_seen_mm, all.final_root_err_mm, 1e-9);
+  EXPECT_TRUE(std::isnan(all.final_root_err_gap_mm));
+  EXPECT_TRUE(std::isnan(all.final_root_err_end_mm));
+  // A sequence that starts unseen: those frames are an end too.
+  truth.visible.assign(1, std::vector<bool>(T, true));
+  for (int t = 0; t < 5; ++t) truth.visible[0][t] = false;
+  const TrajectoryDiagnostic lead = DiagnoseTrajectories(truth, dir + "/result.npz", "GLAMR").at(0);
+  EXPECT_NEAR(lead.final_root_err_end_mm, 0.0, 1e-6);  // frames 0-4 are exact
+  EXPECT_NEAR(lead.final_root_err_seen_mm, (10 * 200.0 + 10 * 500.0) / (T - 5), 1e-6);
+}
+
 }  // namespace
 }  // namespace glamr::eval
