@@ -107,7 +107,12 @@ std::vector<TrajectoryDiagnostic> DiagnoseTrajectories(const SequenceTruth& trut
     d.final_root_err_mm = ef.empty() ? 0.0 : Mean(ef);
     // Seen, gap and end frames (every frame seen without visibility).
     std::vector<bool> seen(ef.size(), true);
-    if (i < static_cast<int>(truth.visible.size()) && truth.visible[i].size() == ef.size()) seen = truth.visible[i];
+    if (i < static_cast<int>(truth.visible.size())) {
+      if (truth.visible[i].size() != ef.size())
+        throw MakeError(truth.name, ": person ", i, "'s visibility has ", truth.visible[i].size(), " frames, ", result_npz, " ",
+                        ef.size());
+      seen = truth.visible[i];
+    }
     const auto first = std::find(seen.begin(), seen.end(), true);
     const long t_first = first - seen.begin(), t_last = seen.rend() - std::find(seen.rbegin(), seen.rend(), true) - 1;
     std::vector<double> on_seen, on_gap, on_end;

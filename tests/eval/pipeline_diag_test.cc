@@ -150,6 +150,15 @@ TEST(PipelineDiag, RootErrorOfSeenFramesGapsAndEnds) {
   const TrajectoryDiagnostic lead = DiagnoseTrajectories(truth, dir + "/result.npz", "GLAMR").at(0);
   EXPECT_NEAR(lead.final_root_err_end_mm, 0.0, 1e-6);  // frames 0-4 are exact
   EXPECT_NEAR(lead.final_root_err_seen_mm, (10 * 200.0 + 10 * 500.0) / (T - 5), 1e-6);
+  // Visibility of another length than the result is an error naming the sequence.
+  truth.visible[0].resize(T - 1);
+  try {
+    DiagnoseTrajectories(truth, dir + "/result.npz", "GLAMR");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("seq_0000"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("visibility"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
