@@ -157,6 +157,19 @@ std::vector<MotionMatch> Medoids(const MotionMatchDatabase& db, const std::vecto
   return out;
 }
 
+// fn(i) for i in [0, n) on `threads` threads (i strided over them); fn must write only its own
+// slots, so that the result does not depend on the thread count.
+template <class Fn> void ParallelFor(size_t n, int threads, const Fn& fn) {
+  const size_t nt = static_cast<size_t>(std::clamp(threads, 1, static_cast<int>(std::max<size_t>(1, std::min<size_t>(n, 64)))));
+  std::vector<std::thread> workers;
+  for (size_t t = 1; t < nt; ++t)
+    workers.emplace_back([&, t] {
+      for (size_t i = t; i < n; i += nt) fn(i);
+    });
+  for (size_t i = 0; i < n; i += nt) fn(i);
+  for (std::thread& w : workers) w.join();
+}
+
 }  // namespace
 
 MotionMatchDatabase MotionMatchDatabase::Build(const std::vector<MotionClip>& clips, const MotionMatchBuildOptions& options) {
@@ -166,27 +179,31 @@ MotionMatchDatabase MotionMatchDatabase::Build(const std::vector<MotionClip>& cl
   MotionMatchDatabase db;
   db.feature_ = options.feature;
   db.rest_ = RestJoints(DefaultBodyModel(), Eigen::VectorXd::Zero(0));
-  std::vector<Eigen::MatrixXf> raw;
-  std::vector<Eigen::Matrix<float, Eigen::Dynamic, 3>> steps;
-  for (size_t c = 0; c < clips.size(); ++c) {
-    const Eigen::MatrixXd& p = clips[c].pose_body;
-    if (p.rows() == 0) continue;
-    if (p.cols() != 3 * kJoints)
-      throw MakeError("motion matching: clip ", clips[c].name, " has a ", p.rows(), " x ", p.cols(), " body pose, not T x 69");
-    db.poses_.push_back(p);
-    const bool traj = clips[c].trans.rows() == p.rows() && clips[c].root_orient.rows() == p.rows() &&
-                      clips[c].trans.cols() == 3 && clips[c].root_orient.cols() == 3;
-    db.has_trajectory_ = db.has_trajectory_ && traj;
+  // Per clip (and its mirror): raw features and steps, computed on `threads` threads into their
+  // own slots, then laid out in clip order, so that the database does not depend on the threads.
+  struct ClipWork {
+    std::vector<Eigen::MatrixXf> raw;
+    std::vector<Eigen::Matrix<float, Eigen::Dynamic, 3>> steps;
+    bool traj = false;
+  };
+  for (const MotionClip& clip : clips)
+    if (clip.pose_body.rows() > 0 && clip.pose_body.cols() != 3 * kJoints)
+      throw MakeError("motion matching: clip ", clip.name, " has a ", clip.pose_body.rows(), " x ", clip.pose_body.cols(),
+                      " body pose, not T x 69");
+  std::vector<ClipWork> work(clips.size());
+  auto do_clip = [&](size_t c) {
+    const MotionClip& clip = clips[c];
+    const Eigen::MatrixXd& p = clip.pose_body;
+    if (p.rows() == 0) return;
+    ClipWork& w = work[c];
+    w.traj = clip.trans.rows() == p.rows() && clip.root_orient.rows() == p.rows() && clip.trans.cols() == 3 && clip.root_orient.cols() == 3;
     // The mirror: the whole clip when it has a trajectory (its body pose serves the features).
-    const MotionClip mirrored = options.mirror && traj ? MirrorClip(clips[c]) : MotionClip();
+    const MotionClip mirrored = options.mirror && w.traj ? MirrorClip(clip) : MotionClip();
     for (int m = 0; m < (options.mirror ? 2 : 1); ++m) {
-      db.seq_clip_.push_back(static_cast<int>(db.poses_.size()) - 1);
-      db.seq_mirror_.push_back(static_cast<char>(m));
-      db.seq_frames_.push_back(static_cast<int>(p.rows()));
-      raw.push_back(RawFeatures(m == 0 ? p : traj ? mirrored.pose_body : MirrorPoseBody(p), options.feature, db.rest_));
+      w.raw.push_back(RawFeatures(m == 0 ? p : w.traj ? mirrored.pose_body : MirrorPoseBody(p), options.feature, db.rest_));
       Eigen::Matrix<float, Eigen::Dynamic, 3> st = Eigen::Matrix<float, Eigen::Dynamic, 3>::Zero(p.rows(), 3);
-      if (traj) {
-        const MotionClip& src = m ? mirrored : clips[c];
+      if (w.traj) {
+        const MotionClip& src = m ? mirrored : clip;
         const Eigen::MatrixXd ego = GlobalToEgo(src.trans, src.root_orient);
         for (Eigen::Index t = 1; t < ego.rows(); ++t) {
           st(t, 0) = static_cast<float>(ego(t, kEgoDxy));
@@ -194,7 +211,23 @@ MotionMatchDatabase MotionMatchDatabase::Build(const std::vector<MotionClip>& cl
           st(t, 2) = static_cast<float>(std::atan2(ego(t, kEgoDphi + 1), ego(t, kEgoDphi)));
         }
       }
-      steps.push_back(std::move(st));
+      w.steps.push_back(std::move(st));
+    }
+  };
+  ParallelFor(clips.size(), options.threads, do_clip);
+  std::vector<Eigen::MatrixXf> raw;
+  std::vector<Eigen::Matrix<float, Eigen::Dynamic, 3>> steps;
+  for (size_t c = 0; c < clips.size(); ++c) {
+    const Eigen::MatrixXd& p = clips[c].pose_body;
+    if (p.rows() == 0) continue;
+    db.poses_.push_back(p);
+    db.has_trajectory_ = db.has_trajectory_ && work[c].traj;
+    for (size_t m = 0; m < work[c].raw.size(); ++m) {
+      db.seq_clip_.push_back(static_cast<int>(db.poses_.size()) - 1);
+      db.seq_mirror_.push_back(static_cast<char>(m));
+      db.seq_frames_.push_back(static_cast<int>(p.rows()));
+      raw.push_back(std::move(work[c].raw[m]));
+      steps.push_back(std::move(work[c].steps[m]));
     }
   }
   if (raw.empty()) throw Error("motion matching: no clip with frames to match against");
@@ -210,20 +243,30 @@ MotionMatchDatabase MotionMatchDatabase::Build(const std::vector<MotionClip>& cl
   }
   const int per_joint = kRaw / kJoints;
   long n = 0;
-  for (const Eigen::MatrixXf& x : raw) n += x.rows();
+  std::vector<long> first_row;  // of each sequence in the concatenated features
+  for (const Eigen::MatrixXf& x : raw) first_row.push_back(n), n += x.rows();
+  // Sums and covariances over blocks of sequences (each block in sequence order), added in block
+  // order: the same numbers on any thread count.
+  constexpr size_t kBlock = 32;
+  const size_t blocks = (raw.size() + kBlock - 1) / kBlock;
   for (const std::vector<int>& joints : joint_sets) {
     Part part;
     part.joints = joints;
     for (int j : joints)
       for (int k = 0; k < per_joint; ++k) part.cols.push_back(per_joint * j + k);
     const int C = static_cast<int>(part.cols.size());
+    std::vector<Eigen::VectorXd> block_sum(blocks, Eigen::VectorXd::Zero(C));
+    std::vector<Eigen::MatrixXd> block_cov(blocks, Eigen::MatrixXd::Zero(C, C));
+    ParallelFor(blocks, options.threads, [&](size_t k) {
+      for (size_t i = k * kBlock; i < std::min(raw.size(), (k + 1) * kBlock); ++i) {
+        const Eigen::MatrixXd xd = raw[i](Eigen::all, part.cols).cast<double>();
+        block_sum[k] += xd.colwise().sum().transpose();
+        block_cov[k].noalias() += xd.transpose() * xd;
+      }
+    });
     Eigen::VectorXd sum = Eigen::VectorXd::Zero(C);
     Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(C, C);
-    for (const Eigen::MatrixXf& x : raw) {
-      const Eigen::MatrixXd xd = x(Eigen::all, part.cols).cast<double>();
-      sum += xd.colwise().sum().transpose();
-      cov.noalias() += xd.transpose() * xd;
-    }
+    for (size_t k = 0; k < blocks; ++k) sum += block_sum[k], cov += block_cov[k];
     const Eigen::VectorXd mean = sum / static_cast<double>(n);
     cov = cov / static_cast<double>(n) - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
@@ -231,11 +274,9 @@ MotionMatchDatabase MotionMatchDatabase::Build(const std::vector<MotionClip>& cl
     part.mean = mean.cast<float>();
     part.basis = eig.eigenvectors().rightCols(D).rowwise().reverse().cast<float>();
     part.features.resize(n, D);
-    long row = 0;
-    for (const Eigen::MatrixXf& x : raw) {
-      part.features.middleRows(row, x.rows()) = (x(Eigen::all, part.cols).rowwise() - part.mean.transpose()) * part.basis;
-      row += x.rows();
-    }
+    ParallelFor(raw.size(), options.threads, [&](size_t i) {
+      part.features.middleRows(first_row[i], raw[i].rows()) = (raw[i](Eigen::all, part.cols).rowwise() - part.mean.transpose()) * part.basis;
+    });
     db.parts_.push_back(std::move(part));
   }
   long row = 0;

@@ -29,6 +29,9 @@ struct MotionMatchBuildOptions {
   // neck, head, arms) on their own, for MotionMatchOptions::body_parts (three times the
   // feature memory: about 55 MB a feature set for 428,000 frames).
   bool body_parts = false;
+  // Threads for the per-clip work (forward kinematics, mirrors, steps); the database does not
+  // depend on it.
+  int threads = 2;
 };
 
 // The library side: per frame a short feature of the body pose (MotionMatchBuildOptions::Feature,

@@ -129,6 +129,22 @@ TEST(MotionMatch, NeverReadsOccludedRowsAndIsDeterministic) {
   o.threads = 2;
   o.context_offsets = {9, 0, 5, 2, 2};  // order and repeats do not matter
   EXPECT_EQ(MotionMatchInfill(db, hidden, vis, o), x);
+  // Nor do the build's threads: the same features, steps and samples. An empty clip keeps its
+  // place out of the database whichever thread meets it.
+  std::vector<MotionClip> lib = Library();
+  lib.insert(lib.begin() + 1, Clip(Eigen::MatrixXd(0, 69), "empty"));
+  const MotionMatchDatabase one = MotionMatchDatabase::Build(lib, MotionMatchBuildOptions{.threads = 1});
+  for (int threads : {2, 3, 7}) {
+    const MotionMatchDatabase many = MotionMatchDatabase::Build(lib, MotionMatchBuildOptions{.threads = threads});
+    ASSERT_EQ(many.num_sequences(), one.num_sequences());
+    EXPECT_EQ(many.features(), one.features()) << threads << " threads";
+    for (int q = 0; q < one.num_sequences(); ++q) {
+      EXPECT_EQ(many.SequenceStart(q), one.SequenceStart(q));
+      EXPECT_EQ(many.Pose(q, 7), one.Pose(q, 7));
+      EXPECT_EQ(many.Step(q, 9), one.Step(q, 9));
+    }
+  }
+  EXPECT_EQ(MotionMatchInfill(one, hidden, vis, o), x);
 }
 
 TEST(MotionMatch, EndsAndEdgeCases) {
