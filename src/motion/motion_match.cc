@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <numeric>
 #include <thread>
@@ -158,16 +159,24 @@ std::vector<MotionMatch> Medoids(const MotionMatchDatabase& db, const std::vecto
 }
 
 // fn(i) for i in [0, n) on `threads` threads (i strided over them); fn must write only its own
-// slots, so that the result does not depend on the thread count.
+// slots, so that the result does not depend on the thread count. An exception of any thread is
+// rethrown here (the one of the lowest thread), after all have stopped.
 template <class Fn> void ParallelFor(size_t n, int threads, const Fn& fn) {
   const size_t nt = static_cast<size_t>(std::clamp(threads, 1, static_cast<int>(std::max<size_t>(1, std::min<size_t>(n, 64)))));
-  std::vector<std::thread> workers;
-  for (size_t t = 1; t < nt; ++t)
-    workers.emplace_back([&, t] {
+  std::vector<std::exception_ptr> errors(nt);
+  auto run = [&](size_t t) {
+    try {
       for (size_t i = t; i < n; i += nt) fn(i);
-    });
-  for (size_t i = 0; i < n; i += nt) fn(i);
+    } catch (...) {
+      errors[t] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> workers;
+  for (size_t t = 1; t < nt; ++t) workers.emplace_back(run, t);
+  run(0);
   for (std::thread& w : workers) w.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace
