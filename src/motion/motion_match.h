@@ -29,8 +29,8 @@ struct MotionMatchBuildOptions {
   // neck, head, arms) on their own, for MotionMatchOptions::body_parts (three times the
   // feature memory: about 55 MB a feature set for 428,000 frames).
   bool body_parts = false;
-  // Threads for the per-clip work (forward kinematics, mirrors, steps); the database does not
-  // depend on it.
+  // Threads for the build (per clip: forward kinematics, mirrors, steps; the covariance, summed
+  // over fixed blocks of clips; the projection); the database does not depend on it.
   int threads = 2;
 };
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <string>
 
 #include "src/core/error.h"
 #include "src/core/rotation.h"
@@ -129,22 +130,26 @@ TEST(MotionMatch, NeverReadsOccludedRowsAndIsDeterministic) {
   o.threads = 2;
   o.context_offsets = {9, 0, 5, 2, 2};  // order and repeats do not matter
   EXPECT_EQ(MotionMatchInfill(db, hidden, vis, o), x);
-  // Nor do the build's threads: the same features, steps and samples. An empty clip keeps its
-  // place out of the database whichever thread meets it.
+  // Nor do the build's threads: the same features, steps and samples. An empty clip is left out
+  // whichever thread meets it; 20 more clips (80 sequences with the mirrors) make several of the
+  // covariance's blocks of 32.
   std::vector<MotionClip> lib = Library();
   lib.insert(lib.begin() + 1, Clip(Eigen::MatrixXd(0, 69), "empty"));
+  for (int k = 0; k < 20; ++k) lib.push_back(Clip(Swing(60 + k, 0.02 * (k + 1), 0.3 * k), "extra" + std::to_string(k)));
   const MotionMatchDatabase one = MotionMatchDatabase::Build(lib, MotionMatchBuildOptions{.threads = 1});
+  const std::vector<Eigen::MatrixXd> from_one = MotionMatchInfill(one, hidden, vis, o);
   for (int threads : {2, 3, 7}) {
     const MotionMatchDatabase many = MotionMatchDatabase::Build(lib, MotionMatchBuildOptions{.threads = threads});
     ASSERT_EQ(many.num_sequences(), one.num_sequences());
+    ASSERT_EQ(one.num_sequences(), 46);  // 23 clips with frames, each with its mirror
     EXPECT_EQ(many.features(), one.features()) << threads << " threads";
     for (int q = 0; q < one.num_sequences(); ++q) {
       EXPECT_EQ(many.SequenceStart(q), one.SequenceStart(q));
       EXPECT_EQ(many.Pose(q, 7), one.Pose(q, 7));
       EXPECT_EQ(many.Step(q, 9), one.Step(q, 9));
     }
+    EXPECT_EQ(MotionMatchInfill(many, hidden, vis, o), from_one) << threads << " threads";
   }
-  EXPECT_EQ(MotionMatchInfill(one, hidden, vis, o), x);
 }
 
 TEST(MotionMatch, EndsAndEdgeCases) {
