@@ -51,7 +51,7 @@ add_compile_definitions(GLAMR_VERSION="${PROJECT_VERSION}")
 # Modules, in dependency order: core <- body <- motion <- nn, glamr <- synth, eval, render <- cli.
 # A module's library is glamr_<name> (src/glamr's is glamr_pipeline); its sources are every
 # .cc in its folder.
-foreach(dir src/core src/body src/motion src/nn src/glamr synth render eval src/cli)
+foreach(dir src/core src/body src/motion src/nn src/glamr src/video synth render eval src/cli)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

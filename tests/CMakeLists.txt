@@ -3,7 +3,7 @@ include(GoogleTest)
 # One GoogleTest binary per folder of tests/: tests/<module>/*_test.cc -> <module>_test, linked
 # against that module's library. tests/bench/*_bench.cc are benchmark programs (not run by ctest).
 set(module_libs core glamr_core body glamr_body motion glamr_motion nn glamr_nn glamr glamr_pipeline
-    synth glamr_synth render glamr_render eval glamr_eval cli glamr_core)
+    video glamr_video synth glamr_synth render glamr_render eval glamr_eval cli glamr_core)
 
 function(glamr_test_flags target)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
@@ -41,7 +41,7 @@ endif()
 foreach(src ${bench_srcs})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  foreach(lib glamr_core glamr_body glamr_motion glamr_nn_infer glamr_nn glamr_pipeline glamr_synth glamr_render glamr_eval)
+  foreach(lib glamr_core glamr_body glamr_motion glamr_nn_infer glamr_nn glamr_pipeline glamr_video glamr_synth glamr_render glamr_eval)
     if(TARGET ${lib})
       target_link_libraries(${name} PRIVATE ${lib})
     endif()

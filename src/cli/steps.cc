@@ -17,6 +17,7 @@
 #include "src/motion/library.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
+#include "src/video/background_shift.h"
 
 namespace glamr::cli {
 namespace fs = std::filesystem;
@@ -164,7 +165,7 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   if (!fs::exists(obs_path)) throw MakeError("glamr run: '", obs_path, "' does not exist (expected SEQ_DIR/obs.npz)");
   CheckMatchLibraryLeavesOutSequence(seq_dir, config, "glamr run");
   const auto t_load = std::chrono::steady_clock::now();
-  const Observations obs = LoadObservations(obs_path);
+  Observations obs = LoadObservations(obs_path);
   const nn::Infiller& infiller = CachedInfiller(config.infiller_path);
   const nn::TrajPredictor& predictor = CachedPredictor(config.trajpred_path);
   const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
@@ -174,10 +175,20 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   const BodyModel& body = DefaultBodyModel();
   const double body_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_body).count();
 
+  // Cameras from the background: the frames' image shift (src/video/background_shift.h).
+  double background_s = 0;
+  if (config.background_cameras) {
+    const BackgroundShift bg = TrackSequenceBackground(fs::path(obs_path).parent_path().string(), obs.num_frames, BackgroundShiftOptions{});
+    background_s = bg.seconds;
+    if (bg.ok) obs.background_shift_px = bg.shift_px;
+    else if (print_summary) std::printf("glamr run: cameras from the background not used: %s\n", bg.reason.c_str());
+  }
+
   const nn::Infiller* coarse = config.infiller_coarse_path.empty() ? nullptr : &CachedInfiller(config.infiller_coarse_path);
   PipelineResult r = RunPipeline(body, obs, infiller, predictor, config, coarse, CachedMatchDatabase(config),
                                  CachedTrajMatchDatabase(config));
   r.timings_s.insert(r.timings_s.begin(), {{"load", load_s}, {"body", body_s}});
+  if (config.background_cameras) r.timings_s.insert(r.timings_s.begin() + 2, {"background", background_s});
   r.timings_s.emplace_back("total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
   fs::create_directories(out_dir);
   const std::string out = (fs::path(out_dir) / "result.npz").string();

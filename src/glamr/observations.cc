@@ -65,6 +65,11 @@ void CheckObservations(const Observations& o) {
   sized("est_root_orient_cam", o.est_orient_cam, 3);
   sized("est_pose_body", o.est_pose_body, 69);
   sized("est_betas", o.est_betas, -1);
+  if (o.background_shift_px.size() > 0 &&
+      (o.background_shift_px.rows() != T || o.background_shift_px.cols() != 2 || !o.background_shift_px.allFinite() ||
+       o.background_shift_px.cwiseAbs().maxCoeff() > 1e6))
+    throw MakeError(path, ": the background shift is ", o.background_shift_px.rows(), " x ", o.background_shift_px.cols(),
+                    ", expected ", T, " x 2 finite values within 1e6 px");
   for (int t = 0; t < T; ++t) {
     if (!o.K[t].allFinite() || !(o.K[t](0, 0) > 0) || !(o.K[t](1, 1) > 0) || o.K[t](2, 2) != 1.0 ||
         o.K[t].cwiseAbs().maxCoeff() > 1e7)

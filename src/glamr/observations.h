@@ -19,6 +19,10 @@ struct Observations {
   std::vector<Eigen::MatrixXd> est_orient_cam;  // per person T x 3 axis-angle
   std::vector<Eigen::MatrixXd> est_pose_body;   // per person T x 69
   std::vector<Eigen::MatrixXd> est_betas;       // per person T x B
+  // Optional, not in obs.npz: T x 2, the image shift of the static background in frame t
+  // against frame 0 (pixels; src/video/background_shift.h). Empty: none. The pipeline uses it
+  // with PipelineConfig::background_cameras.
+  Eigen::MatrixXd background_shift_px;
 };
 
 // Reads and checks an observation archive: every required field present with consistent

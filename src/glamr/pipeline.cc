@@ -61,7 +61,7 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   CheckYamlKeys(root,
                 {"models", "samples", "seed", "prior_mean", "infill_sample", "use_trajpred", "trajpred_candidates", "trajpred_speed_scales", "static_camera_start", "static_camera_candidate", "static_camera_max_step_rms", "static_camera_min_step_ratio",
                  "oracle_trajectory", "oracle_pose",
-                 "heading_from_estimates", "fixed_travel_heading", "coarse_min_gap", "infill_match", "trajectory_match", "cleanup", "stage4"},
+                 "heading_from_estimates", "fixed_travel_heading", "background_cameras", "background_camera_smooth", "coarse_min_gap", "infill_match", "trajectory_match", "cleanup", "stage4"},
                 path, "");
   if (const YAML::Node m = root["models"]) {
     CheckYamlKeys(m, {"infiller", "infiller_coarse", "trajpred"}, path, "models");
@@ -124,6 +124,11 @@ PipelineConfig LoadPipelineConfig(const std::string& path) {
   c.oracle_pose = YamlGet<std::string>(root, "oracle_pose", c.oracle_pose, path, "");
   c.heading_from_estimates = YamlGet<bool>(root, "heading_from_estimates", c.heading_from_estimates, path, "");
   c.fixed_travel_heading = YamlGet<bool>(root, "fixed_travel_heading", c.fixed_travel_heading, path, "");
+  c.background_cameras = YamlGet<bool>(root, "background_cameras", c.background_cameras, path, "");
+  c.background_camera_smooth = YamlGet<double>(root, "background_camera_smooth", c.background_camera_smooth, path, "");
+  if (!(c.background_camera_smooth >= 1 && c.background_camera_smooth <= 1e12))
+    throw MakeError(YamlWhere(path, root["background_camera_smooth"], "background_camera_smooth"), ": ",
+                    ShortNumber(c.background_camera_smooth), " is not in [1, 1e12]");
   c.static_camera_start = YamlGet<bool>(root, "static_camera_start", c.static_camera_start, path, "");
   c.static_camera_candidate = YamlGet<bool>(root, "static_camera_candidate", c.static_camera_candidate, path, "");
   c.static_camera_max_step_rms = YamlGet<double>(root, "static_camera_max_step_rms", c.static_camera_max_step_rms, path, "");
@@ -329,11 +334,38 @@ void PlaceTrajectory(int f, const Eigen::Vector2d& xy_target, double heading_tar
   }
 }
 
-PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const nn::Infiller& infiller,
+Observations WithBackgroundShift(const Observations& obs) {
+  Observations out = obs;
+  const int T = obs.num_frames;
+  if (obs.background_shift_px.rows() != T || obs.background_shift_px.cols() != 2)
+    throw MakeError(obs.path, ": the background shift is ", obs.background_shift_px.rows(), " x ", obs.background_shift_px.cols(),
+                    ", expected ", T, " x 2");
+  for (int t = 0; t < T; ++t) {
+    const Eigen::Matrix3d& K0 = obs.K[t];
+    Eigen::Matrix3d K = K0;
+    K(0, 2) += obs.background_shift_px(t, 0);
+    K(1, 2) += obs.background_shift_px(t, 1);
+    out.K[t] = K;
+    // The estimator read each position through K0: the same pixel and depth through K.
+    for (int i = 0; i < obs.num_people; ++i) {
+      if (!obs.visible[i][t]) continue;
+      const Eigen::Vector3d X = obs.est_root_cam[i].row(t).transpose();
+      const Eigen::Vector3d px = K0 * (X / X.z());
+      out.est_root_cam[i].row(t) = (X.z() * (K.inverse() * px)).transpose();
+    }
+  }
+  return out;
+}
+
+PipelineResult RunPipeline(const BodyModel& body, const Observations& obs_in, const nn::Infiller& infiller,
                            const nn::TrajPredictor& predictor, const PipelineConfig& config,
                            const nn::Infiller* coarse_infiller, const MotionMatchDatabase* match,
                            const MotionMatchDatabase* traj_match) {
-  CheckObservations(obs);  // the entry point: observations from any caller, checked once
+  CheckObservations(obs_in);  // the entry point: observations from any caller, checked once
+  // Cameras from the background: the shift goes into every frame's intrinsics.
+  const bool background = config.background_cameras && obs_in.background_shift_px.rows() == obs_in.num_frames;
+  const Observations obs_shifted = background ? WithBackgroundShift(obs_in) : Observations();
+  const Observations& obs = background ? obs_shifted : obs_in;
   if (config.match_samples > 0 && !match)
     throw MakeError("RunPipeline: infill_match.samples is ", config.match_samples, " but no motion-matching database was given");
   if (config.TrajMatchUsed() && !traj_match)
@@ -512,11 +544,14 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     cand = std::move(scaled);
   }
   const int KS = static_cast<int>(cand.size());  // Stage III candidates; one more: the static-camera start
-  const bool static_start = config.static_camera_start && config.use_trajpred && config.oracle_trajectory.empty();
+  // With cameras from the background, one run only: from the level static camera (through the
+  // shifted intrinsics), the camera held still by its smoothness weights.
+  const bool background_run = background && config.use_trajpred;
+  const bool static_start = background_run || (config.static_camera_start && config.use_trajpred && config.oracle_trajectory.empty());
   // One more run with every camera held at the level static camera (static_camera_candidate).
   // Not for the ablation without the ego trajectory: its E_reg has no steps to test.
-  const bool held_static = config.static_camera_candidate && config.use_trajpred && config.oracle_trajectory.empty() &&
-                           !config.stage4.world_trajectory_reg;
+  const bool held_static = !background_run && config.static_camera_candidate && config.use_trajpred &&
+                           config.oracle_trajectory.empty() && !config.stage4.world_trajectory_reg;
   const int KF = KS + (static_start ? 1 : 0);  // free-camera runs
   const int KC = KF + (held_static ? 1 : 0);
   res.timings_s.emplace_back("trajpred", Seconds(t0));
@@ -544,7 +579,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   GlobalOptResult best_opt;
   std::vector<Eigen::Matrix4d> best_init_cams;
   std::vector<Eigen::MatrixXd> best_init_root(P), best_init_orient(P);
-  for (int k = 0; k < KC; ++k) {
+  for (int k = background_run ? KS : 0; k < KC; ++k) {
     // Cameras from the anchor person, then everyone else placed where the cameras see them.
     auto tc = Clock::now();
     std::vector<Eigen::MatrixXd> init_root(P), init_orient(P), ego(P);
@@ -621,6 +656,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
     }
     GlobalOptOptions stage4_k = stage4;
     if (held) stage4_k.optimize_cameras = false;
+    if (background_run) stage4_k.weights.cam_rot_smooth = stage4_k.weights.cam_centre_smooth = config.background_camera_smooth;
     GlobalOptResult opt = OptimizeGlobal(body, in, stage4_k);
     t_opt += Seconds(tc);
     res.stage4_candidate_costs.push_back(opt.final_cost);
@@ -647,6 +683,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs, const
   res.stage4_final_cost = best_opt.final_cost;
   res.stage4_iterations = best_opt.iterations;
   res.stage4_focal_scale = best_opt.focal_scale;
+  if (background) res.background_shift_px = obs_in.background_shift_px;
   for (int i = 0; i < P; ++i) {
     res.people[i].init_root_world = best_init_root[i];
     res.people[i].init_root_orient = best_init_orient[i];
@@ -800,6 +837,9 @@ void WriteResultNpz(const std::string& path, const PipelineResult& r) {
   m["stage4_final_cost"] = Scalar(r.stage4_final_cost);
   m["stage4_iterations"] = NdArray::From<int32_t>({}, {r.stage4_iterations});
   m["stage4_focal_scale"] = Scalar(r.stage4_focal_scale);
+  if (r.background_shift_px.size() > 0) {
+    m["background_shift_px"] = NdArray::FromMatrix<double>(r.background_shift_px);
+  }
   m["stage4_candidate"] = NdArray::From<int32_t>({}, {r.stage4_candidate});
   m["stage4_candidate_costs"] = NdArray::From<double>({static_cast<int64_t>(r.stage4_candidate_costs.size())}, r.stage4_candidate_costs);
   m["stage4_candidate_step_rms"] =

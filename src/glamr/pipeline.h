@@ -109,6 +109,15 @@ struct PipelineConfig {
   // path as initialised plus one free yaw per person, with a per-frame heading offset on the
   // body (the authors' parameterisation, the default until 16 December 2026; docs/pipeline.md).
   bool fixed_travel_heading = false;
+  // Cameras from the background (ours; docs/pipeline.md, "Cameras from the background"): when
+  // the observations carry the background's image shift (Observations::background_shift_px,
+  // src/video/background_shift.h), every frame's intrinsics take it as a principal-point shift,
+  // the estimates are re-read through them, and Stage IV holds one camera still (its rotation
+  // and centre smoothness weights become background_camera_smooth) instead of letting every
+  // frame's camera turn, which the keypoints alone cannot tell from people moving sideways.
+  // Without a shift (no frames, or a track that failed) the run is as with false.
+  bool background_cameras = false;
+  double background_camera_smooth = 1e6;  // in [1, 1e12]
   double flip_threshold_rad = 1.0471975511965976;  // pi / 3
   // Stage IV options. The pipeline's camera smoothness is stronger than GlobalOptWeights'
   // defaults (rotation 3e2 instead of the paper's 1e1, centre 1e4, the authors' Dynamic
@@ -155,7 +164,16 @@ struct PipelineResult {
   double stage4_focal_scale = 1.0;  // Stage IV's focal-length scale (GlobalOptOptions::optimize_focal)
   std::vector<double> stage4_candidate_step_rms;  // each candidate's GlobalOptResult::visible_step_rms (m/s)
   std::vector<std::pair<std::string, double>> timings_s;  // (stage, seconds) in order
+  // T x 2: the background's image shift the run used (PipelineConfig::background_cameras; every
+  // frame's principal point is the observations' plus this); empty when none was used.
+  Eigen::MatrixXd background_shift_px;
 };
+
+// The observations as seen through the background's image shift (obs.background_shift_px, T x
+// 2; PipelineConfig::background_cameras): every frame's principal point moved by it, and every
+// visible camera-frame position re-read through the new intrinsics at the same pixel and depth.
+// Throws when the shift is missing or of the wrong size.
+Observations WithBackgroundShift(const Observations& obs);
 
 // Runs every stage on `obs`. Throws glamr::Error when a person has no visible frame left.
 // coarse_infiller: the loaded config.infiller_coarse_path (null: none; required when that path
