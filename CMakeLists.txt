@@ -48,7 +48,8 @@ endfunction()
 set(GLAMR_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Shared material (mocap, body, notes)")
 add_compile_definitions(GLAMR_VERSION="${PROJECT_VERSION}")
 
-# Modules, in dependency order: core <- body <- motion <- nn, glamr <- synth, eval, render <- cli.
+# Modules, in dependency order: core <- body <- motion <- nn, glamr <- synth, eval, render <- cli
+# (src/video, the frames' image motion, needs core only; cli calls it).
 # A module's library is glamr_<name> (src/glamr's is glamr_pipeline); its sources are every
 # .cc in its folder.
 foreach(dir src/core src/body src/motion src/nn src/glamr src/video synth render eval src/cli)

@@ -59,3 +59,6 @@ endif()
 if(TARGET render_test)
   target_link_libraries(render_test PRIVATE TinyGLTF::TinyGLTF)  # tests/render/gltf_export_test.cc reads files back
 endif()
+if(TARGET video_test)
+  target_link_libraries(video_test PRIVATE ${OpenCV_LIBS})  # tests/video/background_shift_test.cc draws and writes frames
+endif()

@@ -180,6 +180,17 @@ void RenderResult(const RenderResultArgs& a) {
       if (!(f > 0 && std::isfinite(f))) throw MakeError(res.path(), ": stage4_focal_scale ", f, " must be positive");
       for (Eigen::Matrix3d& K : data.K) K.topRows<2>().leftCols<2>() *= f;
     }
+    // Cameras from the background (background_cameras): the result's still camera sees frame t
+    // through a principal point moved by the background's shift.
+    if (res.Has("background_shift_px")) {
+      const std::vector<double> sh = res.Get("background_shift_px", {T, 2}).As<double>();
+      for (int t = 0; t < T; ++t) {
+        const double dx = sh[static_cast<size_t>(2 * t)], dy = sh[static_cast<size_t>(2 * t + 1)];
+        if (!std::isfinite(dx) || !std::isfinite(dy)) throw MakeError(res.path(), ": background_shift_px frame ", t, " is not finite");
+        data.K[t](0, 2) += dx;
+        data.K[t](1, 2) += dy;
+      }
+    }
     const std::vector<int64_t> size = obs.Get("image_size", {2}).As<int64_t>();
     data.image_width = static_cast<int>(size[0]);
     data.image_height = static_cast<int>(size[1]);

@@ -19,6 +19,7 @@
 #include "src/nn/convae.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
+#include "src/video/background_shift.h"
 
 namespace glamr::cli {
 namespace fs = std::filesystem;
@@ -186,9 +187,20 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
     std::vector<std::pair<std::string, std::vector<eval::WorldMotion>>> methods;
     for (const auto& [name, dir] : req.results)
       methods.emplace_back(name, eval::LoadResultMotion(ResultPath(dir, truth.name, single), truth.num_people, truth.num_frames, truth.fps));
+    // Cameras from the background (the config's background_cameras): tracked once a sequence.
+    std::unique_ptr<Observations> shifted_obs;
+    auto pipeline_obs = [&](const PipelineConfig& config) -> const Observations& {
+      if (!config.background_cameras) return truth.obs;
+      if (!shifted_obs) {
+        shifted_obs = std::make_unique<Observations>(truth.obs);
+        const BackgroundShift bg = TrackSequenceBackground(s, truth.num_frames, BackgroundShiftOptions{});
+        if (bg.ok) shifted_obs->background_shift_px = bg.shift_px;
+      }
+      return *shifted_obs;
+    };
     auto pipeline_row = [&](const char* name, const PipelineConfig& config) {
       const PipelineResult r =
-          RunPipeline(body, truth.obs, CachedInfiller(config.infiller_path),
+          RunPipeline(body, pipeline_obs(config), CachedInfiller(config.infiller_path),
                       CachedPredictor(config.use_trajpred ? config.trajpred_path : ""), config,
                       config.infiller_coarse_path.empty() ? nullptr : &CachedInfiller(config.infiller_coarse_path),
                       CachedMatchDatabase(config), CachedTrajMatchDatabase(config));

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -126,9 +127,11 @@ BackgroundShift TrackBackgroundShift(int T, const std::vector<std::vector<Eigen:
   // otherwise, a person without a box, has no say).
   auto align = [&](const Pyramid& A, const Pyramid& B, int ka, int kb, const Eigen::Vector2d& d0) {
     Fit f;
+    // B's boxes where they fall in A (B's pixel q shows A's q - d), at the starting guess.
+    std::vector<Eigen::Vector4d> moved = boxes[kb];
+    for (Eigen::Vector4d& b : moved) b -= Eigen::Vector4d(d0.x(), d0.y(), d0.x(), d0.y());
     std::vector<cv::Mat> pm(static_cast<size_t>(levels));
-    for (int l = o.finest_level; l < levels; ++l)
-      pm[l] = CornerMask(A.img[l].rows, A.img[l].cols, boxes[ka], boxes[kb], o, 1.0 / (1 << l));
+    for (int l = o.finest_level; l < levels; ++l) pm[l] = CornerMask(A.img[l].rows, A.img[l].cols, boxes[ka], moved, o, 1.0 / (1 << l));
     {  // enough texture in both directions at the finest level (no aperture problem)
       const int l = o.finest_level;
       double sxx = 0, syy = 0, sxy = 0;
@@ -146,6 +149,35 @@ BackgroundShift TrackBackgroundShift(int T, const std::vector<std::vector<Eigen:
       if (f.pixels < o.min_background_pixels || f.texture < o.min_texture) return f;
     }
     Eigen::Vector2d d = d0;
+    {  // A search of whole pixels about the guess at the coarsest level, on a truncated cost
+       // (what moves otherwise costs the same wherever it lands): a start that a fast pan or
+       // a person without a box cannot throw.
+      const int l = levels - 1;
+      const double sc = 1.0 / (1 << l);
+      const cv::Mat &I = A.img[l], &J = B.img[l], &M = pm[l];
+      const int R = static_cast<int>(std::ceil(o.search_px * sc));
+      const int cx = static_cast<int>(std::lround(d.x() * sc)), cy = static_cast<int>(std::lround(d.y() * sc));
+      const double c2 = o.tukey_grey * o.tukey_grey;
+      double best = std::numeric_limits<double>::infinity();
+      for (int oy = cy - R; oy <= cy + R; ++oy)
+        for (int ox = cx - R; ox <= cx + R; ++ox) {
+          double cost = 0;
+          int n = 0;
+          for (int y = std::max(0, -oy); y < std::min(I.rows, J.rows - oy); ++y) {
+            const unsigned char* m = M.ptr<unsigned char>(y);
+            const float *a = I.ptr<float>(y), *b = J.ptr<float>(y + oy);
+            for (int x = std::max(0, -ox); x < std::min(I.cols, J.cols - ox); ++x)
+              if (m[x]) {
+                const double e = b[x + ox] - a[x];
+                cost += std::min(e * e, c2), ++n;
+              }
+          }
+          if (n < 16) continue;
+          // Ties (and a near-empty overlap's luck) go to the guess: a small pull toward it.
+          cost = cost / n + 1e-3 * c2 * (std::abs(ox - cx) + std::abs(oy - cy)) / std::max(R, 1);
+          if (cost < best) best = cost, d = Eigen::Vector2d(ox, oy) / sc;
+        }
+    }
     for (int l = levels - 1; l >= o.finest_level; --l) {
       const double sc = 1.0 / (1 << l);
       const cv::Mat &I = A.img[l], &J = B.img[l], &M = pm[l];
@@ -184,8 +216,9 @@ BackgroundShift TrackBackgroundShift(int T, const std::vector<std::vector<Eigen:
           }
         }
         const double det = h00 * h11 - h01 * h01;
-        if (n < 16 || !(det > 1e-12)) {  // no overlap left: no fit
-          f.inlier_fraction = 0;
+        if (n < 16 || !(det > 1e-12)) {
+          if (l > o.finest_level) break;  // too little overlap at a coarse level: go on from finer ones
+          f.inlier_fraction = 0;          // none at the finest: no fit
           return f;
         }
         const Eigen::Vector2d step((h11 * g0 - h01 * g1) / det, (-h01 * g0 + h00 * g1) / det);
@@ -214,10 +247,16 @@ BackgroundShift TrackBackgroundShift(int T, const std::vector<std::vector<Eigen:
     Fit f = align(pkey, pcur, key, t, (r.shift_px.row(t - 1) - r.shift_px.row(key)).transpose() + velocity);
     r.key_inlier_fraction.push_back(f.inlier_fraction);
     if (key < t - 1 && f.inlier_fraction < o.rekey_inlier_fraction) {
-      key = t - 1;
-      pkey = pprev;
+      // The frame before as the key, if it fits better (it shares more of the view, but a
+      // person without a box in both frames may fool it).
       ++r.handovers;
-      f = align(pkey, pcur, key, t, velocity);
+      const Fit g = align(pprev, pcur, t - 1, t, velocity);
+      if (g.inlier_fraction > f.inlier_fraction) {
+        // Keep the shifts relative to the new key.
+        f = g;
+        key = t - 1;
+        pkey = pprev;
+      }
     }
     const std::string pair = "frames " + std::to_string(key) + "-" + std::to_string(t);
     r.texture.push_back(f.texture);

@@ -28,6 +28,7 @@ struct BackgroundShiftOptions {
   double person_margin_px = 12;    // people's boxes grown by this before they are masked
   int pyramid_levels = 4;          // coarse-to-fine levels (each halves the image) ...
   int finest_level = 1;            // ... down to this one (0: full resolution; 1: half, 4 times faster)
+  double search_px = 48;           // whole-pixel search about the guess at the coarsest level, this far (full-size pixels)
   int max_iterations = 10;         // Gauss-Newton steps per level ...
   double min_step_px = 0.01;       // ... stopping at a step shorter than this (pixels of the level)
   // Frames are aligned with the last key frame; a frame becomes the key when it is this many

@@ -602,6 +602,90 @@ TEST(Pipeline, StepsInTheBodysHeadingFollowAPanningCamera) {
   EXPECT_GT(e_path, 5 * e_body);
 }
 
+// A static camera seen through a crop window that swings sideways (Dynamic Human3.6M's fake
+// camera): the observations as the estimator gives them, in crop pixels with the crop's centre
+// as principal point; the background's shift is the window's motion, reversed.
+struct SwingingCropObs {
+  test::Scene s;
+  Observations obs;
+  Eigen::MatrixXd shift;  // T x 2
+  SwingingCropObs() {
+    test::SceneOptions so;
+    so.frames = 60;
+    so.cam_follows = false;  // a static camera
+    s = test::MakeScene(so);
+    const std::string dir = test::TempDir("pipeline-crop");
+    obs = ObsWithGap(s, dir, 0, 0, 0);
+    shift = Eigen::MatrixXd::Zero(s.T, 2);
+    for (int t = 0; t < s.T; ++t) {
+      const double w = std::round(60 * std::sin(2 * M_PI * t / 40.0));  // the window's left edge, px
+      shift(t, 0) = -w;
+      for (int j = 0; j < 24; ++j) obs.keypoints_px[0](t, 3 * j) -= w;
+      const Eigen::Vector3d X = obs.est_root_cam[0].row(t).transpose();
+      Eigen::Vector3d px = s.K * (X / X.z());
+      px.x() -= w;
+      obs.est_root_cam[0].row(t) = (X.z() * (s.K.inverse() * px)).transpose();
+    }
+  }
+};
+
+TEST(Pipeline, WithBackgroundShiftRereadsTheEstimatesThroughTheShiftedIntrinsics) {
+  const SwingingCropObs c;
+  Observations o = c.obs;
+  EXPECT_THROW(WithBackgroundShift(o), Error);  // no shift
+  o.background_shift_px = c.shift;
+  const Observations w = WithBackgroundShift(o);
+  for (int t = 0; t < c.s.T; t += 7) {
+    EXPECT_DOUBLE_EQ(w.K[t](0, 2), c.obs.K[t](0, 2) + c.shift(t, 0));
+    EXPECT_DOUBLE_EQ(w.K[t](1, 2), c.obs.K[t](1, 2));
+    // Back where the static camera has the person (the scene's own estimate), at the same depth.
+    EXPECT_LT((w.est_root_cam[0].row(t) - c.s.est_root_cam[0].row(t)).norm(), 1e-9) << t;
+  }
+}
+
+TEST(Pipeline, CamerasFromTheBackgroundHoldTheCameraStill) {
+  const SwingingCropObs c;
+  const UntrainedNetworks nets;
+  PipelineConfig config;
+  config.background_cameras = true;
+  Observations with = c.obs;
+  with.background_shift_px = c.shift;
+  const PipelineResult r = RunPipeline(DefaultBodyModel(), with, nets.infiller, nets.predictor, config);
+  const PipelineResult free_cams = RunPipeline(DefaultBodyModel(), c.obs, nets.infiller, nets.predictor, config);  // no shift given
+  EXPECT_EQ(r.background_shift_px, c.shift);
+  EXPECT_EQ(free_cams.background_shift_px.size(), 0);
+  // One still camera.
+  double turn = 0, turn_free = 0;
+  for (int t = 0; t < c.s.T; ++t) {
+    turn = std::max(turn, test::MaxCamRotErrorDeg({r.cam_from_world[0]}, {r.cam_from_world[t]}));
+    turn_free = std::max(turn_free, test::MaxCamRotErrorDeg({free_cams.cam_from_world[0]}, {free_cams.cam_from_world[t]}));
+  }
+  // The distance walked from frame 0 (the world frame is the untrained predictor's).
+  auto error = [&](const PipelineResult& res) {
+    double worst = 0;
+    for (int t = 0; t < c.s.T; ++t) {
+      const double d = (res.people[0].root_world.row(t) - res.people[0].root_world.row(0)).head<2>().norm();
+      const double g = (c.s.truth[0].trans.row(t) - c.s.truth[0].trans.row(0)).head<2>().norm();
+      worst = std::max(worst, std::abs(d - g));
+    }
+    return worst;
+  };
+  std::printf("crop swinging 120 px: camera turn %.2f deg with the background's shift, %.2f deg without; distance error %.3f m "
+              "against %.3f m\n",
+              turn, turn_free, error(r), error(free_cams));
+  EXPECT_LT(turn, 0.5);
+  EXPECT_GT(turn_free, 2.0);
+  // The untrained predictor's steps still pull against the estimates (a trained one walks with
+  // them); with free cameras they take the whole trajectory, the cameras turning to fit.
+  EXPECT_LT(error(r), 0.5);
+  EXPECT_GT(error(free_cams), 4 * error(r));
+  // The ablation without Stage III sees through the shifted intrinsics too.
+  config.use_trajpred = false;
+  const PipelineResult a = RunPipeline(DefaultBodyModel(), with, nets.infiller, nets.predictor, config);
+  EXPECT_EQ(a.background_shift_px, c.shift);
+  EXPECT_LT(error(a), 0.01);  // exact estimates through a camera held where it is
+}
+
 TEST(PipelineConfig, MatchedConfigIsTheShippedOnePlusMotionMatching) {
   const std::string scenes = std::string(GLAMR_SOURCE_DIR) + "/scenes/";
   const PipelineConfig m = LoadPipelineConfig(scenes + "glamr-run-matched.yaml"), c = LoadPipelineConfig(scenes + "glamr-run.yaml");
@@ -712,6 +796,8 @@ TEST(PipelineConfig, BadKeysAndValuesNameTheField) {
            {"stage4:\n  weights:\n    kp2d_min_conf: 2\n", "field 'stage4.weights.kp2d_min_conf': 2 is above 1"},
            {"static_camera_max_step_rms: -0.5\n", "field 'static_camera_max_step_rms': -0.5 is not in [0, 10] (m/s)"},
            {"static_camera_max_step_rms: 11\n", "field 'static_camera_max_step_rms': 11 is not in [0, 10] (m/s)"},
+           {"background_camera_smooth: 0.5\n", "field 'background_camera_smooth': 0.5 is not in [1, 1e12]"},
+           {"background_cameras: 3\n", "background_cameras"},
            {"static_camera_min_step_ratio: -1\n", "field 'static_camera_min_step_ratio': -1 is not in [0, 100]"},
            {"static_camera_candidate: 3\n", "static_camera_candidate"},
            {"stage4:\n  focal_scale_min: 5\n", "field 'stage4.focal_scale_min': focal_scale_min 5 and focal_scale_max 4"},
