@@ -29,6 +29,8 @@ static_camera_max_step_rms: 0.6  # m/s, [0, 10]: that run wins when its E_reg st
 static_camera_min_step_ratio: 2.0  # [0, 100]: ... and at least this many times the free-camera winner's
 heading_from_estimates: true  # the authors' initialisation: heading from the estimates through a static camera (docs/pipeline.md)
 fixed_travel_heading: false   # E_reg's steps in each body's own heading (ours); true: the initial heading path, the authors' (docs/pipeline.md)
+background_cameras: true        # the camera's pan from the frames' background, one still camera in Stage IV where it holds (ours; docs/pipeline.md, "Cameras from the background")
+background_camera_smooth: 1.0e+6  # that camera's rotation and centre smoothness (chosen on the val split)
 cleanup:
   max_orientation_jump_rad: 1.0471975511965976   # pi/3: drop flipped camera-frame orientations
 stage4:

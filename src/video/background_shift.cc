@@ -1,15 +1,16 @@
 #include "src/video/background_shift.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <sstream>
+#include <stb_image.h>
 
 #include "src/core/error.h"
 #include "src/core/npy.h"
@@ -320,11 +321,14 @@ BackgroundShift TrackSequenceBackground(const std::string& seq_dir, int T, const
       }
     }
   }
-  // The frames: frames/ (sorted file names), else video.mp4.
+  // The frames: frames/ (sorted file names), else video.mp4. Decoded with stb_image and, for
+  // the video, the ffmpeg program, so that glamr run loads no image or video library of its
+  // own (OpenCV's imgcodecs and videoio cost a process 0.14 s of loading).
   std::vector<std::string> files;
   if (fs::is_directory(dir / "frames")) {
     for (const auto& e : fs::directory_iterator(dir / "frames")) {
-      const std::string ext = e.path().extension().string();
+      std::string ext = e.path().extension().string();
+      std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
       if (e.is_regular_file() && (ext == ".jpg" || ext == ".png" || ext == ".jpeg")) files.push_back(e.path().string());
     }
     std::sort(files.begin(), files.end());
@@ -333,12 +337,14 @@ BackgroundShift TrackSequenceBackground(const std::string& seq_dir, int T, const
       return none;
     }
     auto read = [&](int t) {
-      const cv::Mat m = cv::imread(files[static_cast<size_t>(t)], cv::IMREAD_GRAYSCALE);
-      if (m.empty()) throw MakeError(files[static_cast<size_t>(t)], ": cannot be read as an image");
+      const std::string& f = files[static_cast<size_t>(t)];
+      int w = 0, h = 0, n = 0;
+      unsigned char* px = stbi_load(f.c_str(), &w, &h, &n, 1);
+      if (!px) throw MakeError(f, ": cannot be read as an image (", stbi_failure_reason(), ")");
       GreyImage g;
-      g.rows = m.rows, g.cols = m.cols;
-      g.pixels.assign(m.datastart, m.dataend);
-      if (!m.isContinuous()) throw MakeError(files[static_cast<size_t>(t)], ": not a continuous image");
+      g.rows = h, g.cols = w;
+      g.pixels.assign(px, px + static_cast<size_t>(w) * h);
+      stbi_image_free(px);
       return g;
     };
     return TrackBackgroundShift(T, boxes, read, o);
@@ -348,21 +354,43 @@ BackgroundShift TrackSequenceBackground(const std::string& seq_dir, int T, const
     none.reason = seq_dir + " has no frames/ folder and no video.mp4";
     return none;
   }
-  cv::VideoCapture cap(video.string());
-  if (!cap.isOpened()) throw MakeError(video.string(), ": cannot be opened as a video");
+  // The video through ffmpeg as raw grey frames of obs.npz's image_size.
+  int W = 0, H = 0;
+  if (fs::exists(obs_path)) {
+    NpzReader rd(obs_path.string());
+    if (rd.Has("image_size")) {
+      const std::vector<int64_t> sz = rd.Get("image_size").As<int64_t>();
+      if (sz.size() == 2) W = static_cast<int>(sz[0]), H = static_cast<int>(sz[1]);
+    }
+  }
+  if (W <= 0 || H <= 0 || W > 100000 || H > 100000) {
+    none.reason = video.string() + ": obs.npz gives no image_size to read it with";
+    return none;
+  }
+  std::string quoted;
+  for (char c : video.string()) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  const std::string cmd = "ffmpeg -nostdin -v error -i '" + quoted + "' -f rawvideo -pix_fmt gray - 2>/dev/null";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) throw MakeError(video.string(), ": cannot start ffmpeg to read it");
   int next = 0;
   auto read = [&](int t) {
-    cv::Mat m, g;
-    if (t != next || !cap.read(m) || m.empty())
-      throw MakeError(video.string(), ": frame ", t, " cannot be read (the video holds fewer frames than obs.npz's ", T, "?)");
+    GreyImage g;
+    g.rows = H, g.cols = W;
+    g.pixels.resize(static_cast<size_t>(W) * H);
+    if (t != next || std::fread(g.pixels.data(), 1, g.pixels.size(), pipe) != g.pixels.size())
+      throw MakeError(video.string(), ": frame ", t, " could not be decoded (ffmpeg missing, or fewer frames than obs.npz's ", T, ")");
     ++next;
-    cv::cvtColor(m, g, cv::COLOR_BGR2GRAY);
-    GreyImage out;
-    out.rows = g.rows, out.cols = g.cols;
-    out.pixels.assign(g.datastart, g.dataend);
-    return out;
+    return g;
   };
-  return TrackBackgroundShift(T, boxes, read, o);
+  BackgroundShift r;
+  try {
+    r = TrackBackgroundShift(T, boxes, read, o);
+  } catch (...) {
+    pclose(pipe);
+    throw;
+  }
+  pclose(pipe);
+  return r;
 }
 
 }  // namespace glamr

@@ -24,13 +24,16 @@ TEST(CliLauncher, LinksNoHeavyLibrary) {
   // LibTorch itself pulls in OpenCV).
   const std::string libexec = std::string(GLAMR_BINARY_DIR) + "/libexec/glamr/";
   // glamr run: Ceres (static) and the torch-free networks (src/nn's glamr_nn_infer), no LibTorch
-  // (its ~290 libraries cost about 0.6 s a process) and no OpenCV.
+  // (its ~290 libraries cost about 0.6 s a process). Of OpenCV only core and imgproc, for the
+  // background tracker (src/video; they load in no measurable time): its image and video I/O
+  // (imgcodecs, videoio and what they pull in, 0.14 s a process) stays out.
   ASSERT_EQ(test::RunCommand("readelf -d " + libexec + "glamr-run", &out), 0) << out;
   EXPECT_NE(out.find("libzip"), std::string::npos) << out;
-  for (const char* lib : {"libtorch", "libc10", "libopencv", "libembree", "libtinygltf", "libOSMesa", "libEGL"})
+  for (const char* lib : {"libtorch", "libc10", "libopencv_imgcodecs", "libopencv_videoio", "libopencv_highgui", "libembree",
+                          "libtinygltf", "libOSMesa", "libEGL"})
     EXPECT_EQ(out.find(lib), std::string::npos) << "glamr-run links " << lib << ":\n" << out;
   ASSERT_EQ(test::RunCommand("ldd " + libexec + "glamr-run", &out), 0) << out;
-  for (const char* lib : {"libtorch", "libc10", "libopencv"})
+  for (const char* lib : {"libtorch", "libc10", "libopencv_imgcodecs", "libopencv_videoio", "libgdal", "libavcodec"})
     EXPECT_EQ(out.find(lib), std::string::npos) << "glamr-run loads " << lib << ":\n" << out;
   ASSERT_EQ(test::RunCommand("readelf -d " + libexec + "glamr-render", &out), 0) << out;
   EXPECT_NE(out.find("libopencv_core"), std::string::npos) << out;

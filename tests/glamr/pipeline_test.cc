@@ -717,6 +717,8 @@ TEST(PipelineConfig, MatchedConfigIsTheShippedOnePlusMotionMatching) {
   EXPECT_EQ(m.num_samples, c.num_samples);
   EXPECT_EQ(m.static_camera_candidate, c.static_camera_candidate);
   EXPECT_EQ(m.heading_from_estimates, c.heading_from_estimates);
+  EXPECT_EQ(m.background_cameras, c.background_cameras);
+  EXPECT_EQ(m.background_camera_smooth, c.background_camera_smooth);
   const GlobalOptWeights &a = m.stage4.weights, &b = c.stage4.weights;
   for (auto [x, y] : {std::pair{a.reg_dxy, b.reg_dxy}, {a.reg_z, b.reg_z}, {a.reg_eta, b.reg_eta}, {a.cam_rot_smooth, b.cam_rot_smooth},
                       {a.cam_centre_smooth, b.cam_centre_smooth}, {a.kp2d, b.kp2d}, {a.traj_orient, b.traj_orient},
@@ -764,6 +766,9 @@ TEST(PipelineConfig, ShippedConfigHasThePaperDefaults) {
   EXPECT_EQ(c.static_camera_candidate, PipelineConfig{}.static_camera_candidate);
   EXPECT_EQ(c.static_camera_max_step_rms, PipelineConfig{}.static_camera_max_step_rms);
   EXPECT_EQ(c.static_camera_min_step_ratio, PipelineConfig{}.static_camera_min_step_ratio);
+  EXPECT_TRUE(c.background_cameras);  // ours: the pan from the frames where they show one
+  EXPECT_EQ(c.background_cameras, PipelineConfig{}.background_cameras);
+  EXPECT_EQ(c.background_camera_smooth, PipelineConfig{}.background_camera_smooth);
 }
 
 TEST(PipelineConfig, BadKeysAndValuesNameTheField) {

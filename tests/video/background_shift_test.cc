@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <random>
 
 #include "src/core/error.h"
@@ -161,7 +162,8 @@ TEST(BackgroundShift, BadInputIsNamed) {
   EXPECT_THROW(TrackBackgroundShift(c.T, {}, [&](int t) { return c.frame(t); }, BackgroundShiftOptions{}), Error);
 }
 
-// A sequence folder as glamr synth writes it: frames/NNNNNN.png and obs.npz's bbox.
+// A sequence folder as glamr synth writes it: frames/NNNNNN.png and obs.npz's bbox; or a
+// video.mp4 alone.
 TEST(BackgroundShift, ReadsASequenceFolder) {
   const SwingingCrop c;
   const std::string dir = test::TempDir("background-shift-seq");
@@ -195,6 +197,24 @@ TEST(BackgroundShift, ReadsASequenceFolder) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'bbox'"), std::string::npos) << e.what();
+  }
+  // video.mp4 alone (read through ffmpeg at obs.npz's image_size).
+  {
+    const std::string vdir = test::TempDir("background-shift-video");
+    cv::VideoWriter vw(vdir + "/video.mp4", cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30, cv::Size(c.cols, c.rows), false);
+    ASSERT_TRUE(vw.isOpened());
+    for (int t = 0; t < c.T; ++t) {
+      const GreyImage g = c.frame(t);
+      vw.write(cv::Mat(g.rows, g.cols, CV_8U, const_cast<unsigned char*>(g.pixels.data())));
+    }
+    vw.release();
+    NpzMap v;
+    v["bbox"] = NdArray::From<double>({1, c.T, 4}, bbox);
+    v["image_size"] = NdArray::From<int64_t>({2}, std::vector<int64_t>{c.cols, c.rows});
+    WriteNpz(vdir + "/obs.npz", v);
+    const BackgroundShift rv = TrackSequenceBackground(vdir, c.T, BackgroundShiftOptions{});
+    ASSERT_TRUE(rv.ok) << rv.reason;
+    EXPECT_LT(WorstShiftError(c, rv), 1.0);  // lossy video
   }
   // No frames at all.
   const std::string empty = test::TempDir("background-shift-empty");
