@@ -362,8 +362,10 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs_in, co
                            const nn::Infiller* coarse_infiller, const MotionMatchDatabase* match,
                            const MotionMatchDatabase* traj_match) {
   CheckObservations(obs_in);  // the entry point: observations from any caller, checked once
-  // Cameras from the background: the shift goes into every frame's intrinsics.
-  const bool background = config.background_cameras && obs_in.background_shift_px.rows() == obs_in.num_frames;
+  // Cameras from the background: the shift goes into every frame's intrinsics (not with given
+  // per-frame cameras, the SfM ablation's, which hold the camera's turn already).
+  const bool background = config.background_cameras && obs_in.background_shift_px.rows() == obs_in.num_frames &&
+                          config.fixed_cam_from_world.empty();
   const Observations obs_shifted = background ? WithBackgroundShift(obs_in) : Observations();
   const Observations& obs = background ? obs_shifted : obs_in;
   if (config.match_samples > 0 && !match)

@@ -115,7 +115,8 @@ struct PipelineConfig {
   // the estimates are re-read through them, and Stage IV holds one camera still (its rotation
   // and centre smoothness weights become background_camera_smooth) instead of letting every
   // frame's camera turn, which the keypoints alone cannot tell from people moving sideways.
-  // Without a shift (no frames, or a track that failed) the run is as with false. On by
+  // Without a shift (no frames, or a track that failed), or with given cameras
+  // (fixed_cam_from_world), the run is as with false. On by
   // default (scenes/glamr-run.yaml): callers that hand the pipeline no shift are unaffected.
   bool background_cameras = true;
   double background_camera_smooth = 1e6;  // in [1, 1e12]

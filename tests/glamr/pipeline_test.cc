@@ -684,6 +684,9 @@ TEST(Pipeline, CamerasFromTheBackgroundHoldTheCameraStill) {
   const PipelineResult a = RunPipeline(DefaultBodyModel(), with, nets.infiller, nets.predictor, config);
   EXPECT_EQ(a.background_shift_px, c.shift);
   EXPECT_LT(error(a), 0.01);  // exact estimates through a camera held where it is
+  // Given cameras (the SfM ablation's) hold the camera's turn already: no shift on top.
+  config.fixed_cam_from_world = c.s.cam_from_world;
+  EXPECT_EQ(RunPipeline(DefaultBodyModel(), with, nets.infiller, nets.predictor, config).background_shift_px.size(), 0);
 }
 
 TEST(PipelineConfig, MatchedConfigIsTheShippedOnePlusMotionMatching) {
