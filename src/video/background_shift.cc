@@ -237,7 +237,7 @@ BackgroundShift TrackBackgroundShift(int T, const std::vector<std::vector<Eigen:
   // background that moves as one shift only from frame to frame (the parallax of a camera that
   // travels grows with the baseline) fails. A frame becomes the key when it is key_frames on or
   // shifted by key_shift_fraction of the image; a frame the key no longer fits well is aligned
-  // with the frame before it instead, which becomes the key.
+  // with the frame before it instead, which becomes the key when it fits better.
   Pyramid pkey = BuildPyramid(first, levels, o.finest_level), pprev = pkey;
   int key = 0;
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();
@@ -252,8 +252,7 @@ BackgroundShift TrackBackgroundShift(int T, const std::vector<std::vector<Eigen:
       // person without a box in both frames may fool it).
       ++r.handovers;
       const Fit g = align(pprev, pcur, t - 1, t, velocity);
-      if (g.inlier_fraction > f.inlier_fraction) {
-        // Keep the shifts relative to the new key.
+      if (g.inlier_fraction > f.inlier_fraction) {  // the shift below is then relative to t - 1
         f = g;
         key = t - 1;
         pkey = pprev;

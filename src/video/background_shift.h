@@ -7,13 +7,16 @@
 // plus shift_px[t]. With that shift Stage IV can hold one camera still instead of letting every
 // frame's camera turn, which the people's keypoints alone cannot tell from the people moving.
 //
-// Between consecutive frames the shift is the translation that best aligns the background (every
-// pixel outside the people's boxes, grown by a margin, and away from the image border, which
-// moves with a crop): Lucas-Kanade for one translation over all those pixels, coarse to fine
-// from the last pair's shift, Huber-weighted so that a person without a box does not pull. A
-// frame pair whose background is too small or too plain to follow, or does not move as one
-// shift (parallax of a camera that travels, a zoom, a turn about the view axis), makes the
-// whole track fail, with the reason and the frames. Deterministic.
+// Each frame is aligned with a key frame (renewed every key_frames frames, or after a shift of
+// key_shift_fraction of the image): the shift is the translation that best aligns the
+// background, every pixel outside the people's boxes (grown by a margin) and away from the
+// image border (which moves with a crop). Lucas-Kanade for one translation over those pixels,
+// on an image pyramid, from a whole-pixel search at the coarsest level; Huber weights on the
+// coarse levels, Tukey's at the finest, so that a person without a box has no say. A key that
+// no longer fits a frame hands over to the frame before it. The whole track fails, with the
+// reason and the frames, on a background too small or too plain to follow, on a frame the
+// shift does not explain, or when keys stop fitting too often: the parallax of a camera that
+// travels, a zoom, a turn about the view axis. Deterministic.
 #pragma once
 
 #include <Eigen/Core>
@@ -55,28 +58,33 @@ struct BackgroundShift {
   bool ok = false;
   std::string reason;        // why not (naming the frames), when !ok
   Eigen::MatrixXd shift_px;  // T x 2 (x, y): frame 0's background content moved by this in frame t; row 0 zero
-  // Per frame pair tracked (up to a failure): the background's texture and the fit's correlation.
+  // Per frame tracked (up to a failure): the background's texture (structure tensor's smaller
+  // eigenvalue), the fit's weighted RMS residual (grey levels) and its fraction of background
+  // pixels within huber_grey.
   std::vector<double> texture, residual_grey, inlier_fraction;
   int handovers = 0;  // frames the key fitted worse than rekey_inlier_fraction
   std::vector<double> key_inlier_fraction;  // per frame: the fraction of its first fit, against the key before any hand-over
   double seconds = 0;
 };
 
-// Frames come from a callback (frame t -> 8-bit grey image, rows x cols, row-major), so that
-// the caller may read them one at a time. boxes[t]: the people's boxes in frame t (x0, y0, x1,
-// y1 in pixels; rows with x1 <= x0 or y1 <= y0 are ignored). Throws on a frame of another size
-// than frame 0 or an empty one.
+// An 8-bit grey image, rows x cols, row-major.
 struct GreyImage {
   int rows = 0, cols = 0;
   std::vector<unsigned char> pixels;
 };
+// Frames come from a callback (frame t -> its image, asked for in order 0, 1, ...), so that the
+// caller may read them one at a time. boxes[t]: the people's boxes in frame t (x0, y0, x1, y1
+// in pixels; boxes with x1 <= x0 or y1 <= y0 are ignored). Throws on a frame of another size
+// than frame 0, an empty one, or boxes for another number of frames.
 BackgroundShift TrackBackgroundShift(int num_frames, const std::vector<std::vector<Eigen::Vector4d>>& boxes,
                                      const std::function<GreyImage(int)>& frame, const BackgroundShiftOptions& options);
 
 // A benchmark sequence folder (glamr synth's layout, docs/dataset-format.md): its frames from
-// frames/NNNNNN.{jpg,png} (or video.mp4 when there is no frames/ folder) and the people's
-// boxes from obs.npz's `bbox`. Not ok, with the reason, when the folder holds no frames or
-// another number of them than `num_frames`; throws on a frame that cannot be read.
+// frames/*.{jpg,jpeg,png} in name order (stb_image), or video.mp4 when there is no frames/
+// folder (the ffmpeg program, at obs.npz's image_size), and the people's boxes from obs.npz's
+// `bbox` (held over hidden frames: hold_frames). Not ok, with the reason, when the folder holds
+// no frames or another number of them than `num_frames`; throws on a frame that cannot be read
+// or a `bbox` of the wrong shape.
 BackgroundShift TrackSequenceBackground(const std::string& seq_dir, int num_frames, const BackgroundShiftOptions& options);
 
 }  // namespace glamr
