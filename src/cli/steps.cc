@@ -157,6 +157,12 @@ PipelineConfig ResolveRunConfig(const RunOverrides& o, const std::string& who) {
   return config;
 }
 
+BackgroundShift AttachBackgroundShift(const std::string& seq_dir, Observations* obs) {
+  BackgroundShift bg = TrackSequenceBackground(seq_dir, obs->num_frames, BackgroundShiftOptions{});
+  if (bg.ok) obs->background_shift_px = bg.shift_px;
+  return bg;
+}
+
 PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_dir, const PipelineConfig& config,
                            bool print_summary) {
   const auto t_start = std::chrono::steady_clock::now();
@@ -175,13 +181,11 @@ PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_di
   const BodyModel& body = DefaultBodyModel();
   const double body_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_body).count();
 
-  // Cameras from the background: the frames' image shift (src/video/background_shift.h).
   double background_s = 0;
   if (config.background_cameras) {
-    const BackgroundShift bg = TrackSequenceBackground(fs::path(obs_path).parent_path().string(), obs.num_frames, BackgroundShiftOptions{});
+    const BackgroundShift bg = AttachBackgroundShift(fs::path(obs_path).parent_path().string(), &obs);
     background_s = bg.seconds;
-    if (bg.ok) obs.background_shift_px = bg.shift_px;
-    else if (print_summary) std::printf("glamr run: cameras from the background not used: %s\n", bg.reason.c_str());
+    if (!bg.ok && print_summary) std::printf("glamr run: cameras from the background not used: %s\n", bg.reason.c_str());
   }
 
   const nn::Infiller* coarse = config.infiller_coarse_path.empty() ? nullptr : &CachedInfiller(config.infiller_coarse_path);

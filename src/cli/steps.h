@@ -12,6 +12,7 @@
 #include "src/glamr/pipeline.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
+#include "src/video/background_shift.h"
 
 namespace glamr::cli {
 
@@ -64,6 +65,11 @@ std::string SourceTreeCommit();
 
 // Runs the pipeline on SEQ_DIR/obs.npz (or an obs.npz path) and writes OUT_DIR/result.npz.
 // Loads the weights named in `config` (cached between calls with the same paths).
+// Cameras from the background (PipelineConfig::background_cameras): tracks the sequence folder's
+// frames (src/video/background_shift.h) and, when the track holds, gives `obs` its shift.
+// Returns the track (its reason says why not, when it does not hold).
+BackgroundShift AttachBackgroundShift(const std::string& seq_dir, Observations* obs);
+
 PipelineResult RunSequence(const std::string& seq_dir, const std::string& out_dir, const PipelineConfig& config,
                            bool print_summary);
 

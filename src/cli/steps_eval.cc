@@ -19,7 +19,6 @@
 #include "src/nn/convae.h"
 #include "src/nn/infiller.h"
 #include "src/nn/trajpred.h"
-#include "src/video/background_shift.h"
 
 namespace glamr::cli {
 namespace fs = std::filesystem;
@@ -193,8 +192,7 @@ eval::BenchEvaluation EvaluateBenchmark(const EvalRequest& req) {
       if (!config.background_cameras) return truth.obs;
       if (!shifted_obs) {
         shifted_obs = std::make_unique<Observations>(truth.obs);
-        const BackgroundShift bg = TrackSequenceBackground(s, truth.num_frames, BackgroundShiftOptions{});
-        if (bg.ok) shifted_obs->background_shift_px = bg.shift_px;
+        AttachBackgroundShift(s, shifted_obs.get());  // a track that does not hold: the plain observations
       }
       return *shifted_obs;
     };

@@ -347,11 +347,11 @@ Observations WithBackgroundShift(const Observations& obs) {
     K(1, 2) += obs.background_shift_px(t, 1);
     out.K[t] = K;
     // The estimator read each position through K0: the same pixel and depth through K.
+    const Eigen::Matrix3d K_inv_K0 = K.inverse() * K0;
     for (int i = 0; i < obs.num_people; ++i) {
       if (!obs.visible[i][t]) continue;
       const Eigen::Vector3d X = obs.est_root_cam[i].row(t).transpose();
-      const Eigen::Vector3d px = K0 * (X / X.z());
-      out.est_root_cam[i].row(t) = (X.z() * (K.inverse() * px)).transpose();
+      out.est_root_cam[i].row(t) = (X.z() * (K_inv_K0 * (X / X.z()))).transpose();
     }
   }
   return out;
@@ -450,7 +450,8 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs_in, co
     if (n > best) best = n, anchor = i;
   }
   res.anchor_person = anchor;
-  const int K = config.use_trajpred && config.oracle_trajectory.empty() ? std::max(1, config.trajpred_candidates) : 1;
+  // With cameras from the background Stage IV runs once, on candidate 0: no other candidate.
+  const int K = config.use_trajpred && config.oracle_trajectory.empty() && !background ? std::max(1, config.trajpred_candidates) : 1;
   std::vector<std::vector<nn::TrajSample>> cand(K, std::vector<nn::TrajSample>(P));  // [candidate][person]
   std::vector<Eigen::Matrix4d> static_cams;
   if (config.use_trajpred && !config.oracle_trajectory.empty()) {
@@ -530,7 +531,7 @@ PipelineResult RunPipeline(const BodyModel& body, const Observations& obs_in, co
       }
     }
   }
-  if (config.use_trajpred && config.oracle_trajectory.empty() &&
+  if (config.use_trajpred && config.oracle_trajectory.empty() && !background &&
       !(config.trajpred_speed_scales.size() == 1 && config.trajpred_speed_scales[0] == 1.0)) {
     // Every candidate once per speed factor: its steps scaled, rebuilt into a trajectory.
     std::vector<std::vector<nn::TrajSample>> scaled;

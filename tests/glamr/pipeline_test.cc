@@ -602,9 +602,10 @@ TEST(Pipeline, StepsInTheBodysHeadingFollowAPanningCamera) {
   EXPECT_GT(e_path, 5 * e_body);
 }
 
-// A static camera seen through a crop window that swings sideways (Dynamic Human3.6M's fake
-// camera): the observations as the estimator gives them, in crop pixels with the crop's centre
-// as principal point; the background's shift is the window's motion, reversed.
+// A static camera seen through a crop window that swings sideways, and a little up and down
+// (Dynamic Human3.6M's fake camera): the observations as the estimator gives them, in crop
+// pixels with the crop's centre as principal point; the background's shift is the window's
+// motion, reversed.
 struct SwingingCropObs {
   test::Scene s;
   Observations obs;
@@ -619,11 +620,12 @@ struct SwingingCropObs {
     shift = Eigen::MatrixXd::Zero(s.T, 2);
     for (int t = 0; t < s.T; ++t) {
       const double w = std::round(60 * std::sin(2 * M_PI * t / 40.0));  // the window's left edge, px
-      shift(t, 0) = -w;
-      for (int j = 0; j < 24; ++j) obs.keypoints_px[0](t, 3 * j) -= w;
+      const double h = std::round(8 * std::sin(2 * M_PI * t / 25.0));   // and top edge
+      shift(t, 0) = -w, shift(t, 1) = -h;
+      for (int j = 0; j < 24; ++j) obs.keypoints_px[0](t, 3 * j) -= w, obs.keypoints_px[0](t, 3 * j + 1) -= h;
       const Eigen::Vector3d X = obs.est_root_cam[0].row(t).transpose();
       Eigen::Vector3d px = s.K * (X / X.z());
-      px.x() -= w;
+      px.x() -= w, px.y() -= h;
       obs.est_root_cam[0].row(t) = (X.z() * (s.K.inverse() * px)).transpose();
     }
   }
@@ -637,7 +639,7 @@ TEST(Pipeline, WithBackgroundShiftRereadsTheEstimatesThroughTheShiftedIntrinsics
   const Observations w = WithBackgroundShift(o);
   for (int t = 0; t < c.s.T; t += 7) {
     EXPECT_DOUBLE_EQ(w.K[t](0, 2), c.obs.K[t](0, 2) + c.shift(t, 0));
-    EXPECT_DOUBLE_EQ(w.K[t](1, 2), c.obs.K[t](1, 2));
+    EXPECT_DOUBLE_EQ(w.K[t](1, 2), c.obs.K[t](1, 2) + c.shift(t, 1));
     // Back where the static camera has the person (the scene's own estimate), at the same depth.
     EXPECT_LT((w.est_root_cam[0].row(t) - c.s.est_root_cam[0].row(t)).norm(), 1e-9) << t;
   }
@@ -670,7 +672,7 @@ TEST(Pipeline, CamerasFromTheBackgroundHoldTheCameraStill) {
     }
     return worst;
   };
-  std::printf("crop swinging 120 px: camera turn %.2f deg with the background's shift, %.2f deg without; distance error %.3f m "
+  std::printf("crop swinging 120 px (16 px vertically): camera turn %.2f deg with the background's shift, %.2f deg without; distance error %.3f m "
               "against %.3f m\n",
               turn, turn_free, error(r), error(free_cams));
   EXPECT_LT(turn, 0.5);
